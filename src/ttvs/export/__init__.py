@@ -1,0 +1,1 @@
+"""ttvs.export (stage package)."""

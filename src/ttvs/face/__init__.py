@@ -1,0 +1,1 @@
+"""ttvs.face (stage package)."""

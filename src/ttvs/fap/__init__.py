@@ -1,0 +1,1 @@
+"""ttvs.fap (stage package)."""

@@ -1,0 +1,1 @@
+"""ttvs.render (stage package)."""

@@ -1,0 +1,1 @@
+"""ttvs.speech (stage package)."""

@@ -1,0 +1,1 @@
+"""ttvs.text (stage package)."""

@@ -1,0 +1,204 @@
+"""Frozen value types that the pipeline's stages exchange.
+
+Data flows one way::
+
+    text -> Syllable* -> Speech(Timeline, audio) -> Keyframe* -> FapTrack -> (Face) -> frames
+
+Conventions: times are float seconds (``*_s``), FAP values are in FAP units (FAPU / 1024 of the
+reference distance, MPEG-4 signs), image coordinates are pixels with x right and y down.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from enum import IntEnum
+from typing import Literal
+
+import numpy as np
+
+#: FAP numbers 1..68 are stored in arrays of width 68; column ``j`` holds FAP ``j + 1``.
+N_FAPS = 68
+
+#: The 28 FAPs that describe a viseme (spec section 3), in this order everywhere.
+VISEME_FAPS: tuple[int, ...] = (
+    3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 16, 17,
+    44, 45, 46, 47,
+    51, 52, 53, 54, 55, 56, 57, 58, 59, 60,
+)  # fmt: skip
+
+#: Column indices of :data:`VISEME_FAPS` in a 68-wide FAP array.
+VISEME_COLUMNS = np.array(VISEME_FAPS, dtype=np.intp) - 1
+
+
+class Break(IntEnum):
+    """Strength of the boundary after a syllable (prosody and pauses)."""
+
+    NONE = 0  #: inside a word
+    WORD = 1  #: word boundary, no pause
+    PHRASE = 2  #: a short pause: comma, enumeration comma, semicolon-like marks
+    SENTENCE = 3  #: full stop, question, exclamation
+    PARAGRAPH = 4  #: a blank line / paragraph end
+
+
+@dataclass(frozen=True, slots=True)
+class Syllable:
+    """One Mandarin syllable, as the text front end resolved it.
+
+    Attributes
+    ----------
+    text : str
+        The hanzi (after normalization), or the syllable as typed in pinyin mode.
+    pinyin : str
+        Pinyin with a tone digit 1-5 (5 = neutral), ``ü`` written ``v``: ``"lv4"``, ``"de5"``.
+        Dictionary tones: tone sandhi is applied by the speech engine for the voice only.
+    initial : str
+        One of the 21 initials, or ``""`` for the zero initial (y/w are spellings, not initials).
+    final : str
+        The final in the official scheme's full form, ``ü`` as ``v``: ``"iou"`` for ``liu``,
+        ``"uei"`` for ``gui``, ``"van"`` for ``yuan``, ``"-i"`` for the apical vowel of zhi/zi.
+    tone : int
+        1-5.
+    break_after : Break
+        Boundary strength after this syllable.
+    """
+
+    text: str
+    pinyin: str
+    initial: str
+    final: str
+    tone: int
+    break_after: Break = Break.NONE
+
+    @property
+    def toneless(self) -> str:
+        """The pinyin without its tone digit (``"lv"`` for ``"lv4"``)."""
+        return self.pinyin.rstrip("12345")
+
+
+PhoneKind = Literal["initial", "final", "pause"]
+
+
+@dataclass(frozen=True, slots=True)
+class Phone:
+    """A timed initial, final or pause."""
+
+    kind: PhoneKind
+    label: str  #: initial (``"zh"``), final (``"ang"``) or pause (``"sil"``, ``"pau"``)
+    start_s: float
+    end_s: float
+    syllable: int | None = None  #: index into :attr:`Timeline.syllables`; None for pauses
+
+
+@dataclass(frozen=True)
+class Timeline:
+    """Syllables and the contiguous timed phones that realize them.
+
+    ``phones`` cover ``[0, duration_s]`` without gaps, in time order; every syllable has exactly
+    one final phone and at most one initial phone (none for the zero initial).
+    """
+
+    syllables: tuple[Syllable, ...]
+    phones: tuple[Phone, ...]
+    duration_s: float
+    engine: str
+
+    def syllable_span(self, index: int) -> tuple[float, float]:
+        """``(start_s, end_s)`` of syllable ``index`` (its initial's start to its final's end)."""
+        spans = [p for p in self.phones if p.syllable == index]
+        return spans[0].start_s, spans[-1].end_s
+
+
+@dataclass(frozen=True)
+class SpeechOptions:
+    """Per-call synthesis settings; engines ignore what they cannot do."""
+
+    rate: float = 1.0  #: speaking rate, > 1 is faster
+    pitch: float = 1.0  #: pitch scale
+    energy: float = 1.0  #: energy (loudness) scale
+    audio_path: str | None = None  #: ``aligned`` engine: the user's recording
+    alignment_path: str | None = None  #: ``aligned`` engine: TextGrid / JSON / Crystal .txt
+
+
+@dataclass(frozen=True, eq=False)
+class Speech:
+    """What a speech engine returns: the timeline and (unless silent) the audio it describes."""
+
+    timeline: Timeline
+    audio: np.ndarray | None = None  #: float32, shape (n_samples,), mono, in [-1, 1]
+    sample_rate: int | None = None  #: Hz
+
+
+KeyframePart = Literal["initial", "final", "rest"]
+
+
+@dataclass(frozen=True, eq=False)
+class Keyframe:
+    """A viseme target at one instant."""
+
+    t_s: float
+    viseme: str  #: viseme id, e.g. ``"I_bpm"``, ``"F_a"``, ``"REST"``
+    part: KeyframePart
+    syllable: int | None  #: index into the timeline's syllables; None for rests
+    faps: np.ndarray  #: float64, shape (28,), values of :data:`VISEME_FAPS` in FAP units
+
+
+@dataclass(frozen=True, eq=False)
+class FapTrack:
+    """FAP values sampled at a fixed frame rate.
+
+    ``values[k, j]`` is FAP ``j + 1`` at time ``k / fps`` (FAP units); ``mask[j]`` tells whether
+    FAP ``j + 1`` is animated (written to a ``.fap`` file).
+    """
+
+    fps: float
+    values: np.ndarray  #: float64, shape (n_frames, 68)
+    mask: np.ndarray  #: bool, shape (68,)
+    name: str = "ttvs"
+
+    @property
+    def n_frames(self) -> int:
+        return int(self.values.shape[0])
+
+    @property
+    def duration_s(self) -> float:
+        """Time of the last frame, ``(n_frames - 1) / fps``."""
+        return (self.n_frames - 1) / float(self.fps)
+
+
+@dataclass(frozen=True, eq=False)
+class Face:
+    """A 2D triangle mesh fitted to one frontal, neutral photo.
+
+    Attributes
+    ----------
+    image : ndarray, uint8, shape (H, W, 3)
+        The neutral photo, RGB.
+    vertices : ndarray, float64, shape (V, 2)
+        Neutral vertex positions in pixels (x right, y down).
+    triangles : ndarray, int32, shape (T, 3)
+        Vertex indices, counter-clockwise in image coordinates.
+    regions : ndarray, int8, shape (V,)
+        Region code of each vertex (see ``ttvs.face.mesh.REGIONS``).
+    feature_points : Mapping[str, int]
+        FDP label (``"2.1"``, ``"8.3"``, ...) -> vertex index.
+    fapu : Mapping[str, float]
+        ``MNS0``, ``MW0``, ``ENS0``, ``ES0``, ``IRISD0`` in pixels (the reference distances; one
+        FAPU is that / 1024).
+    landmarks : Mapping[str, ndarray]
+        Extra named points/polylines in pixels the renderer needs (eye lids, teeth line, ...).
+    crop : tuple of int
+        ``(x, y, size)``: the square head-and-shoulders crop in the photo.
+    name : str
+        A short label (``"default"``, the photo's stem).
+    """
+
+    image: np.ndarray
+    vertices: np.ndarray
+    triangles: np.ndarray
+    regions: np.ndarray
+    feature_points: Mapping[str, int]
+    fapu: Mapping[str, float]
+    landmarks: Mapping[str, np.ndarray] = field(default_factory=dict)
+    crop: tuple[int, int, int] = (0, 0, 0)
+    name: str = "face"

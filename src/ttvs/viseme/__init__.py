@@ -1,0 +1,1 @@
+"""ttvs.viseme (stage package)."""

@@ -1,0 +1,1 @@
+"""ttvs.web (stage package)."""
