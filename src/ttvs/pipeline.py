@@ -5,7 +5,9 @@ Everything the CLI and the web server do goes through these functions.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+import logging
+import re
+from collections.abc import Iterator, Mapping
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -13,10 +15,24 @@ import numpy as np
 
 from ttvs import export, fap, face, render, speech, text, viseme
 from ttvs.errors import InputError, UsageError
-from ttvs.types import Face, FapTrack, Keyframe, Speech, SpeechOptions, Syllable
+from ttvs.types import (
+    VISEME_COLUMNS,
+    VISEME_FAPS,
+    Face,
+    FapTrack,
+    Keyframe,
+    Speech,
+    SpeechOptions,
+    Syllable,
+    Timeline,
+)
+
+_LOGGER = logging.getLogger(__name__)
 
 #: Frame-rate limits accepted everywhere (frames per second).
 MIN_FPS, MAX_FPS = 1.0, 240.0
+#: Output video size limits (pixels, square).
+MIN_SIZE, MAX_SIZE = 64, 2048
 
 
 @dataclass(frozen=True)
@@ -64,25 +80,57 @@ class Animation:
     params: AnimationParams = field(default_factory=AnimationParams)
 
 
+def engine_names() -> tuple[str, ...]:
+    """Names of the registered speech engines."""
+    return speech.ENGINES.names()
+
+
+def interpolator_names() -> tuple[str, ...]:
+    """Names of the keyframe interpolators."""
+    return fap.INTERPOLATORS.names()
+
+
+DEFAULT_ENGINE: str = speech.DEFAULT_ENGINE
+
+
 def syllables(text_in: str | None = None, *, pinyin: str | None = None) -> tuple[Syllable, ...]:
     """Chinese text (or pinyin with tone digits) -> syllables."""
-    if (text_in is None) == (pinyin is None):
+    if text_in is not None and pinyin is not None:
         raise UsageError("give either TEXT or --pinyin, not both")
     if pinyin is not None:
         return text.parse_pinyin(pinyin)
+    if text_in is None:
+        raise UsageError("give the text to speak (or pinyin)")
     return text.analyze(text_in)
+
+
+def pinyin_line(line: str) -> str:
+    """The pinyin of one line of text, as ``ttvs pinyin`` prints it."""
+    return text.format_pinyin(text.analyze(line))
+
+
+def per_char_pinyin(line: str) -> list[str]:
+    """One token per non-space character: pinyin for hanzi, the character otherwise."""
+    return text.per_char_pinyin(line)
 
 
 def speak(
     text_in: str | None = None,
     *,
     pinyin: str | None = None,
-    engine: str = "fastspeech2",
+    engine: str = DEFAULT_ENGINE,
     options: SpeechOptions | None = None,
 ) -> Speech:
-    """Text -> audio and timeline with the named speech engine."""
-    sylls = syllables(text_in, pinyin=pinyin)
-    return speech.synthesize(sylls, engine=engine, options=options or SpeechOptions())
+    """Text (or pinyin) -> audio and timeline with the named speech engine.
+
+    With the ``aligned`` engine and no text, the alignment file's own syllables are used.
+    """
+    options = options or SpeechOptions()
+    if engine == "aligned" and text_in is None and pinyin is None:
+        sylls: tuple[Syllable, ...] = ()
+    else:
+        sylls = syllables(text_in, pinyin=pinyin)
+    return speech.synthesize(sylls, engine=engine, options=options)
 
 
 def animate(sp: Speech, params: AnimationParams | None = None) -> Animation:
@@ -91,9 +139,14 @@ def animate(sp: Speech, params: AnimationParams | None = None) -> Animation:
     table = viseme.load_visemes(params.profile)
     raw = viseme.keyframes(sp.timeline, table)
     kfs = fap.coarticulate(raw, params.alpha)
+    track = _track(kfs, sp.timeline.duration_s, params)
+    return Animation(speech=sp, keyframes=kfs, track=track, params=params)
+
+
+def _track(kfs, duration_s: float, params: AnimationParams) -> FapTrack:
     track = fap.interpolate(
         kfs,
-        sp.timeline.duration_s,
+        duration_s,
         params.fps,
         kind=params.interp,
         beta0=params.beta0,
@@ -102,7 +155,52 @@ def animate(sp: Speech, params: AnimationParams | None = None) -> Animation:
     )
     if params.blink:
         track = fap.add_blinks(track, seed=params.seed)
-    return Animation(speech=sp, keyframes=kfs, track=track, params=params)
+    return track
+
+
+def viseme_table(profile: str | None = None) -> Mapping[str, np.ndarray]:
+    """The 26 viseme vectors (28 FAPs each, :data:`VISEME_FAPS` order), with a profile applied."""
+    return viseme.load_visemes(profile)
+
+
+# --- outputs -------------------------------------------------------------------------------
+
+
+def _fap_name(path: str | Path) -> str:
+    """A one-token ``.fap`` header name from the output file name."""
+    return re.sub(r"\s+", "_", Path(path).stem) or "ttvs"
+
+
+def write_outputs(
+    anim: Animation,
+    *,
+    fap: str | Path | None = None,
+    visemes: str | Path | None = None,
+    textgrid: str | Path | None = None,
+    csv: str | Path | None = None,
+    plot: str | Path | None = None,
+) -> None:
+    """Write whichever of the FAP file, timeline JSON, TextGrid, CSV and plot are asked for."""
+    tl = anim.speech.timeline
+    if fap:
+        export.write_fap(anim.track, fap, name=_fap_name(fap))
+    if visemes:
+        export.write_timeline_json(
+            visemes, tl, anim.keyframes, fps=anim.params.fps, params=anim.params.to_dict()
+        )
+    if textgrid:
+        export.write_textgrid(textgrid, tl, anim.keyframes)
+    if csv:
+        export.write_csv(csv, anim.track)
+    if plot:
+        export.write_plot(plot, anim.track, anim.keyframes, tl)
+
+
+def timeline_dict(anim: Animation) -> dict:
+    """The timeline JSON document (as ``ttvs fap --visemes`` writes it) of an animation."""
+    return export.timeline_to_dict(
+        anim.speech.timeline, anim.keyframes, fps=anim.params.fps, params=anim.params.to_dict()
+    )
 
 
 def load_face(spec: str | Path | None = None) -> Face:
@@ -110,22 +208,138 @@ def load_face(spec: str | Path | None = None) -> Face:
     return face.load_face(spec)
 
 
+def face_dict(face_model: Face) -> dict:
+    """JSON-able mesh, deformation matrix, feature points and FAPUs for a browser renderer."""
+    return face.deformer(face_model).to_dict()
+
+
+def fit_face(
+    photo: str | Path,
+    output: str | Path,
+    *,
+    points: str | Path | None = None,
+    preview: str | Path | None = None,
+) -> Face:
+    """Fit the mesh to ``photo`` (detector, or hand-placed ``points``) and save the face JSON."""
+    fitted = face.fit(photo, points)
+    face.save_face(fitted, output)
+    if preview:
+        face.draw_mesh(fitted, preview)
+    return fitted
+
+
+def _check_size(size: int) -> None:
+    if not (MIN_SIZE <= size <= MAX_SIZE):
+        raise UsageError(f"--size={size} must be between {MIN_SIZE} and {MAX_SIZE}")
+
+
 def frames(track: FapTrack, face_model: Face, *, size: int = 512) -> Iterator[np.ndarray]:
     """FAP track -> RGB frames, uint8 ``(size, size, 3)``, one per track frame."""
+    _check_size(size)
     deformer = face.deformer(face_model)
     renderer = render.Renderer(face_model, size=size)
     for values in track.values:
         yield renderer.frame(deformer(values), values)
 
 
+def check_video_output(path: str | Path) -> None:
+    """Fail early (before any synthesis) on an unsupported or unwritable video path."""
+    export.check_video_path(path)
+
+
+def write_video(
+    anim: Animation, face_model: Face, path: str | Path, *, size: int = 512, progress: bool = True
+) -> None:
+    """Render ``anim`` on ``face_model`` and write the video (with the speech audio, if any)."""
+    _check_size(size)
+    sp = anim.speech
+    export.write_video(
+        path,
+        frames(anim.track, face_model, size=size),
+        fps=anim.track.fps,
+        n_frames=anim.track.n_frames,
+        audio=sp.audio,
+        sample_rate=sp.sample_rate,
+        progress=progress,
+    )
+
+
+def viseme_images(
+    table: Mapping[str, np.ndarray], face_model: Face, *, size: int = 256
+) -> list[np.ndarray]:
+    """Each viseme of ``table`` rendered on the face, cropped to the lower face."""
+    deformer = face.deformer(face_model)
+    fp, fapu = face_model.feature_points, face_model.fapu
+    mouth = (face_model.vertices[fp["2.2"]] + face_model.vertices[fp["2.3"]]) / 2
+    side = int(round(2.6 * fapu["MW0"]))
+    crop = (int(mouth[0] - side / 2), int(mouth[1] - side * 0.42), side)
+    renderer = render.Renderer(face_model, size=size, crop=crop)
+    images = []
+    for vec in table.values():
+        values = np.zeros(68)
+        values[VISEME_COLUMNS] = vec
+        images.append(renderer.frame(deformer(values), values))
+    return images
+
+
+def write_viseme_sheet(
+    path: str | Path, table: Mapping[str, np.ndarray], face_model: Face, *, size: int = 256
+) -> None:
+    """A labelled contact sheet of the visemes rendered on the face."""
+    images = viseme_images(table, face_model, size=size)
+    export.write_sheet(path, images, list(table), title="ttvs: the 26 Mandarin visemes")
+
+
+def animation_from_file(
+    path: str | Path,
+    *,
+    fps: float | None = None,
+    interp: str = "quadratic",
+    blink: bool = True,
+    audio: str | Path | None = None,
+) -> Animation:
+    """An existing animation: a timeline JSON (re-interpolated) or an MPEG-4 ``.fap`` stream."""
+    path = Path(path)
+    samples, sr = (None, None) if audio is None else export.read_audio(audio)
+    if path.suffix.lower() == ".fap":
+        track = export.read_fap(path)
+        if fps is not None and abs(fps - track.fps) > 1e-9:
+            _LOGGER.warning("%s is at %g fps; --fps is ignored for .fap input", path, track.fps)
+        duration_s = track.duration_s
+        params = AnimationParams(fps=track.fps, blink=False)
+        kfs: tuple[Keyframe, ...] = ()
+    else:
+        doc = export.read_timeline_json(path)
+        kfs = tuple(export.keyframes_from_dict(doc))
+        p = doc.get("params") or {}
+        params = AnimationParams(
+            fps=fps or float(doc["fps"]),
+            interp=interp,
+            beta0=float(p.get("beta0", 0.5)),
+            beta0_if=float(p.get("beta0_if", 0.2)),
+            beta0_fi=float(p.get("beta0_fi", 0.8)),
+            alpha=float(p.get("alpha", 0.3)),
+            blink=blink,
+        ).validate()
+        duration_s = float(doc["duration_s"])
+        track = _track(kfs, duration_s, params)
+    if samples is not None:
+        duration_s = max(duration_s, len(samples) / sr)
+    sp = Speech(Timeline((), (), duration_s, "file"), samples, sr)
+    return Animation(speech=sp, keyframes=kfs, track=track, params=params)
+
+
 __all__ = [
     "AnimationParams",
     "Animation",
+    "DEFAULT_ENGINE",
+    "VISEME_FAPS",
+    "InputError",
     "syllables",
     "speak",
     "animate",
     "load_face",
     "frames",
-    "InputError",
-    "export",
+    "write_outputs",
+    "write_video",
 ]

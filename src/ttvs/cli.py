@@ -1,0 +1,432 @@
+"""The ``ttvs`` command line: ``get_parser()`` builds it, ``main(argv)`` runs it.
+
+Errors a user can cause print one line on stderr and exit non-zero (2 for usage errors, 1 for the
+rest); nothing half-written is left at an output path.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from ttvs import __version__, export, pipeline
+from ttvs.errors import TtvsError, UsageError
+from ttvs.types import SpeechOptions
+
+_LOGGER = logging.getLogger("ttvs")
+
+_EPILOG = """\
+examples:
+  ttvs pinyin 银行行长
+  ttvs fap 你好世界 -o hello.fap --visemes hello.json --plot hello.png
+  ttvs speak 你好世界 -o hello.wav
+  ttvs say 你好世界 -o hello.mp4
+  ttvs visemes --sheet visemes.png
+  ttvs serve
+"""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (exit 2) that point at ``--help``."""
+
+    def error(self, message: str):  # noqa: D401 - argparse API
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _text_args(p: argparse.ArgumentParser, *, required: bool = True) -> None:
+    p.add_argument(
+        "text",
+        nargs="?",
+        metavar="TEXT",
+        help="Chinese text to speak ('-' reads standard input)",
+    )
+    p.add_argument(
+        "--pinyin",
+        metavar="PINYIN",
+        help="pinyin with tone digits instead of TEXT, e.g. 'ni3 hao3' (lv4 or lü4 for ü; "
+        "tone 5 or no digit = neutral; punctuation between syllables makes a pause)",
+    )
+
+
+def _speech_args(p: argparse.ArgumentParser, *, default_engine: str) -> None:
+    g = p.add_argument_group("speech")
+    g.add_argument(
+        "--engine",
+        default=default_engine,
+        choices=pipeline.engine_names(),
+        help=f"speech engine giving audio and timing (default: {default_engine}); 'silent' "
+        "gives timing only; 'aligned' takes --audio and --alignment",
+    )
+    g.add_argument("--rate", type=float, default=1.0, help="speaking rate, >1 is faster (default 1)")
+    g.add_argument("--pitch", type=float, default=1.0, help="pitch scale (default 1)")
+    g.add_argument("--energy", type=float, default=1.0, help="energy (loudness) scale (default 1)")
+    g.add_argument(
+        "--audio", metavar="REC.wav", help="your own recording (implies --engine aligned)"
+    )
+    g.add_argument(
+        "--alignment",
+        metavar="FILE",
+        help="timing of --audio: a Praat TextGrid (syllable tier in pinyin), a ttvs timeline "
+        "JSON, or a Crystal TTVS syllable .txt",
+    )
+
+
+def _anim_args(p: argparse.ArgumentParser) -> None:
+    d = pipeline.AnimationParams()
+    g = p.add_argument_group("animation")
+    g.add_argument("--fps", type=float, default=d.fps, help=f"frame rate (default {d.fps:g})")
+    g.add_argument(
+        "--interp",
+        default=d.interp,
+        choices=pipeline.interpolator_names(),
+        help=f"interpolation between keyframes (default {d.interp})",
+    )
+    g.add_argument(
+        "--beta0",
+        type=float,
+        default=d.beta0,
+        help=f"quadratic split point for other transitions (default {d.beta0:g})",
+    )
+    g.add_argument(
+        "--beta0-if",
+        type=float,
+        default=d.beta0_if,
+        help=f"split point for initial -> final transitions (default {d.beta0_if:g})",
+    )
+    g.add_argument(
+        "--beta0-fi",
+        type=float,
+        default=d.beta0_fi,
+        help=f"split point for final -> initial transitions (default {d.beta0_fi:g})",
+    )
+    g.add_argument(
+        "--alpha",
+        type=float,
+        default=d.alpha,
+        help=f"coarticulation strength in [0, 0.5) (default {d.alpha:g})",
+    )
+    g.add_argument("--profile", metavar="FILE", help="TOML viseme profile overriding the 26 vectors")
+    g.add_argument("--no-blink", action="store_true", help="no eye blinks")
+
+
+def _side_outputs(p: argparse.ArgumentParser, *, fap: bool) -> None:
+    g = p.add_argument_group("extra outputs")
+    if fap:
+        g.add_argument("--fap", metavar="OUT.fap", help="also write the MPEG-4 FAP stream")
+    g.add_argument("--visemes", metavar="OUT.json", help="viseme timeline JSON")
+    g.add_argument("--textgrid", metavar="OUT.TextGrid", help="Praat TextGrid (syllables, phones, visemes)")
+    g.add_argument("--csv", metavar="OUT.csv", help="the FAP track, one row per frame")
+    g.add_argument("--plot", metavar="OUT.png", help="plot of the main FAP curves")
+
+
+def _face_args(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("face")
+    g.add_argument(
+        "--face",
+        metavar="FACE",
+        help="a face JSON from 'ttvs fit', or a photo (fitted on the fly with the [fit] extra); "
+        "default: the bundled face",
+    )
+    g.add_argument("--size", type=int, default=512, help="output width and height in px (default 512)")
+
+
+def get_parser() -> argparse.ArgumentParser:
+    """The ``ttvs`` argument parser (subcommands: pinyin, fap, speak, say, render, visemes, fit, serve)."""
+    parser = _Parser(
+        prog="ttvs",
+        description="Chinese text to audiovisual speech: a talking face, Mandarin speech and the "
+        "MPEG-4 FAP stream behind it.",
+        epilog=_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--version", action="version", version=f"ttvs {__version__}")
+    parser.add_argument("-v", "--verbose", action="store_true", help="log progress to stderr")
+    parser.add_argument("--debug", action="store_true", help=argparse.SUPPRESS)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    p = sub.add_parser("pinyin", help="print the pinyin of Chinese text",
+                       description="Print the pinyin (tone digits 1-5, ü as v) of Chinese text.")
+    p.add_argument("text", metavar="TEXT", help="Chinese text, or '-' to read stdin line by line")
+    p.add_argument(
+        "--per-char",
+        action="store_true",
+        help="no normalization; exactly one token per non-space character: its pinyin "
+        "(dictionary tone) for a hanzi, the character itself otherwise",
+    )
+    p.set_defaults(func=cmd_pinyin)
+
+    p = sub.add_parser("fap", help="write the MPEG-4 FAP stream (and timeline, plots) of a text",
+                       description="Text -> visemes -> coarticulated FAP track, written as an "
+                       "MPEG-4 .fap file and optional timeline/TextGrid/CSV/plot.")
+    _text_args(p)
+    p.add_argument("-o", "--output", required=True, metavar="OUT.fap", help="the .fap file to write")
+    _side_outputs(p, fap=False)
+    _anim_args(p)
+    _speech_args(p, default_engine=pipeline.DEFAULT_ENGINE)
+    p.set_defaults(func=cmd_fap)
+
+    p = sub.add_parser("speak", help="synthesize speech to a WAV file",
+                       description="Synthesize Mandarin speech; --visemes writes the timeline "
+                       "describing this very audio.")
+    _text_args(p)
+    p.add_argument("-o", "--output", required=True, metavar="OUT.wav", help="the WAV file to write")
+    p.add_argument("--visemes", metavar="OUT.json", help="viseme timeline JSON of this audio")
+    _anim_args(p)
+    _speech_args(p, default_engine=pipeline.DEFAULT_ENGINE)
+    p.set_defaults(func=cmd_speak)
+
+    p = sub.add_parser("say", help="render the talking face video of a text",
+                       description="Text -> speech + talking face video (MP4 H.264+AAC; .webm, "
+                       ".gif or a folder of PNG frames by extension).")
+    _text_args(p)
+    p.add_argument("-o", "--output", required=True, metavar="OUT.mp4",
+                   help="video to write: .mp4, .webm, .gif, or a folder/ of PNG frames")
+    _face_args(p)
+    _side_outputs(p, fap=True)
+    _anim_args(p)
+    _speech_args(p, default_engine=pipeline.DEFAULT_ENGINE)
+    p.set_defaults(func=cmd_say)
+
+    p = sub.add_parser("render", help="drive the face from an existing FAP stream",
+                       description="Render a timeline JSON (from ttvs fap/speak) or an MPEG-4 "
+                       ".fap file (ours or another tool's) on the face.")
+    p.add_argument("input", metavar="TIMELINE.json|TRACK.fap", help="the animation to render")
+    p.add_argument("-o", "--output", required=True, metavar="OUT.mp4", help="video to write")
+    p.add_argument("--audio", metavar="A.wav", help="audio to mux into the video")
+    _face_args(p)
+    g = p.add_argument_group("animation (timeline JSON input only)")
+    d = pipeline.AnimationParams()
+    g.add_argument("--fps", type=float, default=None, help="frame rate (default: the file's)")
+    g.add_argument("--interp", default=d.interp, choices=pipeline.interpolator_names())
+    g.add_argument("--no-blink", action="store_true", help="no eye blinks")
+    p.set_defaults(func=cmd_render)
+
+    p = sub.add_parser("visemes", help="list the 26 visemes or render their contact sheet",
+                       description="List the 26 Mandarin visemes with their 28 FAP values, or "
+                       "render them on the face as a labelled contact sheet.")
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    p.add_argument("--profile", metavar="FILE", help="TOML viseme profile overriding the vectors")
+    p.add_argument("--sheet", metavar="OUT.png", help="write a contact sheet of the visemes on the face")
+    _face_args(p)
+    p.set_defaults(func=cmd_visemes)
+
+    p = sub.add_parser("fit", help="fit the face mesh to a new frontal photo",
+                       description="Place the face mesh on a frontal, neutral photo (automatic "
+                       "with the [fit] extra, or from hand-placed key points).")
+    p.add_argument("photo", metavar="PHOTO", help="frontal photo, lips closed")
+    p.add_argument("-o", "--output", required=True, metavar="FACE.json", help="face file to write")
+    p.add_argument("--points", metavar="POINTS.json", help="hand-placed key points instead of the detector")
+    p.add_argument("--preview", metavar="OUT.png", help="also draw the fitted mesh over the photo")
+    p.set_defaults(func=cmd_fit)
+
+    p = sub.add_parser("serve", help="serve the web page and HTTP API",
+                       description="Serve the web page (type Chinese, watch the face speak) and "
+                       "the HTTP API (OpenAPI docs at /docs).")
+    p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
+    p.add_argument("--port", type=int, default=8000, help="port (default 8000)")
+    p.set_defaults(func=cmd_serve)
+    return parser
+
+
+# --- helpers ---------------------------------------------------------------------------------
+
+
+def _read_text_arg(args: argparse.Namespace) -> tuple[str | None, str | None]:
+    """(text, pinyin) from the positional TEXT / '-' / --pinyin."""
+    text = args.text
+    if text == "-":
+        text = sys.stdin.read()
+    if text is not None and args.pinyin is not None:
+        raise UsageError("give either TEXT or --pinyin, not both")
+    if text is None and args.pinyin is None and not getattr(args, "alignment", None):
+        raise UsageError("give the TEXT to speak (or --pinyin PINYIN)")
+    return text, args.pinyin
+
+
+def _speech_options(args: argparse.Namespace) -> tuple[str, SpeechOptions]:
+    engine = args.engine
+    if args.audio or args.alignment:
+        if not (args.audio and args.alignment):
+            raise UsageError("--audio and --alignment go together")
+        engine = "aligned"
+    for name in ("rate", "pitch", "energy"):
+        v = getattr(args, name)
+        if not (0.25 <= v <= 4.0):
+            raise UsageError(f"--{name}={v:g} must be between 0.25 and 4")
+    return engine, SpeechOptions(
+        rate=args.rate,
+        pitch=args.pitch,
+        energy=args.energy,
+        audio_path=args.audio,
+        alignment_path=args.alignment,
+    )
+
+
+def _anim_params(args: argparse.Namespace) -> pipeline.AnimationParams:
+    return pipeline.AnimationParams(
+        fps=args.fps,
+        interp=args.interp,
+        beta0=args.beta0,
+        beta0_if=args.beta0_if,
+        beta0_fi=args.beta0_fi,
+        alpha=args.alpha,
+        profile=args.profile,
+        blink=not args.no_blink,
+    ).validate()
+
+
+def _check_outputs(*paths: str | None) -> None:
+    for path in paths:
+        if path:
+            export.check_writable(path)
+
+
+def _animation(args: argparse.Namespace) -> pipeline.Animation:
+    params = _anim_params(args)
+    engine, options = _speech_options(args)
+    text, pinyin = _read_text_arg(args)
+    sp = pipeline.speak(text, pinyin=pinyin, engine=engine, options=options)
+    return pipeline.animate(sp, params)
+
+
+def _write_side_outputs(args: argparse.Namespace, anim: pipeline.Animation) -> None:
+    pipeline.write_outputs(
+        anim,
+        fap=getattr(args, "fap", None),
+        visemes=getattr(args, "visemes", None),
+        textgrid=getattr(args, "textgrid", None),
+        csv=getattr(args, "csv", None),
+        plot=getattr(args, "plot", None),
+    )
+
+
+def _side_paths(args: argparse.Namespace) -> list[str | None]:
+    return [getattr(args, k, None) for k in ("fap", "visemes", "textgrid", "csv", "plot")]
+
+
+# --- commands --------------------------------------------------------------------------------
+
+
+def cmd_pinyin(args: argparse.Namespace) -> int:
+    lines = sys.stdin.read().splitlines() if args.text == "-" else [args.text]
+    out = sys.stdout
+    for line in lines:
+        if args.per_char:
+            out.write(" ".join(pipeline.per_char_pinyin(line)) + "\n")
+        elif line.strip():
+            out.write(pipeline.pinyin_line(line) + "\n")
+        else:
+            out.write("\n")
+    return 0
+
+
+def cmd_fap(args: argparse.Namespace) -> int:
+    _check_outputs(args.output, *_side_paths(args))
+    anim = _animation(args)
+    pipeline.write_outputs(anim, fap=args.output)
+    _write_side_outputs(args, anim)
+    return 0
+
+
+def cmd_speak(args: argparse.Namespace) -> int:
+    _check_outputs(args.output, args.visemes)
+    params = _anim_params(args)
+    engine, options = _speech_options(args)
+    if engine == "silent":
+        raise UsageError("the silent engine makes no audio; use 'ttvs fap' or another --engine")
+    text, pinyin = _read_text_arg(args)
+    sp = pipeline.speak(text, pinyin=pinyin, engine=engine, options=options)
+    export.write_wav(args.output, sp.audio, sp.sample_rate)
+    if args.visemes:
+        pipeline.write_outputs(pipeline.animate(sp, params), visemes=args.visemes)
+    return 0
+
+
+def cmd_say(args: argparse.Namespace) -> int:
+    pipeline.check_video_output(args.output)
+    _check_outputs(*_side_paths(args))
+    face_model = pipeline.load_face(args.face)
+    anim = _animation(args)
+    _write_side_outputs(args, anim)
+    pipeline.write_video(anim, face_model, args.output, size=args.size, progress=not args.verbose)
+    return 0
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    pipeline.check_video_output(args.output)
+    face_model = pipeline.load_face(args.face)
+    anim = pipeline.animation_from_file(
+        args.input, fps=args.fps, interp=args.interp, blink=not args.no_blink, audio=args.audio
+    )
+    pipeline.write_video(anim, face_model, args.output, size=args.size, progress=True)
+    return 0
+
+
+def cmd_visemes(args: argparse.Namespace) -> int:
+    table = pipeline.viseme_table(args.profile)
+    if args.sheet:
+        export.check_writable(args.sheet)
+        pipeline.write_viseme_sheet(args.sheet, table, pipeline.load_face(args.face), size=args.size)
+        return 0
+    faps = pipeline.VISEME_FAPS
+    if args.json:
+        doc = {vid: {str(f): float(v) for f, v in zip(faps, vec, strict=True)} for vid, vec in table.items()}
+        sys.stdout.write(json.dumps(doc, ensure_ascii=False, indent=1) + "\n")
+        return 0
+    sys.stdout.write("viseme       " + " ".join(f"{f:>5d}" for f in faps) + "\n")
+    for vid, vec in table.items():
+        sys.stdout.write(f"{vid:<12} " + " ".join(f"{v:5.0f}" for v in vec) + "\n")
+    return 0
+
+
+def cmd_fit(args: argparse.Namespace) -> int:
+    _check_outputs(args.output, args.preview)
+    pipeline.fit_face(args.photo, args.output, points=args.points, preview=args.preview)
+    return 0
+
+
+def cmd_serve(args: argparse.Namespace) -> int:
+    from ttvs.web.server import serve
+
+    serve(host=args.host, port=args.port)
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``ttvs`` command line; returns the exit code."""
+    parser = get_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(
+        level=logging.INFO if args.verbose else logging.WARNING,
+        format="ttvs: %(levelname)s: %(message)s",
+    )
+    debug = args.debug or bool(os.environ.get("TTVS_DEBUG"))
+    try:
+        return int(args.func(args) or 0)
+    except TtvsError as exc:
+        if debug:
+            raise
+        sys.stderr.write(f"ttvs: error: {exc}\n")
+        return exc.exit_code
+    except KeyboardInterrupt:
+        sys.stderr.write("ttvs: interrupted\n")
+        return 130
+    except BrokenPipeError:
+        return 0
+    except Exception as exc:  # a bug: still one line, with the way to see more
+        if debug:
+            raise
+        sys.stderr.write(
+            f"ttvs: internal error: {type(exc).__name__}: {exc} (set TTVS_DEBUG=1 for details)\n"
+        )
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
