@@ -1,0 +1,94 @@
+"""A Praat TextGrid of the timeline (via praatio): syllables, phones and visemes.
+
+Three interval tiers covering ``[0, duration_s]``:
+
+- ``syllables``: one interval per syllable (its initial's start to its final's end), labelled with
+  the pinyin (``ni3``); pauses are the empty intervals between them.
+- ``phones``: one interval per phone, labelled with the initial or final (``n``, ``i``); pauses
+  are labelled ``sil``.
+- ``visemes``: one interval per keyframe, from its time to the next keyframe's time, labelled with
+  the viseme id; the first one starts at 0 and the last one ends at ``duration_s`` (the track holds
+  its first and last keyframes there). Keyframes at the same instant keep only the last one.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Sequence
+
+from ttvs.types import Keyframe, Timeline
+
+from .atomic import atomic_output
+
+#: Tier names, in order.
+TIERS = ("syllables", "phones", "visemes")
+#: Label of pause phones.
+PAUSE_LABEL = "sil"
+#: Intervals shorter than this (s) are dropped: praatio and Praat reject empty intervals.
+_MIN_INTERVAL_S = 1e-6
+
+
+def _intervals(raw: Iterable[tuple[float, float, str]], duration_s: float) -> list:
+    """Clip to ``[0, duration_s]``, start none before the previous end, drop empty ones."""
+    out: list[tuple[float, float, str]] = []
+    last_end = 0.0
+    for start, end, label in raw:
+        start = max(float(start), last_end, 0.0)
+        end = min(float(end), duration_s)
+        if end - start >= _MIN_INTERVAL_S:
+            out.append((start, end, label))
+            last_end = end
+    return out
+
+
+def _viseme_intervals(keyframes: Sequence[Keyframe], duration_s: float) -> list:
+    kfs = sorted(keyframes, key=lambda k: k.t_s)
+    raw = []
+    for i, k in enumerate(kfs):
+        start = 0.0 if i == 0 else k.t_s
+        end = kfs[i + 1].t_s if i + 1 < len(kfs) else duration_s
+        raw.append((start, end, k.viseme))
+    return _intervals(raw, duration_s)
+
+
+def write_textgrid(
+    path: str | os.PathLike[str], timeline: Timeline, keyframes: Sequence[Keyframe]
+) -> None:
+    """Write the timeline and keyframes as a long-format Praat TextGrid (UTF-8, atomically).
+
+    Parameters
+    ----------
+    path : str or PathLike
+        Output ``.TextGrid`` file.
+    timeline : Timeline
+        Syllables and phones covering ``[0, timeline.duration_s]``.
+    keyframes : sequence of Keyframe
+        The keyframes (any order; sorted by time here).
+    """
+    from praatio import textgrid  # imported here: only this writer needs it
+
+    duration_s = float(timeline.duration_s)
+    syl = _intervals(
+        ((*timeline.syllable_span(i), s.pinyin) for i, s in enumerate(timeline.syllables)),
+        duration_s,
+    )
+    phones = _intervals(
+        (
+            (p.start_s, p.end_s, PAUSE_LABEL if p.kind == "pause" else p.label)
+            for p in timeline.phones
+        ),
+        duration_s,
+    )
+    vis = _viseme_intervals(keyframes, duration_s)
+
+    tg = textgrid.Textgrid(minTimestamp=0.0, maxTimestamp=duration_s)
+    for name, entries in zip(TIERS, (syl, phones, vis), strict=True):
+        tg.addTier(textgrid.IntervalTier(name, entries, 0.0, duration_s))
+    with atomic_output(path) as tmp:
+        tg.save(
+            str(tmp),
+            format="long_textgrid",
+            includeBlankSpaces=True,
+            minimumIntervalLength=None,
+            reportingMode="error",
+        )
