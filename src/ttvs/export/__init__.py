@@ -4,14 +4,12 @@ Every writer takes the output path first (except :func:`write_fap`, whose track 
 the pipeline), checks it early and writes atomically (:mod:`ttvs.export.atomic`): on any error
 nothing is left at the path.
 
-=================  ====================================================================
-``.fap``           :func:`write_fap` / :func:`read_fap` (MPEG-4 FAP text stream)
-``.json``          :func:`write_timeline_json` / :func:`read_timeline_json` (viseme timeline)
-``.TextGrid``      :func:`write_textgrid` (Praat: syllables, phones, visemes)
-``.csv``           :func:`write_csv` (one row per frame, a column per animated FAP)
-``.png``           :func:`write_plot` (FAP curves with viseme labels)
-``.wav``           :func:`write_wav` (16-bit PCM)
-=================  ====================================================================
+- ``.fap``: :func:`write_fap` / :func:`read_fap` (MPEG-4 FAP text stream)
+- ``.json``: :func:`write_timeline_json` / :func:`read_timeline_json` (viseme timeline)
+- ``.TextGrid``: :func:`write_textgrid` (Praat tiers: syllables, phones, visemes)
+- ``.csv``: :func:`write_csv` (one row per frame, a column per animated FAP)
+- ``.png``: :func:`write_plot` (FAP curves with viseme labels)
+- ``.wav``: :func:`write_wav` (16-bit PCM); :func:`read_audio` reads any libsndfile format
 
 :data:`EXPORTERS` maps a format name to an :class:`Exporter` (its suffixes and writer); the CLI
 reads the choices from it and :func:`exporter_for_path` picks one by extension.
@@ -43,7 +41,7 @@ from .timeline_json import (
     validate_timeline_dict,
     write_timeline_json,
 )
-from .wav import write_wav
+from .wav import read_audio, write_wav
 
 
 @dataclass(frozen=True)
@@ -101,6 +99,7 @@ __all__ = [
     "check_writable",
     "exporter_for_path",
     "keyframes_from_dict",
+    "read_audio",
     "read_fap",
     "read_timeline_json",
     "timeline_from_dict",
