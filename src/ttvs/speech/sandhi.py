@@ -1,0 +1,92 @@
+"""Tone sandhi for the voice only: the tones a speaker actually produces.
+
+The timeline keeps the dictionary tones (``Syllable.pinyin``); engines that synthesize audio
+feed these surface tones to the voice.
+
+Rules (Standard Mandarin, as taught, e.g. Duanmu, *The Phonology of Standard Chinese*, ch. 11):
+
+1. **3-3.** Inside a phrase (no boundary of strength ``PHRASE`` or more), a tone 3 before another
+   tone 3 becomes tone 2. Words are done first: inside a word every tone 3 followed by a tone 3
+   becomes 2 (展览 zhan2 lan3, a 3-3-3 word -> 2 2 3). Then across word boundaries, left to
+   right: a tone 3 at the end of a word becomes 2 when the next syllable *still* has tone 3 after
+   its own word's sandhi. So 展览 | 馆 -> 2 2 3, 小 | 老虎 -> 3 2 3 (老 already turned 2), and
+   我 | 很 | 好 -> 2 2 3.
+2. **一** (yi1): tone 1 when it is read as a number -- at the end of a phrase, after 第, or next to
+   another digit (十一, 一九四九); tone 5 between a reduplicated verb (看一看); otherwise tone 2
+   before a tone 4 or 5 (一样, 一个) and tone 4 before tones 1, 2, 3 (一天, 一年, 一起).
+3. **不** (bu4): tone 5 between a repeated syllable (好不好, 是不是); tone 2 before a tone 4
+   (不是, 不对); otherwise tone 4.
+
+Rules 2 and 3 look at the hanzi (``Syllable.text``); in pinyin mode (no hanzi) only rule 1 runs.
+A neutral tone (5) that the text stage gave 一 or 不 is kept. The following syllable's tone for
+rules 2 and 3 is its dictionary tone: pypinyin's phrase dictionary already writes 一个 as yi2 ge4.
+
+>>> from ttvs.speech.pinyin import syllable
+>>> def tones(pinyins, texts=None, words=None):
+...     sy = [syllable(p, t) for p, t in zip(pinyins.split(), (texts or pinyins).split())]
+...     for i in words or ():
+...         sy[i] = syllable(sy[i].pinyin, sy[i].text, Break.WORD)
+...     return surface_tones(sy)
+>>> tones("ni3 hao3")
+[2, 3]
+>>> tones("zhan3 lan3 guan3", words=[1])
+[2, 2, 3]
+>>> tones("xiao3 lao3 hu3", words=[0])
+[3, 2, 3]
+>>> tones("yi1 ge4", "一 个"), tones("yi1 tian1", "一 天"), tones("di4 yi1", "第 一")
+([2, 4], [4, 1], [4, 1])
+>>> tones("hao3 bu4 hao3", "好 不 好"), tones("bu4 shi4", "不 是"), tones("bu4 hao3", "不 好")
+([3, 5, 3], [2, 4], [4, 3])
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from ttvs.types import Break, Syllable
+
+#: Hanzi digits: 一 next to one of these is read as a number (tone 1).
+_DIGITS = frozenset("零〇一二三四五六七八九十两")
+
+
+def surface_tones(syllables: Sequence[Syllable]) -> list[int]:
+    """The tone each syllable is spoken with (1-5), after the rules in the module docstring.
+
+    Parameters
+    ----------
+    syllables : sequence of Syllable
+        With dictionary tones and boundary strengths.
+
+    Returns
+    -------
+    list of int
+        One tone per syllable.
+    """
+    tones = [s.tone for s in syllables]
+    n = len(tones)
+    # Rules 2 and 3 first: they change 一/不, which never carry tone 3, so the order is free.
+    for i, s in enumerate(syllables):
+        if s.text not in ("一", "不") or s.tone == 5:
+            continue
+        prev = syllables[i - 1] if i > 0 and syllables[i - 1].break_after < Break.PHRASE else None
+        nxt = syllables[i + 1] if i + 1 < n and s.break_after < Break.PHRASE else None
+        if prev is not None and nxt is not None and prev.text == nxt.text:
+            tones[i] = 5  # 看一看, 好不好
+        elif s.text == "一":
+            if nxt is None or (prev is not None and prev.text in _DIGITS | {"第"}):
+                tones[i] = 1
+            elif nxt.text in _DIGITS:
+                tones[i] = 1
+            else:
+                tones[i] = 4 if nxt.tone in (1, 2, 3) else 2  # 2 before tone 4 (and 5: 一个)
+        else:
+            tones[i] = 2 if nxt is not None and nxt.tone == 4 else 4
+    # Rule 1, words first ...
+    for i in range(n - 1):
+        if tones[i] == 3 and tones[i + 1] == 3 and syllables[i].break_after == Break.NONE:
+            tones[i] = 2
+    # ... then across word boundaries inside a phrase, left to right.
+    for i in range(n - 1):
+        if tones[i] == 3 and tones[i + 1] == 3 and syllables[i].break_after == Break.WORD:
+            tones[i] = 2
+    return tones
