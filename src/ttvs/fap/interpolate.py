@@ -13,7 +13,7 @@ with one of three weight functions (:data:`INTERPOLATORS`):
   ``w = 1 - (1 - beta)^2 / (1 - beta0)`` above.
 
 >>> weight("quadratic", [0.0, 0.25, 0.5, 0.75, 1.0], beta0=0.5).tolist()
-[0.0, 0.2, 0.625, 1.0]
+[0.0, 0.125, 0.5, 0.875, 1.0]
 >>> weight("hermite", [0.5]).tolist()
 [0.5]
 """
