@@ -1,1 +1,20 @@
-"""ttvs.render (stage package)."""
+"""ttvs.render (stage package): a face and deformed vertices -> RGB frames.
+
+:class:`Renderer` warps the moved triangles of the mesh from the neutral photo (piecewise affine,
+only the moving region) and draws the mouth interior in the lips' opening.
+"""
+
+from ttvs.render.mouth import MouthModel, find_inner_lips, opening_area
+from ttvs.render.renderer import Renderer, default_crop
+from ttvs.render.warp import TriangleWarper, affine_to_source, rasterize
+
+__all__ = [
+    "Renderer",
+    "default_crop",
+    "MouthModel",
+    "find_inner_lips",
+    "opening_area",
+    "TriangleWarper",
+    "affine_to_source",
+    "rasterize",
+]
