@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+
 from ttvs import timebase
 from ttvs.types import (
     N_FAPS,

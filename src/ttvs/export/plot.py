@@ -71,7 +71,8 @@ def write_plot(
     from matplotlib.figure import Figure
 
     width_px, height_px = size_px
-    duration_s = track.duration_s
+    # The timeline may run a fraction of a frame past the last frame.
+    duration_s = max(track.duration_s, timeline.duration_s if timeline is not None else 0.0)
     t_end = min(duration_s, MAX_PLOT_S)
     capped = duration_s > MAX_PLOT_S
     n_show = min(track.n_frames, timebase.seconds_to_frame(t_end, track.fps) + 1)
@@ -86,7 +87,7 @@ def write_plot(
 
     fig = Figure(figsize=(width_px / DPI, height_px / DPI), dpi=DPI)
     FigureCanvasAgg(fig)
-    grid = fig.add_gridspec(2, 1, height_ratios=(4.0, 1.4), hspace=0.05)
+    grid = fig.add_gridspec(2, 1, height_ratios=(4.0, 1.1), hspace=0.05)
     ax = fig.add_subplot(grid[0])
     lab = fig.add_subplot(grid[1], sharex=ax)
     fig.subplots_adjust(left=0.06, right=0.99, top=0.93, bottom=0.07)
@@ -135,7 +136,7 @@ def write_plot(
             rotation=90,
             ha="center",
             va="top",
-            fontsize=7,
+            fontsize=8,
             color="0.15" if k.part != "rest" else "0.5",
             clip_on=True,
         )
