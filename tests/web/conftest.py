@@ -1,0 +1,38 @@
+"""Fixtures for the web tests: an app on a temporary cache folder and its test client.
+
+Stage entry points that have not landed yet are filled with the stand-ins of ``fakes.py``
+(only the missing ones; real code is always preferred).
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from . import fakes
+
+fakes.install_missing()
+
+from fastapi.testclient import TestClient  # noqa: E402
+
+from ttvs.web.server import create_app  # noqa: E402
+
+
+@pytest.fixture
+def make_client(tmp_path):
+    """``make_client(**limits)`` -> a TestClient of a fresh app (closed after the test)."""
+    clients = []
+
+    def make(**limits) -> TestClient:
+        app = create_app(cache_dir=tmp_path / f"cache{len(clients)}", **limits)
+        c = TestClient(app, raise_server_exceptions=False)
+        clients.append(c)
+        return c
+
+    yield make
+    for c in clients:
+        c.app.state.service.close()
+
+
+@pytest.fixture
+def client(make_client) -> TestClient:
+    return make_client()

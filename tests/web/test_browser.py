@@ -1,0 +1,155 @@
+"""End to end in a real browser: Debian's Chromium driven by Playwright (never a downloaded one).
+
+The page is served by uvicorn on a free loopback port; the test types a sentence, clicks Speak
+and watches the face canvas and the syllable strip while the page plays the utterance.
+A screenshot goes to ``out/web-e2e.png``.
+"""
+
+from __future__ import annotations
+
+import socket
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+CHROMIUM = Path("/usr/bin/chromium")
+ROOT = Path(__file__).resolve().parents[2]
+FLAGS = [
+    "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+    "--disable-component-update", "--disable-sync", "--disable-quic", "--no-first-run",
+    "--autoplay-policy=no-user-gesture-required",
+]
+SENTENCE = "你好，欢迎学习普通话。"
+
+pytestmark = [
+    pytest.mark.browser,
+    pytest.mark.slow,
+    pytest.mark.skipif(not CHROMIUM.exists(), reason="Debian chromium is not installed"),
+]
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def server(tmp_path):
+    import uvicorn
+
+    from ttvs.web.server import create_app
+
+    port = _free_port()
+    app = create_app(cache_dir=tmp_path / "cache")
+    config = uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning",
+                            lifespan="on")
+    srv = uvicorn.Server(config)
+    th = threading.Thread(target=srv.run, daemon=True)
+    th.start()
+    for _ in range(200):  # bounded wait for start-up
+        if srv.started:
+            break
+        time.sleep(0.05)
+    assert srv.started, "uvicorn did not start"
+    yield f"http://127.0.0.1:{port}"
+    srv.should_exit = True
+    th.join(timeout=10)
+
+
+@pytest.fixture
+def page(tmp_path):
+    sync_api = pytest.importorskip("playwright.sync_api")
+    with sync_api.sync_playwright() as pw:
+        ctx = pw.chromium.launch_persistent_context(
+            str(tmp_path / "profile"), executable_path=str(CHROMIUM), headless=True, args=FLAGS,
+            viewport={"width": 1100, "height": 1300},
+        )
+        try:
+            pg = ctx.new_page()
+            errors: list[str] = []
+            pg.on("pageerror", lambda e: errors.append(str(e)))
+            pg.errors = errors
+            yield pg
+        finally:
+            ctx.close()
+
+
+# Samples the mouth region and the highlighted syllable every 60 ms while the page plays.
+_WATCH = """async () => {
+  const st = window.ttvs, cv = document.getElementById('face');
+  const ctx = cv.getContext('2d');
+  const [x, y, w, h] = st.mouthRect.map(Math.round);
+  const out = {sums: [], syl: [], clock: [], t: []};
+  const t0 = performance.now();
+  while (performance.now() - t0 < 20000) {
+    await new Promise(r => setTimeout(r, 60));
+    const d = ctx.getImageData(x, y, w, h).data;
+    let s = 0;
+    for (let i = 0; i < d.length; i += 4) s += d[i] + d[i + 1] + d[i + 2];
+    out.sums.push(s / (w * h));
+    out.syl.push(st.currentSyllable);
+    out.clock.push(st.clock.mode);
+    out.t.push(st.t || 0);
+    if (!st.playing && out.sums.length > 3) break;
+  }
+  out.error = st.error;
+  out.frames = st.frameCount;
+  return out;
+}"""
+
+
+def test_page_speaks_in_the_browser(server, page):
+    page.goto(server + "/")
+    page.wait_for_function("window.ttvs && window.ttvs.ready && window.ttvs.face", timeout=30000)
+    assert page.evaluate("window.ttvs.error") is None
+    engines = page.eval_on_selector_all("#engine option", "els => els.map(e => e.value)")
+    assert "silent" in engines
+    page.fill("#text", SENTENCE)
+    page.click("#speak")
+    page.wait_for_function("window.ttvs.playing || window.ttvs.error", timeout=60000)
+    assert page.evaluate("window.ttvs.error") is None
+    obs = page.evaluate(_WATCH)
+
+    assert obs["error"] is None
+    # the mouth region changes during playback (several distinct pictures, a real difference)
+    sums = obs["sums"]
+    assert len({round(s, 1) for s in sums}) >= 3, sums
+    assert max(sums) - min(sums) > 2.0, sums
+    # the current-syllable highlight moves forward through several syllables
+    seen = [i for i in obs["syl"] if i >= 0]
+    assert len(set(seen)) >= 3, obs["syl"]
+    firsts = [seen[k] for k in range(len(seen)) if k == 0 or seen[k] != seen[k - 1]]
+    assert firsts == sorted(firsts), firsts
+    assert obs["t"][-1] > obs["t"][0]
+    assert page.locator(".syl").count() == page.evaluate("window.ttvs.syllables.length")
+    assert page.locator(".syl.current").count() <= 1
+    # the download links point at result files under generated ids
+    href = page.get_attribute("#dl-fap", "href")
+    assert href and href.startswith("/api/v1/results/") and ".fap" in href
+    # a still at the widest opening, for a person to look at
+    page.evaluate("window.ttvs.seek(window.ttvs.widestOpen())")
+    out = ROOT / "out"
+    out.mkdir(exist_ok=True)
+    page.screenshot(path=str(out / "web-e2e.png"), full_page=True)
+    assert (out / "web-e2e.png").stat().st_size > 10_000
+    assert page.locator(".syl.current").count() == 1
+    assert not page.errors, page.errors
+
+
+def test_page_reports_errors_and_keeps_working(server, page):
+    page.goto(server + "/")
+    page.wait_for_function("window.ttvs && window.ttvs.ready", timeout=30000)
+    page.fill("#text", "hello")  # no Chinese: the server answers 422
+    page.select_option("#engine", "silent")
+    page.click("#speak")
+    page.wait_for_function("window.ttvs.error", timeout=30000)
+    assert "Chinese" in page.text_content("#status") or "chinese" in page.text_content("#status")
+    page.fill("#text", "你好")
+    page.click("#speak")
+    page.wait_for_function("window.ttvs.result && window.ttvs.syllables.length === 2",
+                           timeout=30000)
+    assert not page.errors, page.errors
+
