@@ -154,3 +154,14 @@ def test_not_json_and_missing(tmp_path):
     p.write_text("[1, 2]")
     with pytest.raises(DataFileError, match="object"):
         read_timeline_json(p)
+
+
+def test_golden_file(tmp_path, timeline, keyframes):
+    """Byte-exact layout: one line per syllable, phone and keyframe (reviewed by eye once)."""
+    golden = Path(__file__).resolve().parents[1] / "data" / "export" / "nihao.json"
+    out = tmp_path / "nihao.json"
+    write_timeline_json(
+        out, timeline, keyframes, fps=25.0, params={"interp": "quadratic", "alpha": 0.3}
+    )
+    assert out.read_bytes() == golden.read_bytes()
+    assert json.loads(golden.read_text(encoding="utf-8"))["keyframes"][4]["faps"]["3"] == 537.68

@@ -166,9 +166,28 @@ def write_timeline_json(
 ) -> None:
     """Write :func:`timeline_to_dict` as UTF-8 JSON (indented, atomically)."""
     d = timeline_to_dict(timeline, keyframes, fps=fps, params=params)
-    text = json.dumps(d, ensure_ascii=False, indent=1, allow_nan=False)
     with atomic_output(path) as tmp:
-        tmp.write_text(text + "\n", encoding="utf-8")
+        tmp.write_text(dumps_timeline(d), encoding="utf-8")
+
+
+def dumps_timeline(d: Mapping[str, Any]) -> str:
+    """JSON text of a timeline dict: one line per syllable, phone and keyframe (diff-friendly).
+
+    The result is ordinary JSON (``json.loads`` gives ``d`` back); only the line breaks are chosen
+    so that a long utterance stays readable and compact.
+    """
+
+    def one(x: Any) -> str:
+        return json.dumps(x, ensure_ascii=False, allow_nan=False)
+
+    parts = []
+    for key, value in d.items():
+        if isinstance(value, list) and value:
+            items = ",\n".join("  " + one(v) for v in value)
+            parts.append(f" {one(key)}: [\n{items}\n ]")
+        else:
+            parts.append(f" {one(key)}: {one(value)}")
+    return "{\n" + ",\n".join(parts) + "\n}\n"
 
 
 # --- reading -------------------------------------------------------------------------------------
