@@ -91,8 +91,16 @@ def exporter_for_path(
 
 
 # Re-exports of the video and contact-sheet writers (export/video.py, export/sheet.py) go here.
+from .sheet import compose_sheet, write_sheet  # noqa: E402
+from .video import VIDEO_FORMATS, read_video_info, video_format, write_video  # noqa: E402
 
 __all__ = [
+    "VIDEO_FORMATS",
+    "compose_sheet",
+    "read_video_info",
+    "video_format",
+    "write_sheet",
+    "write_video",
     "EXPORTERS",
     "Exporter",
     "atomic_output",

@@ -1,0 +1,129 @@
+"""Contact sheets: a labelled grid of images in one PNG (the visemes on the face, for judging).
+
+>>> import tempfile, pathlib, numpy as np, cv2
+>>> p = pathlib.Path(tempfile.mkdtemp()) / "sheet.png"
+>>> imgs = [np.zeros((64, 64, 3), np.uint8)] * 3
+>>> write_sheet(p, imgs, ["F_a", "F_o", "I_bpm"], columns=2, title="test").name
+'sheet.png'
+>>> cv2.imread(str(p)).shape[1]  # 2 columns of 64 px and 3 margins of 6
+146
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from ttvs.errors import OutputError
+
+from .atomic import atomic_output, check_writable
+
+__all__ = ["write_sheet", "compose_sheet"]
+
+_MARGIN = 6  # px between cells
+_BG = (255, 255, 255)
+_INK = (20, 20, 20)
+
+
+def compose_sheet(
+    images: Sequence[np.ndarray],
+    labels: Sequence[str],
+    *,
+    columns: int = 7,
+    title: str | None = None,
+) -> np.ndarray:
+    """The contact sheet as an RGB array (see :func:`write_sheet`).
+
+    Returns
+    -------
+    ndarray, uint8, shape (H, W, 3)
+        RGB.
+    """
+    if len(images) == 0:
+        raise ValueError("no images for the contact sheet")
+    if len(labels) != len(images):
+        raise ValueError(f"{len(images)} images but {len(labels)} labels")
+    if columns < 1:
+        raise ValueError(f"columns={columns} must be at least 1")
+    h, w = np.asarray(images[0]).shape[:2]
+    cols = min(columns, len(images))
+    rows = -(-len(images) // cols)
+    font = cv2.FONT_HERSHEY_SIMPLEX
+    scale = max(0.35, w / 320.0)
+    thick = max(1, int(round(scale * 1.6)))
+    (_, th), base = cv2.getTextSize("Ag", font, scale, thick)
+    label_h = th + base + 2 * _MARGIN
+    title_h = 0
+    if title:
+        tscale = scale * 1.3
+        (_, tth), tbase = cv2.getTextSize(title, font, tscale, thick + 1)
+        title_h = tth + tbase + 2 * _MARGIN
+    sheet_w = cols * w + (cols + 1) * _MARGIN
+    sheet_h = title_h + rows * (h + label_h) + (rows + 1) * _MARGIN
+    sheet = np.full((sheet_h, sheet_w, 3), _BG, dtype=np.uint8)
+    if title:
+        cv2.putText(sheet, title, (_MARGIN, _MARGIN + tth), font, tscale, _INK, thick + 1, cv2.LINE_AA)
+    for i, (img, label) in enumerate(zip(images, labels)):
+        a = np.asarray(img)
+        if a.ndim == 2:
+            a = np.repeat(a[..., None], 3, axis=2)
+        if a.shape[:2] != (h, w):
+            a = cv2.resize(a, (w, h), interpolation=cv2.INTER_AREA)
+        r, c = divmod(i, cols)
+        x = _MARGIN + c * (w + _MARGIN)
+        y = title_h + _MARGIN + r * (h + label_h + _MARGIN)
+        sheet[y : y + h, x : x + w] = a[..., :3]
+        text = str(label)
+        (tw, _), _ = cv2.getTextSize(text, font, scale, thick)
+        tx = x + max((w - tw) // 2, 0)
+        cv2.putText(sheet, text, (tx, y + h + _MARGIN + th), font, scale, _INK, thick, cv2.LINE_AA)
+    return sheet
+
+
+def write_sheet(
+    path: str | os.PathLike[str],
+    images: Sequence[np.ndarray],
+    labels: Sequence[str],
+    *,
+    columns: int = 7,
+    title: str | None = None,
+) -> Path:
+    """Write a labelled contact sheet PNG, atomically.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        Output ``.png`` file.
+    images : sequence of ndarray, uint8, shape (H, W, 3)
+        RGB images, drawn at the size of the first (others are resized to it).
+    labels : sequence of str
+        One label per image (ASCII; e.g. viseme ids ``F_a``), printed under it.
+    columns : int
+        Images per row.
+    title : str, optional
+        A line of text above the grid.
+
+    Returns
+    -------
+    Path
+        The written file.
+
+    Raises
+    ------
+    OutputError
+        If the path does not end in ``.png`` or cannot be written.
+    """
+    if Path(os.fspath(path)).suffix.lower() != ".png":
+        raise OutputError(f"contact sheet {os.fspath(path)!r} must be a .png file")
+    target = check_writable(path)
+    sheet = compose_sheet(images, labels, columns=columns, title=title)
+    ok, buf = cv2.imencode(".png", cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR))
+    if not ok:  # pragma: no cover - OpenCV always encodes PNG
+        raise OutputError(f"cannot encode the contact sheet {str(target)!r}")
+    with atomic_output(target) as tmp:
+        tmp.write_bytes(buf.tobytes())
+    return target

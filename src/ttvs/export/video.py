@@ -1,0 +1,410 @@
+"""Video files through PyAV (no system ffmpeg): MP4, WebM, GIF, or a folder of PNG frames.
+
+The format comes from the path:
+
+======================  ==================================================================
+``OUT.mp4``             H.264 (libx264, yuv420p, preset veryfast, CRF 20) + AAC audio
+``OUT.webm``            VP9 (libvpx-vp9, realtime) + Opus audio (resampled to 48 kHz)
+``OUT.gif``             animated GIF (no audio)
+``OUT/``, ``OUT``       a folder of ``frame_00000.png`` ... (a directory, a path ending in
+                        ``/`` or without extension); the audio, if any, as ``audio.wav``
+======================  ==================================================================
+
+Frame ``k`` is shown at ``k / fps`` (any positive fps, non-integer rates as a Fraction time base);
+the audio starts at 0. When the frames run out before the audio, the last frame is held so the
+video is exactly as long as the audio within one frame. Every output is written to a temporary
+name beside the target and renamed on success; on any error, KeyboardInterrupt included, nothing
+is left behind.
+
+>>> video_format("out/demo.MP4"), video_format("out/frames/"), video_format("out/frames")
+('mp4', 'png', 'png')
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import shutil
+import sys
+import tempfile
+from collections.abc import Iterable, Iterator
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+
+from ttvs import timebase
+from ttvs.errors import OutputError, UsageError
+
+from .atomic import TMP_MARK, atomic_output, check_writable
+
+log = logging.getLogger(__name__)
+
+__all__ = ["VIDEO_FORMATS", "video_format", "write_video", "read_video_info"]
+
+#: Output formats by suffix (``""``: a folder of PNG frames).
+VIDEO_FORMATS: dict[str, str] = {".mp4": "mp4", ".webm": "webm", ".gif": "gif", "": "png"}
+
+_AUDIO_CHUNK_S = 0.1  # audio is fed to the encoder in pieces interleaved with the video
+
+
+def video_format(path: str | os.PathLike[str]) -> str:
+    """The format name (``mp4``, ``webm``, ``gif``, ``png``) for an output path.
+
+    Raises
+    ------
+    OutputError
+        For an unsupported extension, naming the ones supported.
+    """
+    raw = os.fspath(path)
+    p = Path(raw).expanduser()
+    if raw.endswith(("/", os.sep)) or p.is_dir() or p.suffix == "":
+        return "png"
+    fmt = VIDEO_FORMATS.get(p.suffix.lower())
+    if fmt is None:
+        raise OutputError(
+            f"unsupported video format {p.suffix!r} for {raw!r}; use .mp4, .webm, .gif or a "
+            "folder (a path ending in '/') for PNG frames"
+        )
+    return fmt
+
+
+def _fps_fraction(fps: float) -> Fraction:
+    if not (np.isfinite(fps) and fps > 0):
+        raise UsageError(f"fps={fps!r} must be a positive number")
+    return Fraction(float(fps)).limit_denominator(100_000)
+
+
+def _progress(total: int | None, enabled: bool, desc: str):
+    from tqdm import tqdm
+
+    show = enabled and sys.stderr is not None and sys.stderr.isatty()
+    return tqdm(total=total, file=sys.stderr, disable=not show, unit="frame", desc=desc, leave=False)
+
+
+def _check_frame(frame: np.ndarray, k: int, shape: tuple[int, ...] | None) -> np.ndarray:
+    a = np.asarray(frame)
+    if a.ndim != 3 or a.shape[2] != 3:
+        raise ValueError(f"frame {k} has shape {a.shape}; expected (height, width, 3) RGB")
+    if shape is not None and a.shape != shape:
+        raise ValueError(f"frame {k} has shape {a.shape}, frame 0 had {shape}")
+    if a.dtype != np.uint8:
+        a = np.clip(a, 0, 255).astype(np.uint8)
+    return np.ascontiguousarray(a)
+
+
+def _frames_to_cover(
+    frames: Iterable[np.ndarray], fps: float, audio_s: float | None
+) -> Iterator[np.ndarray]:
+    """The frames, then the last one repeated until the video covers ``audio_s`` seconds."""
+    k = -1
+    last = None
+    for k, last in enumerate(frames):
+        yield last
+    if audio_s is None or last is None:
+        return
+    need = timebase.n_frames(audio_s, fps)
+    if k + 1 < need:
+        log.warning("%d frames for %.3f s of audio at %g fps: holding the last frame", k + 1, audio_s, fps)
+        for _ in range(need - k - 1):
+            yield last
+
+
+def write_video(
+    path: str | os.PathLike[str],
+    frames: Iterable[np.ndarray],
+    *,
+    fps: float,
+    n_frames: int | None = None,
+    audio: np.ndarray | None = None,
+    sample_rate: int | None = None,
+    progress: bool = True,
+) -> Path:
+    """Encode RGB frames (and mono audio) to ``path``, atomically.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        Output; its extension picks the format (see the module docstring).
+    frames : iterable of ndarray, uint8, shape (H, W, 3)
+        RGB frames; frame ``k`` is shown from ``k / fps``. Consumed lazily.
+    fps : float
+        Frames per second, > 0 (non-integer rates are fine).
+    n_frames : int, optional
+        Number of frames, for the progress bar only.
+    audio : ndarray, float32, shape (n_samples,), optional
+        Mono samples in [-1, 1], starting at t = 0. Ignored for GIF.
+    sample_rate : int, optional
+        Hz; required with ``audio``.
+    progress : bool
+        Show a progress bar on stderr (only when stderr is a terminal).
+
+    Returns
+    -------
+    Path
+        The written file or folder.
+
+    Raises
+    ------
+    OutputError
+        Unsupported extension or unwritable path (before any frame is rendered), or an encoder
+        failure.
+    UsageError
+        A bad fps, or audio without a sample rate.
+    """
+    fmt = video_format(path)  # first: a bad extension costs nothing
+    rate = _fps_fraction(fps)
+    if audio is not None:
+        if not sample_rate or int(sample_rate) <= 0:
+            raise UsageError("audio needs a positive sample_rate")
+        audio = np.asarray(audio, dtype=np.float32)
+        if audio.ndim == 2:
+            audio = audio.mean(axis=1)
+        if audio.ndim != 1:
+            raise ValueError(f"audio has shape {audio.shape}; expected (n_samples,)")
+        audio = np.clip(np.nan_to_num(audio), -1.0, 1.0)
+    audio_s = None if audio is None else float(timebase.samples_to_seconds(audio.size, int(sample_rate)))
+    frames = _frames_to_cover(frames, float(fps), audio_s if fmt != "gif" else None)
+    if fmt == "png":
+        return _write_png_folder(path, frames, n_frames, audio, sample_rate, progress)
+    target = check_writable(path)
+    bar = _progress(n_frames, progress, target.name)
+    try:
+        with atomic_output(target) as tmp:
+            _encode(tmp, fmt, frames, rate, audio if fmt != "gif" else None, sample_rate, bar)
+    finally:
+        bar.close()
+    return target
+
+
+def _encode(
+    tmp: Path,
+    fmt: str,
+    frames: Iterable[np.ndarray],
+    rate: Fraction,
+    audio: np.ndarray | None,
+    sample_rate: int | None,
+    bar,
+) -> None:
+    import av
+
+    options = {"movflags": "+faststart"} if fmt == "mp4" else {}
+    try:
+        container = av.open(str(tmp), mode="w", format=fmt, options=options)
+    except (av.FFmpegError, OSError) as e:  # pragma: no cover - depends on the file system
+        raise OutputError(f"cannot open {tmp.name!r} for writing: {e}") from e
+    ok = False
+    try:
+        it = iter(frames)
+        first = next(it, None)
+        if first is None:
+            raise OutputError("no frames to write")
+        first = _check_frame(first, 0, None)
+        h, w = first.shape[:2]
+        pad_h, pad_w = (h % 2, w % 2) if fmt != "gif" else (0, 0)  # yuv420p needs even sizes
+        vs = _video_stream(container, fmt, rate, w + pad_w, h + pad_h)
+        astream = resampler = None
+        a_pos = 0
+        if audio is not None and audio.size:
+            astream, resampler = _audio_stream(container, fmt, int(sample_rate))
+        chunk = max(int(round(_AUDIO_CHUNK_S * (sample_rate or 1))), 1)
+
+        def feed_audio(until_s: float | None) -> None:
+            nonlocal a_pos
+            if astream is None:
+                return
+            end = audio.size
+            if until_s is not None:
+                end = min(end, timebase.seconds_to_samples(until_s, int(sample_rate)))
+            while a_pos < end:
+                stop = min(a_pos + chunk, end)
+                af = av.AudioFrame.from_ndarray(
+                    audio[None, a_pos:stop], format="flt", layout="mono"
+                )
+                af.sample_rate = int(sample_rate)
+                af.pts = a_pos
+                af.time_base = Fraction(1, int(sample_rate))
+                for out in resampler.resample(af):
+                    container.mux(astream.encode(out))
+                a_pos = stop
+
+        k = 0
+        for k, arr in enumerate(_chain(first, it)):
+            arr = first if k == 0 else _check_frame(arr, k, first.shape)
+            if pad_h or pad_w:
+                arr = np.pad(arr, ((0, pad_h), (0, pad_w), (0, 0)), mode="edge")
+            vf = av.VideoFrame.from_ndarray(arr, format="rgb24")
+            if fmt == "gif":
+                vf = vf.reformat(format="rgb8")
+            vf.pts = k
+            vf.time_base = 1 / rate
+            container.mux(vs.encode(vf))
+            feed_audio(float((k + 1) / rate))
+            bar.update(1)
+        feed_audio(None)
+        container.mux(vs.encode(None))
+        if astream is not None:
+            for out in resampler.resample(None):
+                container.mux(astream.encode(out))
+            container.mux(astream.encode(None))
+        ok = True
+        log.debug("encoded %d frames (%s)", k + 1, fmt)
+    except av.FFmpegError as e:
+        raise OutputError(f"encoding {fmt} failed: {e}") from e
+    finally:
+        with contextlib.suppress(Exception):
+            container.close()
+        if not ok:
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+
+
+def _chain(first: np.ndarray, rest: Iterator[np.ndarray]) -> Iterator[np.ndarray]:
+    yield first
+    yield from rest
+
+
+def _video_stream(container, fmt: str, rate: Fraction, width: int, height: int):
+    if fmt == "mp4":
+        vs = container.add_stream("libx264", rate=rate)
+        vs.pix_fmt = "yuv420p"
+        vs.options = {"crf": "20", "preset": "veryfast"}
+    elif fmt == "webm":
+        vs = container.add_stream("libvpx-vp9", rate=rate)
+        vs.pix_fmt = "yuv420p"
+        vs.options = {
+            "crf": "32", "b": "0", "deadline": "realtime", "cpu-used": "8", "row-mt": "1",
+        }  # fmt: skip
+    else:  # gif
+        vs = container.add_stream("gif", rate=rate)
+        vs.pix_fmt = "rgb8"
+    vs.width, vs.height = width, height
+    vs.time_base = 1 / rate
+    return vs
+
+
+def _audio_stream(container, fmt: str, sample_rate: int):
+    import av
+
+    if fmt == "mp4":
+        astream = container.add_stream("aac", rate=sample_rate, layout="mono")
+        resampler = av.AudioResampler(format="fltp", layout="mono", rate=sample_rate)
+    else:  # webm: Opus runs at 48 kHz
+        astream = container.add_stream("libopus", rate=48000, layout="mono")
+        resampler = av.AudioResampler(format="flt", layout="mono", rate=48000)
+    return astream, resampler
+
+
+def _write_png_folder(
+    path: str | os.PathLike[str],
+    frames: Iterable[np.ndarray],
+    n_frames: int | None,
+    audio: np.ndarray | None,
+    sample_rate: int | None,
+    progress: bool,
+) -> Path:
+    """Frames as ``frame_00000.png`` ... in a folder, built in a temporary folder and moved."""
+    import cv2
+
+    target = Path(os.fspath(path)).expanduser()
+    if target.exists() and not target.is_dir():  # pragma: no cover - video_format said folder
+        raise OutputError(f"output path {str(target)!r} exists and is not a folder")
+    parent = target.parent if str(target.parent) else Path(".")
+    check_writable(parent / "probe.png")  # the parent exists and is writable
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}{TMP_MARK}", dir=parent))
+    bar = _progress(n_frames, progress, target.name)
+    try:
+        shape = None
+        count = 0
+        for k, arr in enumerate(frames):
+            arr = _check_frame(arr, k, shape)
+            shape = arr.shape
+            bgr = cv2.cvtColor(arr, cv2.COLOR_RGB2BGR)
+            if not cv2.imwrite(str(tmp / f"frame_{k:05d}.png"), bgr, [cv2.IMWRITE_PNG_COMPRESSION, 3]):
+                raise OutputError(f"cannot write frame {k} in {str(target)!r}")
+            count += 1
+            bar.update(1)
+        if count == 0:
+            raise OutputError("no frames to write")
+        if audio is not None and audio.size:
+            import soundfile
+
+            soundfile.write(str(tmp / "audio.wav"), audio, int(sample_rate), subtype="PCM_16")
+        if target.is_dir():
+            # an existing folder: replace its old frames, keep anything else the user put there
+            for old in target.glob("frame_*.png"):
+                old.unlink()
+            for f in tmp.iterdir():
+                os.replace(f, target / f.name)
+            tmp.rmdir()
+        else:
+            os.replace(tmp, target)
+    except BaseException as e:
+        shutil.rmtree(tmp, ignore_errors=True)
+        if isinstance(e, OSError):
+            raise OutputError(f"cannot write {str(target)!r}: {e.strerror or e}") from e
+        raise
+    finally:
+        bar.close()
+    return target
+
+
+def read_video_info(path: str | os.PathLike[str]) -> dict:
+    """Frame count, rate and durations of a written video (for tests and checks).
+
+    Returns
+    -------
+    dict
+        ``n_frames``, ``fps`` (float, None for a PNG folder), ``duration_s`` (video: the last
+        frame's end, ``n_frames / fps``), ``audio_duration_s`` (the audio track's length as the
+        container states it, else decoded samples / rate; None without audio), ``width``, ``height``.
+    """
+    p = Path(os.fspath(path))
+    if p.is_dir():
+        import cv2
+
+        files = sorted(p.glob("frame_*.png"))
+        h = w = None
+        if files:
+            h, w = cv2.imread(str(files[0])).shape[:2]
+        audio_s = None
+        if (p / "audio.wav").exists():
+            import soundfile
+
+            audio_s = float(soundfile.info(str(p / "audio.wav")).duration)
+        return dict(
+            n_frames=len(files), fps=None, duration_s=None, audio_duration_s=audio_s, width=w, height=h
+        )
+    import av
+
+    with av.open(str(p)) as c:
+        vs = c.streams.video[0]
+        rate = vs.average_rate or vs.guessed_rate or vs.base_rate
+        pts = []
+        for frame in c.decode(video=0):
+            pts.append(float(frame.pts * frame.time_base) if frame.pts is not None else None)
+        n = len(pts)
+        fps = float(rate) if rate else None
+        audio_s = None
+        if c.streams.audio:
+            ast = c.streams.audio[0]
+            if ast.duration is not None and ast.time_base is not None:
+                # the container's own length of the track (MP4 edit list: no AAC padding)
+                audio_s = float(ast.duration * ast.time_base)
+            else:
+                with av.open(str(p)) as c2:
+                    samples, sr = 0, None
+                    for af in c2.decode(audio=0):
+                        samples += af.samples
+                        sr = af.sample_rate
+                    audio_s = samples / sr if sr else 0.0
+        first = pts[0] if pts and pts[0] is not None else 0.0
+        last = pts[-1] if pts and pts[-1] is not None else 0.0
+        if fps and n > 1 and last > first:
+            fps = (n - 1) / (last - first)  # the rate the frames are really shown at
+        duration = (last - first) + (1.0 / fps if fps else 0.0)
+        return dict(
+            n_frames=n, fps=fps, duration_s=duration, audio_duration_s=audio_s,
+            width=vs.codec_context.width, height=vs.codec_context.height,
+        )  # fmt: skip
