@@ -1,0 +1,188 @@
+"""Text -> syllables: normalization, punctuation -> breaks, hanzi -> pinyin, initial/final split.
+
+Policy for what is not Chinese (after normalization): Latin letters, kana, Hangul, emoji and any
+other character that is neither a hanzi nor punctuation are **skipped with one logging warning**
+per call (they still end a word); a hanzi without any known reading is skipped the same way.
+Nothing is spelled out, nothing raises, unless no Chinese syllable is left at all.
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+from collections.abc import Iterable, Sequence
+
+from ttvs.errors import InputError
+from ttvs.text.g2p import HANZI_RE, sentences_pinyin_words
+from ttvs.text.normalize import normalize
+from ttvs.text.syllable import split_pinyin
+from ttvs.types import Break, Syllable
+
+log = logging.getLogger(__name__)
+
+#: Longest accepted input, in characters (after it, InputError). Everything is linear in it.
+MAX_TEXT_CHARS = 100_000
+
+# Punctuation after NFKC (full-width ，；：！？（） have become , ; : ! ? ( ); 。、 are unchanged).
+_SENTENCE_MARKS = set("。.!?｡‼⁇⁈⁉")
+_PHRASE_MARKS = set(",、;:—–―()[]【】〔〕{}〖〗⋯~～")
+_WORD_MARKS = set("“”‘’\"'《》〈〉「」『』·・/\\|_-*")
+_SPLIT_RE = re.compile(r"[^。.!?｡\n;\u2029]*(?:[。.!?｡\n;\u2029]+|$)")  # sentences, the model's context
+_PARAGRAPH_RE = re.compile(r"\n[^\S\n]*\n")
+
+
+def _check_length(text: str) -> None:
+    if len(text) > MAX_TEXT_CHARS:
+        raise InputError(
+            f"text has {len(text)} characters, over the limit of {MAX_TEXT_CHARS}: split it"
+        )
+
+
+def _pieces(text: str) -> list[str]:
+    """``text`` cut after sentence-final marks and newlines (concatenation gives ``text`` back)."""
+    return [m.group(0) for m in _SPLIT_RE.finditer(text) if m.group(0)]
+
+
+def _mark_strength(ch: str) -> Break | None:
+    if ch in _SENTENCE_MARKS or ch == "\n":
+        return Break.SENTENCE
+    if ch in _PHRASE_MARKS:
+        return Break.PHRASE
+    if ch in _WORD_MARKS or ch.isspace():
+        return Break.WORD
+    return None
+
+
+def _readings(text: str) -> Iterable[tuple[str, str | None, bool]]:
+    """``(char, reading or None, word ends here)`` for every character of ``text``."""
+    pieces = _pieces(text)
+    for piece, (readings, ends) in zip(pieces, sentences_pinyin_words(pieces)):
+        yield from zip(piece, readings, ends)
+
+
+def _syllable(text: str, pinyin: str, brk: Break) -> Syllable:
+    initial, final = split_pinyin(pinyin[:-1])
+    return Syllable(text, pinyin, initial, final, int(pinyin[-1]), brk)
+
+
+def analyze(text: str) -> tuple[Syllable, ...]:
+    """Chinese text -> syllables with pinyin, initial, final, tone and the break after each.
+
+    Parameters
+    ----------
+    text : str
+        Chinese text, at most :data:`MAX_TEXT_CHARS` characters. Numbers, dates, times, units and
+        symbols are spelled out first (:func:`ttvs.text.normalize.normalize`).
+
+    Returns
+    -------
+    tuple of Syllable
+        One per read hanzi, in order. ``break_after``: ``WORD`` at jieba word ends (and before
+        skipped characters), ``PHRASE`` before comma-like marks, ``SENTENCE`` before 。？！ and a
+        line end, ``PARAGRAPH`` before a blank line; the strongest mark after a syllable wins.
+
+    Raises
+    ------
+    InputError
+        Empty or whitespace-only text, text over the length limit, or text with no Chinese.
+
+    Examples
+    --------
+    >>> [(s.text, s.pinyin, s.initial, s.final, int(s.break_after)) for s in analyze("你好，世界。")]
+    [('你', 'ni3', 'n', 'i', 0), ('好', 'hao3', 'h', 'ao', 2), ('世', 'shi4', 'sh', '-i', 0), ('界', 'jie4', 'j', 'ie', 3)]
+    """
+    if not text or text.isspace():
+        raise InputError("the text is empty: give some Chinese text")
+    _check_length(text)
+    norm = normalize(text)
+    if not HANZI_RE.search(norm):
+        raise InputError(f"no Chinese characters in {_preview(text)}: give Chinese text or use pinyin")
+    # blank lines become one marker character so that the walk below sees them
+    norm = _PARAGRAPH_RE.sub("\u2029", norm)
+    out: list[Syllable] = []
+    strength: Break | None = None  # the pending break after out[-1]
+    skipped: list[str] = []
+    no_reading: list[str] = []
+
+    def flush(brk: Break) -> None:
+        nonlocal strength
+        strength = brk if strength is None else max(strength, brk)
+
+    pending: tuple[str, str, bool] | None = None
+    for ch, reading, word_end in _readings(norm):
+        if HANZI_RE.fullmatch(ch) and reading is not None:
+            if pending is not None:
+                out.append(_syllable(pending[0], pending[1], strength or Break.NONE))
+            pending, strength = (ch, reading, word_end), (Break.WORD if word_end else None)
+            continue
+        if ch == "\u2029":
+            brk: Break | None = Break.PARAGRAPH
+        else:
+            brk = _mark_strength(ch)
+        if brk is None:
+            (no_reading if HANZI_RE.fullmatch(ch) else skipped).append(ch)
+            brk = Break.WORD
+        if pending is not None:
+            flush(brk)
+    if pending is not None:
+        out.append(_syllable(pending[0], pending[1], strength or Break.WORD))
+    if skipped:
+        log.warning(
+            "skipped %d non-Chinese character(s) such as %r: Latin letters and other scripts "
+            "are not read",
+            len(skipped), "".join(dict.fromkeys(skipped))[:20],
+        )  # fmt: skip
+    if no_reading:
+        log.warning("skipped %d hanzi without a known reading: %r", len(no_reading), no_reading[:10])
+    if not out:
+        raise InputError(f"no readable Chinese syllable in {_preview(text)}")
+    return tuple(out)
+
+
+def _preview(text: str) -> str:
+    t = " ".join(text.split())
+    return repr(t if len(t) <= 40 else t[:37] + "...")
+
+
+def per_char_pinyin(text: str) -> list[str]:
+    """One token per non-space character, without normalization (``ttvs pinyin --per-char``).
+
+    Parameters
+    ----------
+    text : str
+        Any text, at most :data:`MAX_TEXT_CHARS` characters.
+
+    Returns
+    -------
+    list of str
+        For each character that is not whitespace, in order: its pinyin with a tone digit 1-5
+        (``ü`` as ``v``; dictionary tones, before tone sandhi; polyphones resolved in context
+        exactly as :func:`analyze` does) if it is a hanzi with a known reading, else the
+        character itself.
+
+    Examples
+    --------
+    >>> per_char_pinyin("银行 行长2人")
+    ['yin2', 'hang2', 'hang2', 'zhang3', '2', 'ren2']
+    """
+    _check_length(text)
+    return [r if r is not None else ch for ch, r, _ in _readings(text) if not ch.isspace()]
+
+
+def format_pinyin(syllables: Sequence[Syllable]) -> str:
+    """Syllables as one line: pinyin separated by spaces, ``,`` after phrase breaks, ``.`` after
+    sentence and paragraph breaks.
+
+    Examples
+    --------
+    >>> format_pinyin(analyze("你好，世界。"))
+    'ni3 hao3 , shi4 jie4 .'
+    """
+    parts = []
+    for s in syllables:
+        parts.append(s.pinyin)
+        if s.break_after >= Break.SENTENCE:
+            parts.append(".")
+        elif s.break_after == Break.PHRASE:
+            parts.append(",")
+    return " ".join(parts)

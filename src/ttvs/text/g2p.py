@@ -1,0 +1,290 @@
+"""Hanzi -> pinyin with dictionary tones, polyphones resolved in context.
+
+How a character's reading is chosen (measured on the CPP dev split, see ``bench/bench_g2p.py``):
+
+1. ttvs's own phrase table (``data/text/phrases.txt``): the longest entry covering the character
+   wins. It holds real words whose reading pypinyin's phrase dictionary gets wrong or lacks, and
+   words the neural model reads wrongly with high confidence.
+2. A polyphonic character (several readings in CC-CEDICT) gets the reading of its word from
+   pypinyin's phrase dictionary -- the jieba word containing it, or else the one reading that all
+   dictionary phrases covering it agree on -- unless the g2pM BiLSTM (:mod:`ttvs.text.bilstm`)
+   prefers another reading with probability above :data:`MODEL_OVERRULES`. Without a phrase,
+   the BiLSTM decides. (pypinyin's phrases alone: 87.5 %; g2pM alone: 97.4 %; this: see bench.)
+3. A character with one reading: its word's phrase reading (lexical neutral tones such as
+   ``peng2 you5``), else CC-CEDICT's reading, else pypinyin's first reading.
+
+Readings are dictionary tones: the tone sandhi of 一 and 不 that pypinyin's phrases carry is
+undone. Characters with no known reading get ``None``.
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+from collections.abc import Iterable, Sequence
+from functools import cache, lru_cache
+
+from ttvs.errors import DataFileError
+from ttvs.resources import read_text
+from ttvs.text import bilstm
+from ttvs.text.syllable import SYLLABLES, aliases
+
+log = logging.getLogger(__name__)
+
+#: The BiLSTM overrules a phrase-dictionary reading only when at least this sure of another one.
+MODEL_OVERRULES = 0.999
+#: Longest pypinyin phrase searched around a polyphonic character (longer ones are rare).
+_MAX_PHRASE = 7
+#: Context kept on each side of a window when long sentences are cut for the BiLSTM (characters).
+_CONTEXT = 32
+_WINDOW = 160
+
+#: A hanzi: CJK unified ideographs (with extensions and compatibility forms) and 〇.
+HANZI_RE = re.compile(r"[\u3007\u3400-\u4dbf\u4e00-\u9fff\uf900-\ufaff\U00020000-\U0003134f]")
+
+_TONE_MARKS = {
+    "ā": ("a", 1), "á": ("a", 2), "ǎ": ("a", 3), "à": ("a", 4),
+    "ē": ("e", 1), "é": ("e", 2), "ě": ("e", 3), "è": ("e", 4),
+    "ī": ("i", 1), "í": ("i", 2), "ǐ": ("i", 3), "ì": ("i", 4),
+    "ō": ("o", 1), "ó": ("o", 2), "ǒ": ("o", 3), "ò": ("o", 4),
+    "ū": ("u", 1), "ú": ("u", 2), "ǔ": ("u", 3), "ù": ("u", 4),
+    "ǖ": ("v", 1), "ǘ": ("v", 2), "ǚ": ("v", 3), "ǜ": ("v", 4), "ü": ("v", 0),
+    "ń": ("n", 2), "ň": ("n", 3), "ǹ": ("n", 4), "ḿ": ("m", 2), "m̀": ("m", 4),
+    "ê̄": ("ê", 1), "ế": ("ê", 2), "ê̌": ("ê", 3), "ề": ("ê", 4),
+}  # fmt: skip
+_CITATION = {"一": "yi1", "不": "bu4"}  # pypinyin's phrases carry their sandhi (yi2 ge4, bu2 shi4)
+
+
+@lru_cache(maxsize=65536)
+def tone3(marked: str) -> str | None:
+    """A pypinyin tone-mark reading (``"lǜ"``) -> ``"lv4"``; None if it is no Mandarin syllable.
+
+    Examples
+    --------
+    >>> tone3("lǜ"), tone3("zi"), tone3("ń")
+    ('lv4', 'zi5', 'en2')
+    """
+    tone = 5
+    out = []
+    for ch in marked.lower():
+        base, t = _TONE_MARKS.get(ch, (ch, 0))
+        out.append(base)
+        if t:
+            tone = t
+    return valid("".join(out), tone)
+
+
+def valid(toneless: str, tone: int) -> str | None:
+    """``toneless + str(tone)`` if it is a syllable (after :func:`aliases`), else None."""
+    toneless = toneless.replace("u:", "v").replace("ü", "v")
+    toneless = aliases().get(toneless, toneless)
+    if toneless in SYLLABLES and 1 <= tone <= 5:
+        return f"{toneless}{tone}"
+    return None
+
+
+def _digit_reading(p: str) -> str | None:
+    """CC-CEDICT style ``"lu:4"`` / ``"r5"`` -> ``"lv4"`` / ``"er5"``."""
+    if not p or p[-1] not in "12345":
+        return None
+    return valid(p[:-1], int(p[-1]))
+
+
+@cache
+def _jieba():
+    import jieba
+
+    jieba.setLogLevel(logging.WARNING)
+    jieba.initialize()
+    return jieba
+
+
+@cache
+def _phrases() -> dict[str, list[list[str]]]:
+    from pypinyin.phrases_dict import phrases_dict
+
+    return phrases_dict
+
+
+@lru_cache(maxsize=65536)
+def _phrase_reading(word: str) -> tuple[str | None, ...] | None:
+    """pypinyin's reading of a multi-character word, tone-3 style, or None if it has none."""
+    entry = _phrases().get(word)
+    if entry is None or len(entry) != len(word):
+        return None
+    return tuple(tone3(alts[0]) for alts in entry)
+
+
+@cache
+def own_phrases() -> dict[str, tuple[str, ...]]:
+    """ttvs's phrase table ``data/text/phrases.txt``: word -> readings (validated)."""
+    name = "ttvs/data/text/phrases.txt"
+    out: dict[str, tuple[str, ...]] = {}
+    for n, line in enumerate(read_text("text/phrases.txt").splitlines(), 1):
+        line = line.split("#", 1)[0].strip()
+        if not line:
+            continue
+        word, _, rest = line.partition("\t")
+        readings = tuple(rest.split())
+        if len(readings) != len(word) or not all(HANZI_RE.fullmatch(c) for c in word):
+            raise DataFileError(name, f"{word!r} needs one reading per hanzi", n)
+        for r in readings:
+            if r[-1:] not in tuple("12345") or valid(r[:-1], int(r[-1])) != r:
+                raise DataFileError(name, f"bad reading {r!r} for {word!r}", n)
+        if word in out:
+            raise DataFileError(name, f"{word!r} is listed twice", n)
+        out[word] = readings
+    return out
+
+
+@cache
+def _own_max_len() -> int:
+    return max((len(w) for w in own_phrases()), default=1)
+
+
+@lru_cache(maxsize=65536)
+def char_reading(ch: str) -> str | None:
+    """The context-free reading of one hanzi (CC-CEDICT's single one, else pypinyin's first)."""
+    if ch in _CITATION:
+        return _CITATION[ch]
+    m = bilstm.model()
+    cands = m.readings(ch)
+    if cands:
+        return cands[0]
+    single = m.single.get(ch)
+    if single is not None and (r := _digit_reading(single)) is not None:
+        return r
+    from pypinyin.pinyin_dict import pinyin_dict
+
+    for alt in pinyin_dict.get(ord(ch), "").split(","):
+        if alt and (r := tone3(alt)) is not None:
+            return r
+    return None
+
+
+def _covering(text: str, i: int, table, max_len: int) -> list[tuple[str, int]]:
+    """Entries of ``table`` (length >= 2) covering position ``i``: ``(word, offset of i)``."""
+    out = []
+    n = len(text)
+    for start in range(max(0, i - max_len + 1), i + 1):
+        for end in range(min(n, start + max_len), max(i + 1, start + 2) - 1, -1):
+            w = text[start:end]
+            if w in table:
+                out.append((w, i - start))
+    return out
+
+
+def _own_reading(text: str, i: int) -> str | None:
+    hits = _covering(text, i, own_phrases(), _own_max_len())
+    if not hits:
+        return None
+    w, off = max(hits, key=lambda h: len(h[0]))  # longest entry wins; ties: leftmost
+    return own_phrases()[w][off]
+
+
+def _phrase_hint(text: str, i: int, word: str, off: int) -> str | None:
+    """The phrase-dictionary reading of ``text[i]``: its jieba word's, else the covering phrases'."""
+    if len(word) > 1:
+        r = _phrase_reading(word)
+        if r is not None:
+            return r[off]
+    found = set()
+    for w, o in _covering(text, i, _phrases(), _MAX_PHRASE):
+        r = _phrase_reading(w)
+        if r is not None and r[o] is not None:
+            found.add(r[o])
+    return found.pop() if len(found) == 1 else None
+
+
+def _windows(n: int) -> Iterable[tuple[int, int, int, int]]:
+    """Cut ``range(n)`` into model windows: ``(ctx_start, start, end, ctx_end)``."""
+    for start in range(0, n, _WINDOW):
+        end = min(n, start + _WINDOW)
+        yield max(0, start - _CONTEXT), start, end, min(n, end + _CONTEXT)
+
+
+def sentences_pinyin(sentences: Sequence[str]) -> list[list[str | None]]:
+    """Per-character readings of each sentence (see :func:`sentences_pinyin_words`).
+
+    Examples
+    --------
+    >>> sentences_pinyin(["银行行长", "他走了。"])
+    [['yin2', 'hang2', 'hang2', 'zhang3'], ['ta1', 'zou3', 'le5', None]]
+    """
+    return [r for r, _ in sentences_pinyin_words(sentences)]
+
+
+def sentences_pinyin_words(
+    sentences: Sequence[str],
+) -> list[tuple[list[str | None], list[bool]]]:
+    """Per-character readings and jieba word ends of each sentence.
+
+    Parameters
+    ----------
+    sentences : sequence of str
+        Pieces of text, ideally one sentence each (the context of the polyphone model and of
+        the segmenter); they may contain non-hanzi characters.
+
+    Returns
+    -------
+    list of (readings, word_ends)
+        For each sentence, ``readings`` has one entry per character: ``"xing2"`` style pinyin
+        (``ü`` as ``v``, tone 1-5) for a hanzi with a known reading, None for everything else;
+        ``word_ends[i]`` is True when a jieba word ends at character ``i``.
+
+    Examples
+    --------
+    >>> sentences_pinyin_words(["我们是学生"])
+    [(['wo3', 'men5', 'shi4', 'xue2', 'sheng1'], [False, True, True, False, True])]
+    """
+    m = bilstm.model()
+    jb = _jieba()
+    results: list[list[str | None]] = []
+    ends: list[list[bool]] = []
+    pending: list[tuple[int, int, str | None]] = []  # (sentence, position, phrase hint)
+    jobs: list[tuple[str, list[int], int, int]] = []  # (window text, targets, sentence, offset)
+    for si, text in enumerate(sentences):
+        out: list[str | None] = [None] * len(text)
+        results.append(out)
+        word_end = [False] * len(text)
+        ends.append(word_end)
+        if not HANZI_RE.search(text):
+            continue
+        pos = 0
+        poly: list[int] = []
+        for word in jb.cut(text):
+            for off, ch in enumerate(word):
+                i = pos + off
+                if not HANZI_RE.fullmatch(ch):
+                    continue
+                own = _own_reading(text, i)
+                if own is not None:
+                    out[i] = own
+                elif ch in m.candidates and ch not in _CITATION:
+                    pending.append((si, i, _phrase_hint(text, i, word, off)))
+                    poly.append(i)
+                else:
+                    r = _phrase_reading(word)[off] if len(word) > 1 and _phrase_reading(word) else None
+                    out[i] = r if r is not None and ch not in _CITATION else char_reading(ch)
+            pos += len(word)
+            word_end[pos - 1] = True
+        for c0, s, e, c1 in _windows(len(text)):
+            tg = [i - c0 for i in poly if s <= i < e]
+            if tg:
+                jobs.append((text[c0:c1], tg, si, c0))
+    probs: dict[tuple[int, int], dict[str, float]] = {}
+    jobs.sort(key=lambda j: len(j[0]))  # similar lengths share a batch: less padding
+    for b in range(0, len(jobs), 64):
+        batch = jobs[b : b + 64]
+        pred = m.predict([j[0] for j in batch], [j[1] for j in batch])
+        for (_, tg, si, c0), ps in zip(batch, pred):
+            for t, p in zip(tg, ps):
+                probs[(si, t + c0)] = p
+    for si, i, hint in pending:
+        p = probs[(si, i)]
+        best = max(p, key=p.__getitem__)
+        use_hint = hint is not None and hint != best and hint in p and p[best] < MODEL_OVERRULES
+        results[si][i] = _digit_reading(hint if use_hint else best) or char_reading(
+            sentences[si][i]
+        )
+    return list(zip(results, ends))
