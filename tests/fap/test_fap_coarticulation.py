@@ -32,7 +32,7 @@ def test_formula_5_uses_original_previous_values():
 def test_alpha_zero_is_identity():
     k = [kf(0.1, "F_a", "final", 100.0), kf(0.2, "F_i", "final", 0.0)]
     out = coarticulate(k, 0.0)
-    assert all(a is b for a, b in zip(out, k))
+    assert all(a is b for a, b in zip(out, k, strict=True))
 
 
 def test_bilabial_keeps_lip_opening_faps():

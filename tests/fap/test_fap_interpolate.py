@@ -7,7 +7,7 @@ import pytest
 
 from ttvs import timebase
 from ttvs.errors import UsageError
-from ttvs.fap import interpolate, weight
+from ttvs.fap import interpolate
 from ttvs.types import VISEME_COLUMNS, Keyframe
 
 
@@ -114,7 +114,7 @@ def test_long_track():
     assert tr.n_frames == 180_001
     col = tr.values[:, VISEME_COLUMNS[0]]
     assert col[frames] == pytest.approx(np.arange(k) % 7)
-    assert col[0] == 0.0 and np.all(col[frames[-1]:] == (k - 1) % 7)
+    assert col[0] == 0.0 and np.all(col[frames[-1] :] == (k - 1) % 7)
 
 
 @pytest.mark.parametrize(

@@ -157,5 +157,6 @@ def test_every_text_syllable_maps_to_visemes():
             assert seq and all(v in VISEME_IDS for v, _ in seq), syl
         # the final always shows unless the hidden table suppresses it
         assert any(p == "final" for _, p in viseme_sequence(ini, fin, 1)) or (ini, fin) in {
-            ("d", "e"), ("f", "u")
+            ("d", "e"),
+            ("f", "u"),
         }, syl

@@ -15,7 +15,7 @@ def timeline(items, lead=0.0, tail=0.0):
     if lead:
         phones.append(Phone("pause", "sil", 0.0, lead))
         t = lead
-    for idx, item in enumerate(items):
+    for item in items:
         if item == "pause":
             phones.append(Phone("pause", "pau", t, t + 0.4))
             t += 0.4
@@ -57,7 +57,10 @@ def test_compound_final_splits_span_glide_shorter():
     # in ong the first shape is the main vowel: it takes 0.65
     tl = timeline([("dong1", "d", "ong", 1, 0.1, 0.2)])
     k = summary(keyframes(tl, load_visemes()))
-    assert k[1][:2] == (0.165, "F_u") and k[2][:2] == (pytest.approx(0.1 + 0.13 + 0.45 * 0.07), "F_e")
+    assert k[1][:2] == (0.165, "F_u") and k[2][:2] == (
+        pytest.approx(0.1 + 0.13 + 0.45 * 0.07),
+        "F_e",
+    )
 
 
 def test_keyframes_lie_inside_their_phone_spans():
@@ -97,7 +100,8 @@ def test_short_pause_one_rest_in_the_middle():
     short = Timeline(
         tl.syllables,
         tuple(
-            Phone(p.kind, p.label, p.start_s, p.start_s + 0.2, p.syllable) if p.kind == "pause"
+            Phone(p.kind, p.label, p.start_s, p.start_s + 0.2, p.syllable)
+            if p.kind == "pause"
             else p
             for p in tl.phones
         ),

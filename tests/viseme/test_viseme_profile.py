@@ -54,12 +54,12 @@ def test_profile_changes_the_animation(tmp_path):
     [
         ('[F_x]\n"3" = 1\n', "F_x"),  # wrong viseme id
         ('[F_a]\n"15" = 1\n', "'15'"),  # not a viseme FAP
-        ('[F_a]\njaw = 1\n', "'jaw'"),  # not a FAP number
+        ("[F_a]\njaw = 1\n", "'jaw'"),  # not a FAP number
         ('[F_a]\n"3" = "wide"\n', "not a number"),
         ('[F_a]\n"3" = true\n', "not a number"),
         ('[F_a]\n"3" = nan\n', "not finite"),
         ('[F_a]\n"3" = 5000\n', "outside"),
-        ("[F_a]\n\"3\" = \n", "valid TOML"),  # missing value: a TOML error
+        ('[F_a]\n"3" = \n', "valid TOML"),  # missing value: a TOML error
         ("F_u = [1, 2, 3]\n", "expected 28"),  # vector with missing values
         ("F_u = [" + ", ".join(["0"] * 27) + ', "x"]\n', "not a number"),
         ("F_u = 3\n", "expected"),

@@ -37,7 +37,9 @@ def test_ids_are_the_spec_ids_in_order():
 def test_f_a_is_table_4_exactly():
     table = load_visemes()
     assert set(TABLE_4) == set(VISEME_FAPS)
-    assert {f: fap(table, "F_a", f) for f in VISEME_FAPS} == {f: float(v) for f, v in TABLE_4.items()}
+    assert {f: fap(table, "F_a", f) for f in VISEME_FAPS} == {
+        f: float(v) for f, v in TABLE_4.items()
+    }
 
 
 def test_every_viseme_has_28_finite_values_inside_greta_ranges():
@@ -46,7 +48,7 @@ def test_every_viseme_has_28_finite_values_inside_greta_ranges():
     for vid in VISEME_IDS:
         v = table[vid]
         assert v.shape == (28,) and v.dtype == np.float64 and np.isfinite(v).all(), vid
-        for f, x in zip(VISEME_FAPS, v):
+        for f, x in zip(VISEME_FAPS, v, strict=True):
             lo, hi = limits[f]
             assert lo <= x <= hi, (vid, f, x)
 

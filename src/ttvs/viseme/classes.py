@@ -72,9 +72,7 @@ def rules() -> Rules:
             k: (_check_id(v[0], f"initials.{k}"), _check_id(v[1], f"initials.{k}"))
             for k, v in d["initials"].items()
         }
-        finals = {
-            k: tuple(_check_id(x, f"finals.{k}") for x in v) for k, v in d["finals"].items()
-        }
+        finals = {k: tuple(_check_id(x, f"finals.{k}") for x in v) for k, v in d["finals"].items()}
         for k, seq in finals.items():
             if len(seq) > 2 or (not seq and k != APICAL):
                 raise DataFileError(_FILE, "a final has one or two shapes", f"finals.{k}")

@@ -124,6 +124,5 @@ def keyframes(timeline: Timeline, table: Mapping[str, np.ndarray]) -> tuple[Keyf
         add(end, REST, "rest", None)
     return tuple(
         Keyframe(t_s=t, viseme=v, part=pt, syllable=sy, faps=table[v])  # type: ignore[arg-type]
-        for t, v, pt, sy in zip(times, ids, parts, sylls)
+        for t, v, pt, sy in zip(times, ids, parts, sylls, strict=True)
     )
-

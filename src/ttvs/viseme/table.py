@@ -66,7 +66,7 @@ class VisemeTable(Mapping[str, np.ndarray]):
     matrix : ndarray, float64, shape (26, 28)
         All vectors, rows in :data:`VISEME_IDS` order (read-only).
     sources : Mapping[str, str]
-        Short provenance of each row (``"paper table 4"``, ``"Crystal.TTVS d1, ..."``, ``"profile"``).
+        Short provenance of each row (``"paper table 4"``, ``"Crystal.TTVS d1, ..."``, ...).
     profile : str or None
         The profile file applied, if any.
     """
@@ -133,7 +133,9 @@ def _number(value: object, file: str, where: str, fap: int, limits) -> float:
     lo, hi = limits[fap]
     if not lo <= v <= hi:
         raise DataFileError(
-            file, f"FAP {fap} value {value!r} is outside its plausible range [{lo:g}, {hi:g}]", where
+            file,
+            f"FAP {fap} value {value!r} is outside its plausible range [{lo:g}, {hi:g}]",
+            where,
         )
     return v
 
@@ -148,7 +150,9 @@ def _vector(values: object, file: str, where: str, limits) -> np.ndarray:
             f"got {len(values)}",
             where,
         )
-    return np.array([_number(v, file, where, f, limits) for f, v in zip(VISEME_FAPS, values)])
+    return np.array(
+        [_number(v, file, where, f, limits) for f, v in zip(VISEME_FAPS, values, strict=True)]
+    )
 
 
 def _read_profile(path: Path) -> dict:
@@ -189,7 +193,8 @@ def _apply_profile(base: VisemeTable, path: Path) -> VisemeTable:
                 if fap not in _FAP_INDEX:
                     raise DataFileError(
                         path,
-                        f"unknown FAP {key!r}; a viseme has FAPs {', '.join(map(str, VISEME_FAPS))}",
+                        f"unknown FAP {key!r}; a viseme has FAPs "
+                        + ", ".join(map(str, VISEME_FAPS)),
                         f"{vid}.{key}",
                     )
                 matrix[i, _FAP_INDEX[fap]] = _number(value, str(path), f"{vid}.{key}", fap, limits)
