@@ -273,6 +273,7 @@ def test_missing_frame_numbers_hold_previous(tmp_path):
         ("2.1 x 25 1\n" + _mask_line(3) + "\nzero 1\n", 3, "frame number"),
         ("2.1 x 25 2\n" + _mask_line(3) + "\n1 1\n" + _mask_line(3) + "\n0 1\n", 5, "order"),
         ("2.1 x 25 2\n" + _mask_line(3) + "\n-1 1\n", 3, "order"),
+        ("2.1 x 25 2\n" + _mask_line(3) + "\n0 1\n" + _mask_line(3) + "\n99999 1\n", 5, "beyond"),
     ],
 )
 def test_malformed(tmp_path, text, line, what):

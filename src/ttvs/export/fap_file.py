@@ -56,6 +56,8 @@ READ_VERSIONS = (2.0, 2.1, 2.2)
 #: Tokens a masked FAP 1 (select1 select2 blend def) and FAP 2 (select1 intensity1 select2
 #: intensity2 init_face def) take on a value line in Xface and the reference encoder.
 FAP1_TOKENS, FAP2_TOKENS = 4, 6
+#: How far frame numbers may run ahead of the frames actually present (gaps are held).
+_MAX_LEADING_GAP = 1000
 #: Frames formatted per chunk while writing (bounds memory for very long tracks).
 _CHUNK_FRAMES = 4096
 
@@ -299,6 +301,13 @@ def read_fap(path: str | os.PathLike[str]) -> FapTrack:
         if frame_no < 0 or (numbers and frame_no <= numbers[-1]):
             after = f" after frame {numbers[-1]}" if numbers else ""
             raise DataFileError(spath, f"frame number {frame_no} out of order{after}", no)
+        if frame_no > 2 * len(numbers) + _MAX_LEADING_GAP:
+            # Gaps are filled by holding; a wild frame number must not allocate gigabytes.
+            raise DataFileError(
+                spath,
+                f"frame number {frame_no} is far beyond the {len(numbers)} frames before it",
+                no,
+            )
         row = np.zeros(N_FAPS, dtype=np.float64)
         try:
             row[cols] = [float(toks[i]) for i in tok_idx]
