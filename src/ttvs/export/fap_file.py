@@ -156,11 +156,11 @@ def write_fap(track: FapTrack, path: str | os.PathLike[str], *, name: str | None
 
 
 def _content_lines(text: str):
-    """``(line_number, tokens)`` of the lines that are not blank and not ``#`` comments."""
+    """``(line_number, stripped_line)`` of the lines that are not blank and not ``#`` comments."""
     for no, line in enumerate(text.splitlines(), start=1):
         s = line.strip()
         if s and not s.startswith("#"):
-            yield no, s.split()
+            yield no, s
 
 
 def _parse_header(path: str, no: int, toks: list[str]) -> tuple[float, str, float, int]:
@@ -276,18 +276,21 @@ def read_fap(path: str | os.PathLike[str]) -> FapTrack:
     first = next(lines, None)
     if first is None:
         raise DataFileError(spath, "empty file; expected a 'VERSION NAME FPS N' header")
-    _version, name, fps, n_header = _parse_header(spath, *first)
+    _version, name, fps, n_header = _parse_header(spath, first[0], first[1].split())
 
     numbers: list[int] = []
     rows: list[np.ndarray] = []
     union = np.zeros(N_FAPS, dtype=bool)
+    mask_cache: dict[str, np.ndarray] = {}  # mask lines repeat: parse each distinct one once
     layout_cache: dict[tuple[bytes, int], tuple[np.ndarray, np.ndarray]] = {}
-    for mask_no, mask_toks in lines:
-        m = _parse_mask(spath, mask_no, mask_toks)
+    for mask_no, mask_line in lines:
+        m = mask_cache.get(mask_line)
+        if m is None:
+            m = mask_cache[mask_line] = _parse_mask(spath, mask_no, mask_line.split())
         nxt = next(lines, None)
         if nxt is None:
             raise DataFileError(spath, "mask line without a value line after it", mask_no)
-        no, toks = nxt
+        no, toks = nxt[0], nxt[1].split()
         key = (m.tobytes(), len(toks))
         if key not in layout_cache:
             idx = _value_layout(spath, no, m, len(toks))
