@@ -95,7 +95,8 @@ def write_plot(
     for f in faps:
         ax.plot(times, values[:, f - 1], linewidth=1.3, label=f"{f} {names.get(f, '')}")
     x_end = max(t_end, 1.0 / track.fps)
-    ax.set_xlim(0.0, x_end)
+    pad = 0.012 * x_end  # room for the labels of keyframes at 0 and at the end
+    ax.set_xlim(-pad, x_end + pad)
     ax.axhline(0.0, color="0.6", linewidth=0.6)
     ax.set_ylabel("FAP units")
     ax.legend(loc="upper right", fontsize=8, ncol=len(faps), framealpha=0.85)
@@ -142,7 +143,7 @@ def write_plot(
         )
     if spans:
         # Horizontal pinyin when syllables are wide enough on screen, else vertical.
-        px_per_s = width_px * 0.93 / x_end
+        px_per_s = width_px * 0.93 / (x_end + 2 * pad)
         narrow = min(e - s for s, e, _ in spans) * px_per_s < 45
         for s, e, py in spans:
             lab.text(
