@@ -95,28 +95,19 @@ def test_pauses_rest_at_start_and_end_and_ramps():
     assert all(x[2] == "rest" and x[3] is None for x in k if x[1] == "REST")
 
 
-def test_short_pause_one_rest_in_the_middle():
-    tl = timeline([("ba1", "b", "a", 1, 0.1, 0.2), "pause", ("ba1", "b", "a", 1, 0.1, 0.2)])
-    short = Timeline(
-        tl.syllables,
-        tuple(
-            Phone(p.kind, p.label, p.start_s, p.start_s + 0.2, p.syllable)
-            if p.kind == "pause"
-            else p
-            for p in tl.phones
-        ),
-        tl.duration_s,
-        "test",
-    )
-    # rebuild contiguous times
-    phones, t = [], 0.0
-    for p in short.phones:
-        d = p.end_s - p.start_s
-        phones.append(Phone(p.kind, p.label, t, t + d, p.syllable))
-        t += d
-    short = Timeline(tl.syllables, tuple(phones), t, "test")
-    rests = [k.t_s for k in keyframes(short, load_visemes()) if k.viseme == "REST"]
-    assert rests == pytest.approx([0.3 + 0.1, t])
+@pytest.mark.parametrize("pause_s", [0.2, 0.3])
+def test_short_pause_one_rest_in_the_middle(pause_s):
+    sylls = (Syllable("八", "ba1", "b", "a", 1), Syllable("八", "ba1", "b", "a", 1))
+    phones = (
+        Phone("initial", "b", 0.0, 0.1, 0), Phone("final", "a", 0.1, 0.3, 0),
+        Phone("pause", "pau", 0.3, 0.3 + pause_s),
+        Phone("initial", "b", 0.3 + pause_s, 0.4 + pause_s, 1),
+        Phone("final", "a", 0.4 + pause_s, 0.6 + pause_s, 1),
+    )  # fmt: skip
+    tl = Timeline(sylls, phones, 0.6 + pause_s, "test")
+    rests = [k.t_s for k in keyframes(tl, load_visemes()) if k.viseme == "REST"]
+    # shorter than 3 x 0.12 s: no time to close, hold and reopen -> one REST at the middle
+    assert rests == pytest.approx([0.3 + pause_s / 2, 0.6 + pause_s])
 
 
 def test_apical_i_holds_initial_shape_and_hidden_final_has_none():

@@ -35,6 +35,8 @@ WeightFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 #: Interpolation kinds by name; the CLI's ``--interp`` choices.
 INTERPOLATORS: Registry[WeightFn] = Registry("interpolation")
 
+_BLOCK = 16384  # frames per vectorized block in interpolate()
+
 
 @INTERPOLATORS.register("quadratic")
 def _quadratic(beta: np.ndarray, beta0: np.ndarray) -> np.ndarray:
@@ -158,19 +160,20 @@ def interpolate(
     seg_b0[is_init[:-1] & is_fin[1:]] = float(b0s[1])
     seg_b0[is_fin[:-1] & is_init[1:]] = float(b0s[2])
 
-    t = timebase.frame_times(n, fps)
-    # index of the keyframe at or before each frame; -1 before the first
-    i = np.searchsorted(kt, t, side="right") - 1
-    before = i < 0
-    after = i >= len(kt) - 1
-    inside = ~(before | after)
-    out = values[:, VISEME_COLUMNS]  # (n, 28) copy; written back below
-    out[before] = kv[0]
-    out[after] = kv[-1]
-    if np.any(inside):
-        j = i[inside]
-        beta = (t[inside] - kt[j]) / (kt[j + 1] - kt[j])
-        w = fn(np.clip(beta, 0.0, 1.0), seg_b0[j])
-        out[inside] = kv[j] + w[:, None] * (kv[j + 1] - kv[j])
-    values[:, VISEME_COLUMNS] = out
+    dv = np.diff(kv, axis=0)  # (K-1, 28) per-segment change
+    t_all = timebase.frame_times(n, fps)
+    # frames in blocks: temporaries stay bounded (a few MB) however long the track is
+    for a in range(0, n, _BLOCK):
+        t = t_all[a : a + _BLOCK]
+        # index of the keyframe at or before each frame; -1 before the first
+        i = np.searchsorted(kt, t, side="right") - 1
+        np.clip(i, 0, len(kt) - 1, out=i)
+        block = kv[i]  # holds: the first keyframe before it, the last one after it
+        inside = (t > kt[0]) & (i < len(kt) - 1)
+        if np.any(inside):
+            j = i[inside]
+            beta = (t[inside] - kt[j]) / (kt[j + 1] - kt[j])
+            w = fn(np.clip(beta, 0.0, 1.0), seg_b0[j])
+            block[inside] += w[:, None] * dv[j]
+        values[a : a + _BLOCK, VISEME_COLUMNS] = block
     return FapTrack(fps=float(fps), values=values, mask=mask, name=name)

@@ -15,7 +15,7 @@ engine's phone spans ``[start_s, end_s]``, ``d = end_s - start_s``):
   ``start_s + g d + 0.45 (1 - g) d``.
 - **hidden final** (``de``, ``fu``, neutral-tone particles): no final keyframe.
 - **pause** phone: a ``REST`` keyframe 0.12 s after its start and another 0.12 s before its end
-  (one at the middle when the pause is shorter than 0.24 s), so the mouth closes soon after
+  (one at the middle when the pause is shorter than 0.36 s), so the mouth closes soon after
   speech stops and stays closed. If the utterance starts with a pause, its first REST is at t = 0.
 - **end**: a ``REST`` at ``t = duration_s`` (the mouth returns to neutral when speech ends; when
   the utterance ends with a pause, that pause's last REST is this one).
@@ -89,7 +89,8 @@ def keyframes(timeline: Timeline, table: Mapping[str, np.ndarray]) -> tuple[Keyf
             ramp = min(p.rest_ramp_s, d / 2)
             first = s if n == 0 else s + ramp
             second = e if n == last else e - ramp
-            if n != 0 and n != last and second - first <= 1e-9:
+            if n != 0 and n != last and d < 3 * p.rest_ramp_s:
+                # too short to close, hold and reopen: one REST in the middle
                 first = second = s + d / 2
             add(first, REST, "rest", None)
             if second > first:
