@@ -112,8 +112,8 @@ _MEDIA_TYPES = {
 }
 #: Eyelid FAPs (19-22) sent to the page beside the 28 viseme FAPs.
 EYELID_FAPS = (19, 20, 21, 22)
-#: Sentence ends for streaming chunks (hanzi and pinyin input), kept with the sentence.
-_SENTENCE_RE = re.compile(r"[^。！？!?；;…\n]*(?:[。！？!?；;…\n]+|$)")
+#: Sentence ends for streaming chunks, kept with the sentence (a '.' only before a space: 3.5).
+_SENTENCE_RE = re.compile(r".*?(?:[。！？!?；;…\n]+|\.+(?=\s|$)|$)", re.S)
 #: Bumped when the result format changes (part of the cache key).
 _CACHE_VERSION = 1
 
@@ -558,6 +558,12 @@ class Service:
         if self._own_dir:
             self._finalizer = weakref.finalize(self, shutil.rmtree, str(self.dir), True)
 
+    def message(self, exc: Exception) -> str:
+        """A one-line error message; a profile's error names the upload, not our temp file."""
+        msg = re.sub(re.escape(str(self.profiles)) + r"/[0-9a-f]{24}\.toml", "profile",
+                     _one_line(exc))
+        return msg.replace(str(self.dir), "<server>") or type(exc).__name__
+
     def close(self) -> None:
         self.jobs.shutdown()
         if self._own_dir:
@@ -934,13 +940,16 @@ def create_app(*, cache_dir: str | Path | None = None, fit_available: bool | Non
         status = _ttvs_status(exc)
         if status >= 500:
             _LOGGER.warning("pipeline error: %s", exc)
-        return _error(status, _one_line(exc) or type(exc).__name__)
+        return _error(status, svc.message(exc))
 
     @app.exception_handler(StarletteHTTPException)
-    async def _http_error(_req: Request, exc: StarletteHTTPException) -> JSONResponse:
+    async def _http_error(req: Request, exc: StarletteHTTPException) -> JSONResponse:
         msg = exc.detail if isinstance(exc.detail, str) else json.dumps(exc.detail)
         if exc.status_code == 404 and msg == "Not Found":
             msg = "not found"
+        elif exc.status_code == 400 and msg == "There was an error parsing the body":
+            msg = ("malformed JSON: the body cannot be parsed (is it UTF-8?)"
+                   if req.url.path in _JSON_POSTS else "malformed request body")
         return _error(exc.status_code, msg, getattr(exc, "headers", None))
 
     @app.exception_handler(RequestValidationError)
@@ -1010,7 +1019,7 @@ def create_app(*, cache_dir: str | Path | None = None, fit_available: bool | Non
                     yield _ndjson({"index": i, "error": exc.message, "status": exc.status})
                     return
                 except TtvsError as exc:
-                    yield _ndjson({"index": i, "error": _one_line(exc),
+                    yield _ndjson({"index": i, "error": svc.message(exc),
                                    "status": _ttvs_status(exc)})
                     return
                 offset += float(res.anim.speech.timeline.duration_s)
