@@ -147,8 +147,6 @@ def test_every_text_syllable_maps_to_visemes():
     """Against the text front end's own inventory and splitter (ttvs.text)."""
     from ttvs import text
 
-    if not hasattr(text, "SYLLABLES") or not hasattr(text, "split_pinyin"):
-        from ttvs.text import syllable as text  # noqa: F811  (module not yet re-exported)
     assert len(text.SYLLABLES) > 400
     for syl in sorted(text.SYLLABLES):
         ini, fin = text.split_pinyin(syl)
