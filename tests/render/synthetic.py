@@ -55,18 +55,18 @@ def build_face(photo: Path) -> Face:
     corner_l = add(*L_CORNER, 3)
     upper_in, lower_in = [corner_r], [corner_r]
     gap = 8.0  # temporary opening for the triangulation
-    for x, y, p in zip(xs[1:-1], line_y[1:-1], prof[1:-1]):
+    for x, y in zip(xs[1:-1], line_y[1:-1], strict=True):
         upper_in.append(add(x, y, 1))
-    for x, y, p in zip(xs[1:-1], line_y[1:-1], prof[1:-1]):
+    for x, y, p in zip(xs[1:-1], line_y[1:-1], prof[1:-1], strict=True):
         lower_in.append(add(x, y + gap * p, 2))
     upper_in.append(corner_l)
     lower_in.append(corner_l)
     # outer lips
-    for x, p in zip(xs[1:-1], prof[1:-1]):
+    for x, p in zip(xs[1:-1], prof[1:-1], strict=True):
         u = (x - 503.0) / 71.0
         bow = 556.0 + 6.0 * abs(u) ** 0.5 * (1 - abs(u)) + 0.0
         add(x, 579.0 - (579.0 - bow) * p**0.6, 1)
-    for x, p in zip(xs[1:-1], prof[1:-1]):
+    for x, p in zip(xs[1:-1], prof[1:-1], strict=True):
         add(x, 579.0 + 30.0 * p**0.8, 2)
     # rings around the mouth
     for scale, n in ((1.35, 16), (1.8, 18)):
@@ -96,7 +96,7 @@ def build_face(photo: Path) -> Face:
     cross = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
     tri[cross < 0] = tri[cross < 0][:, ::-1]
     # close the lips: the lower inner lip back on the lip line
-    for i, x, y in zip(lower_in[1:-1], xs[1:-1], line_y[1:-1]):
+    for i, x, y in zip(lower_in[1:-1], xs[1:-1], line_y[1:-1], strict=True):
         v[i] = (x, y)
     mid = N_LIP // 2
     fdp = {
@@ -141,7 +141,12 @@ class SyntheticDeformer:
         is_lip_l = lower & (d_mouth < 1.05)
         is_lip_u = upper & (d_mouth < 1.05)
         # jaw: everything in the lower region, full at the chin, less near the sides
-        jaw_w = np.where(lower, np.clip((v[:, 1] - 560.0) / 60.0, 0, 1) * np.clip(1.3 - np.abs(v[:, 0] - cx) / 170.0, 0, 1), 0)
+        jaw_w = np.where(
+            lower,
+            np.clip((v[:, 1] - 560.0) / 60.0, 0, 1)
+            * np.clip(1.3 - np.abs(v[:, 0] - cx) / 170.0, 0, 1),
+            0,
+        )
         jaw_w[is_lip_l] = 1.0
         m[:, 1, 2] = jaw_w * mns  # FAP 3 down
         bell = np.clip(1 - u**2, 0, 1)
@@ -171,7 +176,9 @@ class SyntheticDeformer:
         m[:, 0, 53] += -wr * 0.5 * mw
         self.neutral = v.copy()
         self.matrix = m.reshape(n_v * 2, N_FAPS)
-        self.moving_vertices = np.flatnonzero(np.abs(self.matrix).sum(axis=1).reshape(n_v, 2).sum(1) > 0)
+        self.moving_vertices = np.flatnonzero(
+            np.abs(self.matrix).sum(axis=1).reshape(n_v, 2).sum(1) > 0
+        )
 
     def __call__(self, values: np.ndarray) -> np.ndarray:
         return self.neutral + (self.matrix @ values).reshape(-1, 2)

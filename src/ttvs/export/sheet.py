@@ -66,8 +66,10 @@ def compose_sheet(
     sheet_h = title_h + rows * (h + label_h) + (rows + 1) * _MARGIN
     sheet = np.full((sheet_h, sheet_w, 3), _BG, dtype=np.uint8)
     if title:
-        cv2.putText(sheet, title, (_MARGIN, _MARGIN + tth), font, tscale, _INK, thick + 1, cv2.LINE_AA)
-    for i, (img, label) in enumerate(zip(images, labels)):
+        cv2.putText(
+            sheet, title, (_MARGIN, _MARGIN + tth), font, tscale, _INK, thick + 1, cv2.LINE_AA
+        )
+    for i, (img, label) in enumerate(zip(images, labels, strict=True)):
         a = np.asarray(img)
         if a.ndim == 2:
             a = np.repeat(a[..., None], 3, axis=2)

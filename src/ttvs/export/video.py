@@ -80,7 +80,9 @@ def _progress(total: int | None, enabled: bool, desc: str):
     from tqdm import tqdm
 
     show = enabled and sys.stderr is not None and sys.stderr.isatty()
-    return tqdm(total=total, file=sys.stderr, disable=not show, unit="frame", desc=desc, leave=False)
+    return tqdm(
+        total=total, file=sys.stderr, disable=not show, unit="frame", desc=desc, leave=False
+    )
 
 
 def _check_frame(frame: np.ndarray, k: int, shape: tuple[int, ...] | None) -> np.ndarray:
@@ -98,15 +100,19 @@ def _frames_to_cover(
     frames: Iterable[np.ndarray], fps: float, audio_s: float | None
 ) -> Iterator[np.ndarray]:
     """The frames, then the last one repeated until the video covers ``audio_s`` seconds."""
-    k = -1
+    count = 0
     last = None
-    for k, last in enumerate(frames):
+    for last in frames:
+        count += 1
         yield last
     if audio_s is None or last is None:
         return
     need = timebase.n_frames(audio_s, fps)
+    k = count - 1
     if k + 1 < need:
-        log.warning("%d frames for %.3f s of audio at %g fps: holding the last frame", k + 1, audio_s, fps)
+        log.warning(
+            "%d frames for %.3f s of audio at %g fps: holding the last frame", k + 1, audio_s, fps
+        )
         for _ in range(need - k - 1):
             yield last
 
@@ -164,7 +170,9 @@ def write_video(
         if audio.ndim != 1:
             raise ValueError(f"audio has shape {audio.shape}; expected (n_samples,)")
         audio = np.clip(np.nan_to_num(audio), -1.0, 1.0)
-    audio_s = None if audio is None else float(timebase.samples_to_seconds(audio.size, int(sample_rate)))
+    audio_s = (
+        None if audio is None else float(timebase.samples_to_seconds(audio.size, int(sample_rate)))
+    )
     frames = _frames_to_cover(frames, float(fps), audio_s if fmt != "gif" else None)
     if fmt == "png":
         return _write_png_folder(path, frames, n_frames, audio, sample_rate, progress)
@@ -321,7 +329,9 @@ def _write_png_folder(
             arr = _check_frame(arr, k, shape)
             shape = arr.shape
             bgr = cv2.cvtColor(arr, cv2.COLOR_RGB2BGR)
-            if not cv2.imwrite(str(tmp / f"frame_{k:05d}.png"), bgr, [cv2.IMWRITE_PNG_COMPRESSION, 3]):
+            if not cv2.imwrite(
+                str(tmp / f"frame_{k:05d}.png"), bgr, [cv2.IMWRITE_PNG_COMPRESSION, 3]
+            ):
                 raise OutputError(f"cannot write frame {k} in {str(target)!r}")
             count += 1
             bar.update(1)
@@ -358,7 +368,8 @@ def read_video_info(path: str | os.PathLike[str]) -> dict:
     dict
         ``n_frames``, ``fps`` (float, None for a PNG folder), ``duration_s`` (video: the last
         frame's end, ``n_frames / fps``), ``audio_duration_s`` (the audio track's length as the
-        container states it, else decoded samples / rate; None without audio), ``width``, ``height``.
+        container states it, else decoded samples / rate; None without audio), ``width``,
+        ``height``.
     """
     p = Path(os.fspath(path))
     if p.is_dir():
@@ -374,7 +385,12 @@ def read_video_info(path: str | os.PathLike[str]) -> dict:
 
             audio_s = float(soundfile.info(str(p / "audio.wav")).duration)
         return dict(
-            n_frames=len(files), fps=None, duration_s=None, audio_duration_s=audio_s, width=w, height=h
+            n_frames=len(files),
+            fps=None,
+            duration_s=None,
+            audio_duration_s=audio_s,
+            width=w,
+            height=h,
         )
     import av
 
@@ -408,3 +424,18 @@ def read_video_info(path: str | os.PathLike[str]) -> dict:
             n_frames=n, fps=fps, duration_s=duration, audio_duration_s=audio_s,
             width=vs.codec_context.width, height=vs.codec_context.height,
         )  # fmt: skip
+
+
+def _register() -> None:
+    from . import EXPORTERS, Exporter
+
+    if "video" not in EXPORTERS.names():
+        EXPORTERS.add(
+            "video",
+            Exporter(
+                "video", (".mp4", ".webm", ".gif"), write_video, "frames, fps, audio, sample_rate"
+            ),
+        )
+
+
+_register()

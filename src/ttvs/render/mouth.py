@@ -49,6 +49,7 @@ LOWER_TEETH_HALF_WIDTH = 0.34  #: half the width of the visible lower dentition,
 TOOTH_BOUNDARIES = (0.0, 0.13, 0.235, 0.32)  #: incisor, lateral, canine edges from the midline, MW0
 TONGUE_HALF_WIDTH = 0.36  #: MW0
 TIP_GAIN = 0.75  #: projected vertical motion of the tongue tip per unit of FAP 44 (front view)
+MIN_OPENING_PX2 = 0.5  #: an opening smaller than this (px^2 at the output size) is closed
 BODY_GAIN = 0.5  #: projected vertical motion of the tongue body per unit of FAP 46
 
 
@@ -233,6 +234,8 @@ class MouthModel:
         """
         up = vertices[self.lips.upper]
         lo = vertices[self.lips.lower]
+        if opening_area(up, lo) < MIN_OPENING_PX2:
+            return False  # closed (or pressed) lips: no cavity, not even a line
         h_img, w_img = out.shape[:2]
         x0 = max(int(np.floor(min(up[:, 0].min(), lo[:, 0].min()))), 0)
         x1 = min(int(np.ceil(max(up[:, 0].max(), lo[:, 0].max()))) + 1, w_img)

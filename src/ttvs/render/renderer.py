@@ -70,7 +70,9 @@ class Renderer:
         lips = find_inner_lips(face)
         mns = float(face.fapu.get("MNS0", 0.0)) * self.scale
         mw = float(face.fapu.get("MW0", 0.0)) * self.scale
-        self.mouth = MouthModel(lips, self.neutral, mns, mw) if lips and mns > 0 and mw > 0 else None
+        self.mouth = (
+            MouthModel(lips, self.neutral, mns, mw) if lips and mns > 0 and mw > 0 else None
+        )
         self._tris = np.asarray(face.triangles, dtype=np.intp)
 
     def _crop_image(self, image: np.ndarray, x: int, y: int, s: int) -> np.ndarray:
@@ -81,7 +83,9 @@ class Renderer:
             x, y = x + pad, y + pad
         region = image[y : y + s, x : x + s]
         interp = cv2.INTER_AREA if self.size < s else cv2.INTER_CUBIC
-        return np.ascontiguousarray(cv2.resize(region, (self.size, self.size), interpolation=interp))
+        return np.ascontiguousarray(
+            cv2.resize(region, (self.size, self.size), interpolation=interp)
+        )
 
     def to_output(self, points: np.ndarray) -> np.ndarray:
         """Photo pixel coordinates -> output pixel coordinates (pixel centres at integers)."""

@@ -217,12 +217,14 @@ class TriangleWarper:
         map_x = self._grid_x[y0:y1, x0:x1].copy()
         map_y = self._grid_y[y0:y1, x0:x1].copy()
         flat = np.repeat((row - y0) * bw + (start - x0), length) + off
-        map_x.reshape(-1)[flat] = np.repeat(sx0.astype(np.float32), length) + np.repeat(
-            a[:, 0, 0].astype(np.float32), length
-        ) * offf
-        map_y.reshape(-1)[flat] = np.repeat(sy0.astype(np.float32), length) + np.repeat(
-            a[:, 1, 0].astype(np.float32), length
-        ) * offf
+        map_x.reshape(-1)[flat] = (
+            np.repeat(sx0.astype(np.float32), length)
+            + np.repeat(a[:, 0, 0].astype(np.float32), length) * offf
+        )
+        map_y.reshape(-1)[flat] = (
+            np.repeat(sy0.astype(np.float32), length)
+            + np.repeat(a[:, 1, 0].astype(np.float32), length) * offf
+        )
         cv2.remap(
             self.image,
             map_x,

@@ -1,0 +1,49 @@
+"""Contact sheets: layout, labels, atomic output."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from ttvs.errors import OutputError
+from ttvs.export import compose_sheet, write_sheet
+
+
+def _imgs(n, h=40, w=50):
+    return [np.full((h, w, 3), (10 * k, 100, 200), np.uint8) for k in range(n)]
+
+
+def test_grid_layout_and_cells(tmp_path):
+    imgs = _imgs(26)
+    labels = [f"V{k}" for k in range(26)]
+    out = write_sheet(tmp_path / "s.png", imgs, labels, columns=7, title="26 visemes")
+    sheet = cv2.cvtColor(cv2.imread(str(out)), cv2.COLOR_BGR2RGB)
+    assert sheet.shape[1] == 7 * 50 + 8 * 6
+    assert sheet.shape == compose_sheet(imgs, labels, columns=7, title="26 visemes").shape
+    # each image is placed intact; the first cell sits under the title
+    ys, xs = np.nonzero((sheet == (0, 100, 200)).all(axis=2))
+    assert ys.size == 40 * 50  # image 0 appears once, whole
+    assert xs.min() == 6
+
+
+def test_labels_are_drawn_under_each_image():
+    imgs = _imgs(3)
+    plain = compose_sheet(imgs, ["", "", ""], columns=3)
+    labelled = compose_sheet(imgs, ["F_a", "I_bpm", "REST"], columns=3)
+    diff = np.any(plain != labelled, axis=2)
+    ys, xs = np.nonzero(diff)
+    assert ys.min() >= 6 + 40  # below the images
+    for c in range(3):
+        x0 = 6 + c * 56
+        assert diff[:, x0 : x0 + 50].any()
+
+
+def test_bad_input_and_paths(tmp_path):
+    with pytest.raises(OutputError):
+        write_sheet(tmp_path / "s.jpg", _imgs(2), ["a", "b"])
+    with pytest.raises(OutputError):
+        write_sheet(tmp_path / "missing" / "s.png", _imgs(2), ["a", "b"])
+    with pytest.raises(ValueError):
+        write_sheet(tmp_path / "s.png", _imgs(2), ["a"])
+    assert list(tmp_path.iterdir()) == []
