@@ -191,6 +191,14 @@ class Face:
         ``(x, y, size)``: the square head-and-shoulders crop in the photo.
     name : str
         A short label (``"default"``, the photo's stem).
+    contours : Mapping[str, tuple of int]
+        Named vertex-index polylines: ``lip_{inner,mid,outer,skin}_{upper,lower}`` (13 vertices,
+        face's right corner -> left corner, i.e. image left -> right, corners shared by upper
+        and lower), ``eye_{r,l}_{upper,lower}`` (outer -> inner corner), ``eye_{r,l}_pupil``,
+        ``eye_{r,l}_{above,below}``, ``brow_{r,l}``, ``face_oval``. The mouth opening is the
+        polygon ``lip_inner_upper`` + reversed ``lip_inner_lower``.
+    photo : str or None
+        Where the photo came from (a path), for saving the face; None if unknown.
     """
 
     image: np.ndarray
@@ -202,3 +210,5 @@ class Face:
     landmarks: Mapping[str, np.ndarray] = field(default_factory=dict)
     crop: tuple[int, int, int] = (0, 0, 0)
     name: str = "face"
+    contours: Mapping[str, tuple[int, ...]] = field(default_factory=dict)
+    photo: str | None = None
