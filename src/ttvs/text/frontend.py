@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import re
+import unicodedata
 from collections.abc import Iterable, Sequence
 
 from ttvs.errors import InputError
@@ -44,6 +45,9 @@ def _pieces(text: str) -> list[str]:
 
 
 def _mark_strength(ch: str) -> Break | None:
+    """The break a punctuation mark (or space) makes; None for anything else."""
+    if len(ch) == 1 and not ch.isascii():
+        ch = unicodedata.normalize("NFKC", ch)[:1] or ch  # full-width ！ -> !
     if ch in _SENTENCE_MARKS or ch == "\n":
         return Break.SENTENCE
     if ch in _PHRASE_MARKS:

@@ -1,0 +1,63 @@
+"""Text normalization: numbers, dates, times, phone digits, units and symbols -> hanzi."""
+
+from __future__ import annotations
+
+import pytest
+
+from ttvs.text import analyze, normalize
+
+CASES = [
+    ("2024年3月5日", "二零二四年三月五日"),
+    ("2024-03-05", "二零二四年三月五日"),
+    ("2024/3/5", "二零二四年三月五日"),
+    ("1990年代", "一九九零年代"),
+    ("3.14", "三点一四"),
+    ("0.5", "零点五"),
+    ("50%", "百分之五十"),
+    ("３.５％", "百分之三点五"),  # full-width
+    ("5‰", "千分之五"),
+    ("12:30", "十二点三十分"),
+    ("08:05:09", "八点零五分零九秒"),
+    ("9:00", "九点整"),
+    ("13800138000", "幺三八零零幺三八零零零"),
+    ("010-12345678", "零幺零幺二三四五六七八"),
+    ("5kg", "五公斤"),
+    ("3km", "三公里"),
+    ("3 km", "三公里"),
+    ("25℃", "二十五摄氏度"),
+    ("-5°C", "负五摄氏度"),
+    ("120km/h", "一百二十公里每小时"),
+    ("50m²", "五十平方米"),
+    ("¥20", "二十元"),
+    ("$3.5", "三点五美元"),
+    ("3-5天", "三到五天"),
+    ("1+1=2", "一加一等于二"),
+    ("123", "一百二十三"),
+    ("10", "十"),
+    ("1,000,000", "一百万"),
+    ("2个人", "两个人"),
+    ("第2名", "第二名"),
+    ("007", "零零七"),
+    ("-12", "负十二"),
+    ("H2O", "H二O"),  # letters stay (analyze skips them)
+]
+
+
+@pytest.mark.parametrize(("raw", "spoken"), CASES)
+def test_normalize(raw: str, spoken: str) -> None:
+    assert normalize(raw) == spoken
+
+
+def test_analyze_reads_normalized_hanzi() -> None:
+    syl = analyze("2024年3月5日12:30")
+    assert "".join(s.text for s in syl) == "二零二四年三月五日十二点三十分"
+    assert [s.pinyin for s in syl[:4]] == ["er4", "ling2", "er4", "si4"]
+    phone = analyze("拨打13800138000")
+    assert [s.pinyin for s in phone[2:5]] == ["yao1", "san1", "ba1"]
+
+
+def test_units_only_after_numbers() -> None:
+    # "m" alone is a letter, not a unit; "5m" is five metres
+    assert normalize("5m") == "五米"
+    assert normalize("m") == "m"
+    assert normalize("5min") == "五分钟"

@@ -1,0 +1,38 @@
+"""Polyphone accuracy on the CPP dev split (``../shared/data/cpp-dev``) must reach 98 %."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from ttvs.text import per_char_pinyin
+from ttvs.text.g2p import own_phrases
+
+MARK = "\u2581"
+
+
+@pytest.mark.slow
+def test_cpp_dev_accuracy(shared: Path) -> None:
+    folder = shared / "data" / "cpp-dev"
+    sents = (folder / "dev.sent").read_text(encoding="utf-8").splitlines()
+    gold = [g.strip().replace("u:", "v") for g in (folder / "dev.lb").read_text().splitlines()]
+    assert len(sents) == len(gold) == 9893
+    ok = 0
+    for b in range(0, len(sents), 1000):  # a line end is a context boundary: batch the model
+        block = sents[b : b + 1000]
+        tokens = per_char_pinyin("\n".join(s.replace(MARK, "") for s in block))
+        start = 0
+        for s, g in zip(block, gold[b : b + 1000]):
+            i = len("".join(s[: s.index(MARK)].split()))
+            ok += tokens[start + i] == g
+            start += len("".join(s.replace(MARK, "").split()))
+    accuracy = ok / len(gold)
+    assert accuracy >= 0.98, f"{100 * accuracy:.2f} %"
+
+
+def test_own_phrase_table_is_words_not_sentences() -> None:
+    table = own_phrases()
+    assert len(table) > 100
+    assert max(len(w) for w in table) <= 5  # words and short names, no memorized sentences
+    assert table["自传"] == ("zi4", "zhuan4")
