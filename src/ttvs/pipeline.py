@@ -264,6 +264,29 @@ def write_video(
     )
 
 
+def say(
+    text_in: str | None = None,
+    output: str | Path = "out.mp4",
+    *,
+    pinyin: str | None = None,
+    engine: str = DEFAULT_ENGINE,
+    options: SpeechOptions | None = None,
+    params: AnimationParams | None = None,
+    face: str | Path | Face | None = None,
+    size: int = 512,
+    progress: bool = False,
+) -> Animation:
+    """Text -> speech -> animation -> video at ``output`` (.mp4, .webm, .gif or a PNG folder/).
+
+    Returns the :class:`Animation`, so its track and timeline can be written too.
+    """
+    check_video_output(output)
+    face_model = face if isinstance(face, Face) else load_face(face)
+    anim = animate(speak(text_in, pinyin=pinyin, engine=engine, options=options), params)
+    write_video(anim, face_model, output, size=size, progress=progress)
+    return anim
+
+
 def viseme_images(
     table: Mapping[str, np.ndarray], face_model: Face, *, size: int = 256
 ) -> list[np.ndarray]:
@@ -342,4 +365,5 @@ __all__ = [
     "frames",
     "write_outputs",
     "write_video",
+    "say",
 ]

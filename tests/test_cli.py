@@ -1,0 +1,153 @@
+"""The command line: bad input gives one clear line, the right exit code, and no output file."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from ttvs.cli import get_parser, main
+
+SILENT = ["--engine", "silent"]
+
+
+def run_main(argv, capsys):
+    """main(argv) -> (exit code, stderr); argparse exits are caught."""
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse usage errors
+        code = exc.code
+    err = capsys.readouterr().err
+    return code, err
+
+
+def assert_one_line_error(err: str):
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    assert lines[0].startswith("ttvs"), lines[0]
+
+
+def test_parser_has_the_subcommands():
+    parser = get_parser()
+    text = parser.format_help()
+    for cmd in ("pinyin", "fap", "speak", "say", "render", "visemes", "fit", "serve"):
+        assert cmd in text
+    args = parser.parse_args(["fap", "你好", "-o", "x.fap", "--fps", "30", "--interp", "hermite"])
+    assert args.fps == 30 and args.interp == "hermite" and args.beta0_if == 0.2
+
+
+@pytest.mark.parametrize(
+    "argv, code",
+    [
+        (["fap", "", "-o", "OUT"], 1),
+        (["fap", "   \n ", "-o", "OUT"], 1),
+        (["fap", "hello world", "-o", "OUT"], 1),
+        (["fap", "--pinyin", "xa3", "-o", "OUT"], 1),
+        (["fap", "--pinyin", "ma7", "-o", "OUT"], 1),
+        (["fap", "你好", "-o", "OUT", "--fps", "0"], 2),
+        (["fap", "你好", "-o", "OUT", "--fps", "-25"], 2),
+        (["fap", "你好", "-o", "OUT", "--fps", "100000"], 2),
+        (["fap", "你好", "-o", "OUT", "--alpha", "0.5"], 2),
+        (["fap", "你好", "-o", "OUT", "--alpha", "-0.1"], 2),
+        (["fap", "你好", "-o", "OUT", "--beta0", "0"], 2),
+        (["fap", "你好", "-o", "OUT", "--beta0-if", "1"], 2),
+        (["fap", "你好", "-o", "OUT", "--beta0-fi", "1.5"], 2),
+        (["fap", "你好", "-o", "OUT", "--fps", "abc"], 2),
+        (["fap", "你好", "-o", "OUT", "--interp", "cubic"], 2),
+        (["fap", "你好", "-o", "OUT", "--engine", "nonesuch"], 2),
+        (["fap", "你好"], 2),
+        (["fap", "你好", "--pinyin", "ni3", "-o", "OUT"], 2),
+    ],
+)
+def test_bad_input_one_line_no_output(argv, code, tmp_path, capsys):
+    out = tmp_path / "out.fap"
+    argv = [str(out) if a == "OUT" else a for a in argv]
+    if "--engine" not in argv:
+        argv += SILENT
+    got, err = run_main(argv, capsys)
+    assert got == code, err
+    assert_one_line_error(err)
+    assert not out.exists()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_unwritable_output(tmp_path, capsys):
+    target = tmp_path / "no" / "such" / "dir" / "x.fap"
+    code, err = run_main(["fap", "你好", "-o", str(target), *SILENT], capsys)
+    assert code == 1
+    assert_one_line_error(err)
+    assert not target.exists()
+
+
+@pytest.mark.parametrize(
+    "profile_text",
+    [
+        "[F_zz]\n3 = 10\n",  # unknown viseme id
+        "[F_a]\n3 = 'wide'\n",  # non-numeric
+        "[F_a]\n99 = 1\n",  # not one of the 28 FAPs
+        "[F_a\n3 = 1\n",  # not TOML
+    ],
+)
+def test_bad_profile(profile_text, tmp_path, capsys):
+    prof = tmp_path / "p.toml"
+    prof.write_text(profile_text, encoding="utf-8")
+    out = tmp_path / "x.fap"
+    code, err = run_main(["fap", "你好", "-o", str(out), "--profile", str(prof), *SILENT], capsys)
+    assert code == 1
+    assert_one_line_error(err)
+    assert not out.exists()
+
+
+def test_profile_changes_the_result(tmp_path, capsys):
+    prof = tmp_path / "p.toml"
+    prof.write_text("[F_ao]\n3 = 900\n", encoding="utf-8")
+    a, b = tmp_path / "a.fap", tmp_path / "b.fap"
+    assert main(["fap", "好", "-o", str(a), *SILENT]) == 0
+    assert main(["fap", "好", "-o", str(b), "--profile", str(prof), *SILENT]) == 0
+    assert a.read_text() != b.read_text()
+
+
+def test_fap_writes_all_outputs(tmp_path):
+    out = {k: tmp_path / f"x.{k}" for k in ("fap", "json", "TextGrid", "csv", "png")}
+    code = main(
+        ["fap", "你好，世界。", "-o", str(out["fap"]), "--visemes", str(out["json"]),
+         "--textgrid", str(out["TextGrid"]), "--csv", str(out["csv"]), "--plot", str(out["png"]),
+         *SILENT]
+    )
+    assert code == 0
+    for path in out.values():
+        assert path.stat().st_size > 0, path
+    header = out["fap"].read_text().splitlines()[0].split()
+    assert header[0] == "2.1" and header[2] == "25"
+
+
+def test_pinyin_per_char(capsys):
+    assert main(["pinyin", "--per-char", "银行 a行长!"]) == 0
+    tokens = capsys.readouterr().out.split()
+    assert tokens == ["yin2", "hang2", "a", "hang2", "zhang3", "!"]
+
+
+def test_pinyin_stdin_one_line_per_line(monkeypatch, capsys):
+    import io
+
+    monkeypatch.setattr(sys, "stdin", io.StringIO("你好\n银行\n"))
+    assert main(["pinyin", "-"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 2
+    assert lines[1].startswith("yin2 hang2")
+
+
+def test_subprocess_exit_codes_and_no_traceback(tmp_path):
+    env = dict(os.environ, PYTHONIOENCODING="utf-8")
+    exe = [sys.executable, "-m", "ttvs.cli"]
+    p = subprocess.run(exe + ["fap", "", "-o", str(tmp_path / "x.fap")], capture_output=True,
+                       text=True, env=env)
+    assert p.returncode == 1 and "Traceback" not in p.stderr and p.stderr.count("\n") == 1
+    p = subprocess.run(exe + ["fap", "你好", "-o", str(tmp_path / "x.fap"), "--fps", "0"],
+                       capture_output=True, text=True, env=env)
+    assert p.returncode == 2 and "Traceback" not in p.stderr and p.stderr.count("\n") == 1
+    assert not Path(tmp_path / "x.fap").exists()
