@@ -16,6 +16,11 @@ end exactly; the vocoder's output is trimmed or padded to exactly ``sum(duration
 Long text is split at sentence ends (and before :data:`MAX_SYLLABLES`), synthesized piece by
 piece, and joined with the pause the boundary asks for; only one piece's mel and audio are alive
 beyond the output buffer.
+
+Options: ``rate`` -> the model's ``speed_ratios`` as ``1 / rate`` (the model's ratio multiplies
+durations); ``pitch`` -> ``f0_ratios`` and ``energy`` -> ``energy_ratios``, which scale the
+model's *normalized* f0 and energy, so their effect is monotonic but not proportional (pitch 2
+raises the median f0 by about 30 %, 0.5 lowers it by about 4 %).
 """
 
 from __future__ import annotations
@@ -50,7 +55,7 @@ HOP = 300
 MAX_SYLLABLES = 60
 
 #: A silence shorter than this (mel frames) inside a break is not a pause: it goes to the final.
-TINY_BREAK_FRAMES = 3
+TINY_BREAK_FRAMES = 5
 
 #: A frame (300 samples) is quiet when its RMS is below QUIET_FRACTION of the piece's 75th
 #: percentile frame RMS (and below QUIET_FLOOR in any case counts as quiet).
@@ -59,6 +64,12 @@ QUIET_FLOOR = 0.004
 
 #: Interpreter threads (the machine this targets has 2 cores).
 NUM_THREADS = 2
+
+#: Seeds given to the patched RANDOM_UNIFORM ops (both 0 would mean "random every run").
+RANDOM_SEEDS = (1, 2)
+
+#: Bumped when :func:`patch_flex_random_uniform` changes, so stale cache files are not used.
+PATCH_VERSION = 2
 
 MODEL_FILES = ("fastspeech2_quan.tflite", "mb_melgan.tflite", "baker_mapper.json")
 
@@ -129,7 +140,10 @@ def patch_flex_random_uniform(model: bytes) -> bytes:
         for op in sg.operators or []:
             if op.opcodeIndex in flex:
                 op.builtinOptionsType = schema.BuiltinOptions.RandomOptions
-                op.builtinOptions = schema.RandomOptionsT()
+                opts = schema.RandomOptionsT()
+                # fixed seeds: the dropout noise, hence audio and timeline, repeat run to run
+                opts.seed, opts.seed2 = RANDOM_SEEDS
+                op.builtinOptions = opts
                 op.customOptions = None
                 n += 1
     builder = flatbuffers.Builder(len(model) + 4096)
@@ -148,13 +162,13 @@ def default_cache_dir() -> Path:
 def patched_model(src: Path, cache_dir: Path | None = None) -> bytes:
     """The patched FastSpeech2 bytes, from the cache when the source hash matches.
 
-    The cache file is ``<cache_dir>/fastspeech2-<sha256 of src>.tflite``, written atomically
+    The cache file is ``<cache_dir>/fastspeech2-<sha256 of src>-p<PATCH_VERSION>.tflite``, written atomically
     (temp file + rename); an unwritable cache only costs the patch time (about 0.3 s) per process.
     """
     raw = src.read_bytes()
     digest = hashlib.sha256(raw).hexdigest()
     cache_dir = default_cache_dir() if cache_dir is None else Path(cache_dir)
-    cached = cache_dir / f"fastspeech2-{digest}.tflite"
+    cached = cache_dir / f"fastspeech2-{digest}-p{PATCH_VERSION}.tflite"
     if cached.is_file():
         return cached.read_bytes()
     patched = patch_flex_random_uniform(raw)
@@ -342,6 +356,9 @@ class FastSpeech2Engine:
         """
         f = self._fs2
         idx = self._fs2_in
+        # a shape change re-prepares the graph, which re-seeds the random ops: every call then
+        # starts from the same noise and the output depends on the input only
+        f.resize_tensor_input(idx["input_ids"], [1, len(ids) + 1])
         f.resize_tensor_input(idx["input_ids"], [1, len(ids)])
         f.allocate_tensors()
         f.set_tensor(idx["input_ids"], np.asarray([ids], dtype=np.int32))
@@ -432,32 +449,61 @@ class FastSpeech2Engine:
     ) -> int:
         """Add one piece's phones; returns the samples of its trailing silence.
 
-        The model's prosodic-break ids and the closing ``sil`` mostly carry the decay of the
-        final before them (they are loud), so only their frames from the first quiet frame on
-        become a pause; a remainder under :data:`TINY_BREAK_FRAMES` goes to the final too.
+        The model's prosodic-break ids and the closing ``sil eos`` mostly carry the decay of the
+        final before them (they are loud). Each run of such ids becomes: the final's tail up to
+        the longest stretch of quiet frames, that stretch as a pause (if it lasts at least
+        :data:`TINY_BREAK_FRAMES`), and what follows it as the start of the next phone.
         """
         frames = audio[: len(audio) // HOP * HOP].reshape(-1, HOP)
         rms = np.sqrt(np.mean(frames.astype(np.float64) ** 2, axis=1))
         loud = float(np.percentile(rms, 75)) if len(rms) else 0.0
         quiet = rms < max(QUIET_FLOOR, QUIET_FRACTION * loud)
+        ends = np.cumsum(dur)
         trail = 0
-        pos = 0
+        carry = 0  # frames owed to the next phone
+        k = 0
         spoken = False  # a syllable phone came before (a leading sil stays a pause)
-        for t, d in zip(toks, dur.tolist(), strict=True):
+        while k < len(toks):
+            t = toks[k]
             if t.kind in ("initial", "final"):
-                spans.add(t.kind, t.syllable, d * HOP)  # type: ignore[arg-type]
-                spoken, trail = True, 0
-            elif t.kind in ("break", "sil") and spoken:
-                q = np.flatnonzero(quiet[pos : pos + d])
-                head = int(q[0]) if len(q) else d
-                if d - head < TINY_BREAK_FRAMES:
-                    head = d
-                spans.extend_last(head * HOP)
-                spans.pause((d - head) * HOP)
-                trail = (d - head) * HOP
-                spoken = d == head
+                spans.add(t.kind, t.syllable, (int(dur[k]) + carry) * HOP)  # type: ignore[arg-type]
+                carry, spoken, trail = 0, True, 0
+                k += 1
+                continue
+            j = k
+            while j < len(toks) and toks[j].kind not in ("initial", "final"):
+                j += 1
+            a, b = int(ends[k] - dur[k]), int(ends[j - 1])
+            if not spoken:
+                spans.pause((b - a) * HOP)
+                trail = (b - a) * HOP
             else:
-                spans.pause(d * HOP)
-                trail += d * HOP
-            pos += d
+                r0, r1 = _longest_run(quiet[a:b])
+                if r1 - r0 < TINY_BREAK_FRAMES:
+                    r0 = r1 = b - a
+                spans.extend_last(r0 * HOP)
+                spans.pause((r1 - r0) * HOP)
+                carry = b - a - r1
+                trail = (r1 - r0) * HOP if carry == 0 else 0
+                if j == len(toks):  # nothing follows: the rest is silence too
+                    spans.pause(carry * HOP)
+                    trail += carry * HOP
+                    carry = 0
+            k = j
         return trail
+
+
+def _longest_run(mask: np.ndarray) -> tuple[int, int]:
+    """``(start, stop)`` of the longest run of True in a 1-D bool array (``(n, n)`` if none).
+
+    >>> _longest_run(np.array([1, 0, 1, 1, 1, 0, 1, 1], bool)), _longest_run(np.zeros(3, bool))
+    ((2, 5), (3, 3))
+    """
+    n = len(mask)
+    if not mask.any():
+        return n, n
+    padded = np.concatenate(([False], mask, [False])).astype(np.int8)
+    edges = np.flatnonzero(np.diff(padded))
+    starts, stops = edges[::2], edges[1::2]
+    best = int(np.argmax(stops - starts))
+    return int(starts[best]), int(stops[best])

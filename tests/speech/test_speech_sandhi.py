@@ -1,0 +1,88 @@
+"""Tone sandhi: applied to what the voice says, never to the timeline's dictionary pinyin."""
+
+from __future__ import annotations
+
+import pytest
+
+from ttvs.speech import sandhi
+from ttvs.speech.pinyin import syllable
+from ttvs.types import Break
+
+
+def spoken(sylls_fn, text_in: str) -> list[str]:
+    sy = sylls_fn(text_in)
+    return [f"{s.toneless}{t}" for s, t in zip(sy, sandhi.surface_tones(sy), strict=True)]
+
+
+@pytest.mark.parametrize(
+    ("text_in", "expected"),
+    [
+        ("你好", "ni2 hao3"),
+        ("一个", "yi2 ge4"),
+        ("一样", "yi2 yang4"),
+        ("一天", "yi4 tian1"),
+        ("一年", "yi4 nian2"),
+        ("一起", "yi4 qi3"),
+        ("第一", "di4 yi1"),
+        ("统一", "tong3 yi1"),
+        ("看一看", "kan4 yi5 kan4"),
+        ("不是", "bu2 shi4"),
+        ("不对", "bu2 dui4"),
+        ("不好", "bu4 hao3"),
+        ("不来", "bu4 lai2"),
+        ("好不好", "hao3 bu5 hao3"),
+        ("展览馆", "zhan2 lan2 guan3"),
+    ],
+)
+def test_sandhi_on_real_text(sylls, text_in, expected):
+    assert " ".join(spoken(sylls, text_in)) == expected
+
+
+def test_phrase_boundary_blocks_3_3():
+    a = [syllable("ni3", break_after=Break.PHRASE), syllable("hao3")]
+    b = [syllable("ni3", break_after=Break.WORD), syllable("hao3")]
+    assert sandhi.surface_tones(a) == [3, 3]
+    assert sandhi.surface_tones(b) == [2, 3]
+
+
+@pytest.mark.parametrize(
+    ("breaks", "expected"),
+    [
+        ((Break.NONE, Break.NONE), [2, 2, 3]),  # one word: 3-3-3 -> 2 2 3
+        ((Break.NONE, Break.WORD), [2, 2, 3]),  # 2+1 (展览|馆)
+        ((Break.WORD, Break.NONE), [3, 2, 3]),  # 1+2 (小|老虎)
+        ((Break.WORD, Break.WORD), [2, 2, 3]),  # 1+1+1 (我|很|好)
+    ],
+)
+def test_three_tone3_chain(breaks, expected):
+    sy = [syllable("xiao3", break_after=breaks[0]), syllable("lao3", break_after=breaks[1]),
+          syllable("hu3")]  # fmt: skip
+    assert sandhi.surface_tones(sy) == expected
+
+
+def test_long_chain_keeps_last():
+    sy = [syllable("wo3") for _ in range(5)]
+    assert sandhi.surface_tones(sy) == [2, 2, 2, 2, 3]
+
+
+def test_yi_in_numbers(sylls):
+    assert [s.tone for s in sylls("十一")] and spoken(sylls, "十一")[-1] == "yi1"
+    sy = [syllable("yi1", "一"), syllable("jiu3", "九"), syllable("si4", "四")]
+    assert sandhi.surface_tones(sy) == [1, 3, 4]
+
+
+def test_pinyin_mode_has_no_hanzi_rules():
+    # no hanzi: 一 and 不 rules cannot apply; 3-3 still does
+    sy = [syllable("yi1"), syllable("ge4"), syllable("ni3"), syllable("hao3")]
+    assert sandhi.surface_tones(sy) == [1, 4, 2, 3]
+
+
+def test_voice_gets_sandhi_timeline_keeps_dictionary_tone(sylls, fs2):
+    sy = sylls("你好")
+    toks = fs2.frontend.tokens(sy, sandhi.surface_tones(sy), 0)
+    inv = {v: k for k, v in fs2.frontend.symbol_to_id.items()}
+    assert [inv[t.id] for t in toks] == ["sil", "n", "i2", "#0", "h", "ao3", "sil", "eos"]
+    from ttvs import speech
+
+    sp = speech.synthesize(sy, engine="fastspeech2")
+    assert [s.pinyin for s in sp.timeline.syllables] == ["ni3", "hao3"]
