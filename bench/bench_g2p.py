@@ -38,7 +38,7 @@ def accuracy(texts, idx, gold, show_errors=False) -> float:
     for b in range(0, len(texts), 1000):  # blocks under MAX_TEXT_CHARS
         tokens += per_char_pinyin("\n".join(texts[b : b + 1000]))
     ok = start = 0
-    for t, i, g in zip(texts, idx, gold):
+    for t, i, g in zip(texts, idx, gold, strict=False):
         got = tokens[start + i]
         start += len("".join(t.split()))
         ok += got == g

@@ -86,7 +86,7 @@ def test_per_char_one_token_per_non_space_char(text: str) -> None:
     tokens = per_char_pinyin(text)
     assert len(tokens) == len("".join(text.split()))
     assert all(t and not re.search(r"\s", t) for t in tokens)
-    for ch, tok in zip("".join(text.split()), tokens):
+    for ch, tok in zip("".join(text.split()), tokens, strict=False):
         assert tok == ch or re.fullmatch(r"[a-z]+[1-5]", tok)
 
 

@@ -23,7 +23,7 @@ def test_cpp_dev_accuracy(shared: Path) -> None:
         block = sents[b : b + 1000]
         tokens = per_char_pinyin("\n".join(s.replace(MARK, "") for s in block))
         start = 0
-        for s, g in zip(block, gold[b : b + 1000]):
+        for s, g in zip(block, gold[b : b + 1000], strict=False):
             i = len("".join(s[: s.index(MARK)].split()))
             ok += tokens[start + i] == g
             start += len("".join(s.replace(MARK, "").split()))

@@ -166,7 +166,7 @@ class PolyphoneModel:
                 logit = z[k, cand]
                 p = np.exp(logit - logit.max())
                 p /= p.sum()
-                res.append({self.classes[c]: float(q) for c, q in zip(cand, p)})
+                res.append({self.classes[c]: float(q) for c, q in zip(cand, p, strict=False)})
                 k += 1
             out.append(res)
         return out

@@ -28,7 +28,9 @@ MAX_TEXT_CHARS = 100_000
 _SENTENCE_MARKS = set("。.!?｡‼⁇⁈⁉")
 _PHRASE_MARKS = set(",、;:—–―()[]【】〔〕{}〖〗⋯~～")
 _WORD_MARKS = set("“”‘’\"'《》〈〉「」『』·・/\\|_-*")
-_SPLIT_RE = re.compile(r"[^。.!?｡\n;\u2029]*(?:[。.!?｡\n;\u2029]+|$)")  # sentences, the model's context
+_SPLIT_RE = re.compile(
+    r"[^。.!?｡\n;\u2029]*(?:[。.!?｡\n;\u2029]+|$)"
+)  # sentences, the model's context
 _PARAGRAPH_RE = re.compile(r"\n[^\S\n]*\n")
 
 
@@ -60,8 +62,8 @@ def _mark_strength(ch: str) -> Break | None:
 def _readings(text: str) -> Iterable[tuple[str, str | None, bool]]:
     """``(char, reading or None, word ends here)`` for every character of ``text``."""
     pieces = _pieces(text)
-    for piece, (readings, ends) in zip(pieces, sentences_pinyin_words(pieces)):
-        yield from zip(piece, readings, ends)
+    for piece, (readings, ends) in zip(pieces, sentences_pinyin_words(pieces), strict=False):
+        yield from zip(piece, readings, ends, strict=False)
 
 
 def _syllable(text: str, pinyin: str, brk: Break) -> Syllable:
@@ -92,15 +94,21 @@ def analyze(text: str) -> tuple[Syllable, ...]:
 
     Examples
     --------
-    >>> [(s.text, s.pinyin, s.initial, s.final, int(s.break_after)) for s in analyze("你好，世界。")]
-    [('你', 'ni3', 'n', 'i', 0), ('好', 'hao3', 'h', 'ao', 2), ('世', 'shi4', 'sh', '-i', 0), ('界', 'jie4', 'j', 'ie', 3)]
+    >>> for s in analyze("你好，世界。"):
+    ...     print(s.text, s.pinyin, s.initial, s.final, s.tone, s.break_after.name)
+    你 ni3 n i 3 NONE
+    好 hao3 h ao 3 PHRASE
+    世 shi4 sh -i 4 NONE
+    界 jie4 j ie 4 SENTENCE
     """
     if not text or text.isspace():
         raise InputError("the text is empty: give some Chinese text")
     _check_length(text)
     norm = normalize(text)
     if not HANZI_RE.search(norm):
-        raise InputError(f"no Chinese characters in {_preview(text)}: give Chinese text or use pinyin")
+        raise InputError(
+            f"no Chinese characters in {_preview(text)}: give Chinese text or use pinyin"
+        )
     # blank lines become one marker character so that the walk below sees them
     norm = _PARAGRAPH_RE.sub("\u2029", norm)
     out: list[Syllable] = []
@@ -137,7 +145,9 @@ def analyze(text: str) -> tuple[Syllable, ...]:
             len(skipped), "".join(dict.fromkeys(skipped))[:20],
         )  # fmt: skip
     if no_reading:
-        log.warning("skipped %d hanzi without a known reading: %r", len(no_reading), no_reading[:10])
+        log.warning(
+            "skipped %d hanzi without a known reading: %r", len(no_reading), no_reading[:10]
+        )
     if not out:
         raise InputError(f"no readable Chinese syllable in {_preview(text)}")
     return tuple(out)

@@ -183,7 +183,8 @@ def _own_reading(text: str, i: int) -> str | None:
 
 
 def _phrase_hint(text: str, i: int, word: str, off: int) -> str | None:
-    """The phrase-dictionary reading of ``text[i]``: its jieba word's, else the covering phrases'."""
+    """The phrase-dictionary reading of ``text[i]``: its jieba word's, else the one all covering
+    phrases agree on."""
     if len(word) > 1:
         r = _phrase_reading(word)
         if r is not None:
@@ -264,7 +265,11 @@ def sentences_pinyin_words(
                     pending.append((si, i, _phrase_hint(text, i, word, off)))
                     poly.append(i)
                 else:
-                    r = _phrase_reading(word)[off] if len(word) > 1 and _phrase_reading(word) else None
+                    r = (
+                        _phrase_reading(word)[off]
+                        if len(word) > 1 and _phrase_reading(word)
+                        else None
+                    )
                     out[i] = r if r is not None and ch not in _CITATION else char_reading(ch)
             pos += len(word)
             word_end[pos - 1] = True
@@ -277,8 +282,8 @@ def sentences_pinyin_words(
     for b in range(0, len(jobs), 64):
         batch = jobs[b : b + 64]
         pred = m.predict([j[0] for j in batch], [j[1] for j in batch])
-        for (_, tg, si, c0), ps in zip(batch, pred):
-            for t, p in zip(tg, ps):
+        for (_, tg, si, c0), ps in zip(batch, pred, strict=False):
+            for t, p in zip(tg, ps, strict=False):
                 probs[(si, t + c0)] = p
     for si, i, hint in pending:
         p = probs[(si, i)]
@@ -287,4 +292,4 @@ def sentences_pinyin_words(
         results[si][i] = _digit_reading(hint if use_hint else best) or char_reading(
             sentences[si][i]
         )
-    return list(zip(results, ends))
+    return list(zip(results, ends, strict=False))

@@ -96,8 +96,10 @@ def _patterns() -> dict[str, re.Pattern]:
     after, before, anywhere = _units()
     num = r"\d+(?:,\d{3})*(?:\.\d+)?"
     return {
-        "date": re.compile(r"(\d{4})\s*(?:年|[-/.])\s*(\d{1,2})\s*(?:月|[-/.])\s*(\d{1,2})(?=\s*[日号])"
-                           r"|(\d{4})[-/.](\d{1,2})[-/.](\d{1,2})(?!\d)"),
+        "date": re.compile(
+            r"(\d{4})\s*(?:年|[-/.])\s*(\d{1,2})\s*(?:月|[-/.])\s*(\d{1,2})(?=\s*[日号])"
+            r"|(\d{4})[-/.](\d{1,2})[-/.](\d{1,2})(?!\d)"
+        ),
         "year": re.compile(r"(?<![\d.])(\d{2,4})(?=\s*年)"),
         "time": re.compile(r"(?<![\d:])(\d{1,2}):(\d{2})(?::(\d{2}))?(?![\d:])"),
         "percent": re.compile(rf"(-?)({num})\s*([%‰])"),
@@ -121,8 +123,10 @@ def _time(m: re.Match) -> str:
     h, mi, s = m.group(1), m.group(2), m.group(3)
     if int(h) > 24 or int(mi) > 59 or (s and int(s) > 59):
         return m.group(0).replace(":", "比")  # a score such as 3:30 of a match? read 比
+
     def two(x: str) -> str:
         return ("零" + digits(x[1])) if x[0] == "0" and x != "00" else integer(x.lstrip("0") or "0")
+
     out = f"{integer(h.lstrip('0') or '0')}点"
     out += "整" if mi == "00" and not s else f"{two(mi)}分"
     return out + (f"{two(s)}秒" if s else "")
@@ -156,9 +160,11 @@ def normalize(text: str) -> str:
     t = p["year"].sub(lambda m: digits(m.group(1)), t)
     t = p["time"].sub(_time, t)
     t = p["percent"].sub(
-        lambda m: ("负" if m.group(1) else "")
-        + ("百分之" if m.group(3) == "%" else "千分之")
-        + number(m.group(2)),
+        lambda m: (
+            ("负" if m.group(1) else "")
+            + ("百分之" if m.group(3) == "%" else "千分之")
+            + number(m.group(2))
+        ),
         t,
     )
     t = p["phone"].sub(lambda m: digits(m.group(0), phone=True), t)

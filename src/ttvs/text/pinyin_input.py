@@ -64,8 +64,8 @@ def parse_pinyin(text: str) -> tuple[Syllable, ...]:
 
     Examples
     --------
-    >>> [(s.pinyin, s.initial, s.final, s.tone, int(s.break_after)) for s in parse_pinyin("Lü4 de, ma5.")]
-    [('lv4', 'l', 'v', 4, 1), ('de5', 'd', 'e', 5, 2), ('ma5', 'm', 'a', 5, 3)]
+    >>> [(s.pinyin, s.final, s.tone, int(s.break_after)) for s in parse_pinyin("Lü4 de, ma5.")]
+    [('lv4', 'v', 4, 1), ('de5', 'e', 5, 2), ('ma5', 'a', 5, 3)]
     """
     if not text or text.isspace():
         raise InputError("the pinyin is empty: write e.g. ni3 hao3")
@@ -83,9 +83,7 @@ def parse_pinyin(text: str) -> tuple[Syllable, ...]:
         raise InputError(f"no pinyin syllable in {text.strip()[:40]!r}: write e.g. ni3 hao3")
     if out[-1][2] < Break.WORD:
         out[-1][2] = Break.WORD
-    return tuple(
-        Syllable(tok, r, *split_pinyin(r[:-1]), int(r[-1]), brk) for tok, r, brk in out
-    )
+    return tuple(Syllable(tok, r, *split_pinyin(r[:-1]), int(r[-1]), brk) for tok, r, brk in out)
 
 
 def _between(gap: str, out: list[list]) -> None:

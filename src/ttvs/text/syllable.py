@@ -63,7 +63,9 @@ def aliases() -> dict[str, str]:
     for ln in _lines("text/pinyin_aliases.txt"):
         alias, _, target = ln.partition("\t")
         if target not in _syllables():
-            raise DataFileError("ttvs/data/text/pinyin_aliases.txt", f"{target!r} is no syllable", ln)
+            raise DataFileError(
+                "ttvs/data/text/pinyin_aliases.txt", f"{target!r} is no syllable", ln
+            )
         out[alias] = target
     return out
 
