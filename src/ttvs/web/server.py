@@ -67,7 +67,7 @@ import threading
 import time
 import tomllib
 import weakref
-from collections import OrderedDict
+from collections import OrderedDict, deque
 from collections.abc import AsyncIterator, Callable
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -272,6 +272,7 @@ class JobLimiter:
         self._lock = threading.Lock()
         self._waiting = 0
         self._running = 0
+        self._queue: deque[object] = deque()
         self._executor = concurrent.futures.ThreadPoolExecutor(
             max_workers=max_jobs, thread_name_prefix="ttvs-job"
         )
@@ -294,12 +295,17 @@ class JobLimiter:
     async def acquire(self, deadline: float) -> None:
         """Take a slot, waiting until ``deadline`` (monotonic); 503 if the queue is full."""
         with self._lock:
-            if self._waiting >= self.max_queue and self._running >= self.max_jobs:
+            if self._waiting >= self.max_queue and (
+                self._running >= self.max_jobs or self._waiting > 0
+            ):
                 raise ApiError(503, "server busy: too many jobs; retry shortly",
                                {"Retry-After": "2"})
             self._waiting += 1
+            ticket = object()
+            self._queue.append(ticket)
         try:
-            while not self._slots.acquire(blocking=False):
+            # first come, first served: only the head of the queue may take a free slot
+            while not (self._queue[0] is ticket and self._slots.acquire(blocking=False)):
                 if time.monotonic() >= deadline:
                     raise ApiError(504, "timed out waiting for a free job slot")
                 await asyncio.sleep(0.005)
@@ -308,6 +314,7 @@ class JobLimiter:
         finally:
             with self._lock:
                 self._waiting -= 1
+                self._queue.remove(ticket)
 
     def give_back(self) -> None:
         """Return a slot taken by :meth:`acquire` without submitting a job."""
