@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import pytest
+from speech_helpers import PARAGRAPH
 
 from ttvs import speech, text
 from ttvs.types import Speech
-
-from speech_helpers import PARAGRAPH
 
 
 @pytest.fixture(scope="session")

@@ -39,7 +39,8 @@ def assert_timeline_ok(sp: Speech) -> None:
         if p.kind == "pause":
             assert p.label == "sil"
     # no two pauses in a row
-    assert all(not (a.kind == b.kind == "pause") for a, b in zip(tl.phones, tl.phones[1:]))
+    kinds = [p.kind for p in tl.phones]
+    assert all(not (a == b == "pause") for a, b in zip(kinds, kinds[1:], strict=False))
     assert tl.phones[0].kind == "pause" and tl.phones[-1].kind == "pause"
     if sp.audio is not None:
         assert sp.audio.dtype == np.float32 and sp.audio.ndim == 1

@@ -32,22 +32,35 @@ def _opcodes(model: bytes) -> list[tuple[int, str | None]]:
     return out
 
 
-def test_patch_turns_flex_ops_builtin_and_makes_the_model_loadable(assets, tmp_path):
+def _invoke(model: bytes) -> np.ndarray:
+    """Run FastSpeech2 on ``sil b a1 sil eos``; returns the durations."""
     from ai_edge_litert.interpreter import Interpreter
 
+    it = Interpreter(model_content=model, num_threads=1)
+    idx = {d["name"]: d["index"] for d in it.get_input_details()}
+    it.resize_tensor_input(idx["input_ids"], [1, 5])
+    it.allocate_tensors()
+    it.set_tensor(idx["input_ids"], np.array([[1, 7, 28, 1, 218]], np.int32))
+    it.set_tensor(idx["speaker_ids"], np.zeros(1, np.int32))
+    for name in ("speed_ratios", "f0_ratios", "energy_ratios"):
+        it.set_tensor(idx[name], np.ones(1, np.float32))
+    it.invoke()
+    out = {d["name"]: d["index"] for d in it.get_output_details()}
+    return it.get_tensor(out["Identity_2"])[0]
+
+
+def test_patch_turns_flex_ops_builtin_and_makes_the_model_loadable(assets):
     raw = (assets / "fastspeech2_quan.tflite").read_bytes()
-    assert (0, "FlexRandomUniform") in [(0, c) for _, c in _opcodes(raw)]
-    with pytest.raises(RuntimeError, match="(?i)flex|select tensorflow|custom"):
-        it = Interpreter(model_content=raw)
-        it.allocate_tensors()
-        it.invoke()
+    assert "FlexRandomUniform" in [c for _, c in _opcodes(raw)]
+    with pytest.raises(RuntimeError, match="Select TensorFlow op"):
+        _invoke(raw)
     patched = fs.patch_flex_random_uniform(raw)
     codes = _opcodes(patched)
     assert all(c is None for _, c in codes)
     assert (148, None) in codes  # RANDOM_UNIFORM
-    it = Interpreter(model_content=patched, num_threads=1)
-    it.allocate_tensors()  # loads: no "Select TensorFlow op(s)" error
-    # patching is idempotent on an already patched model
+    dur = _invoke(patched)
+    assert dur.shape == (5,) and dur.sum() > 0
+    # patching an already patched model changes nothing
     assert fs.patch_flex_random_uniform(patched) == patched
 
 

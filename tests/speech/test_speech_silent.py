@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import pytest
+from speech_helpers import PARAGRAPH, assert_timeline_ok
 
 from ttvs import resources, speech
 from ttvs.speech.pinyin import syllable
 from ttvs.types import Break, SpeechOptions
-
-from speech_helpers import PARAGRAPH, assert_timeline_ok
 
 
 def durations(sp, kind):

@@ -162,8 +162,9 @@ def default_cache_dir() -> Path:
 def patched_model(src: Path, cache_dir: Path | None = None) -> bytes:
     """The patched FastSpeech2 bytes, from the cache when the source hash matches.
 
-    The cache file is ``<cache_dir>/fastspeech2-<sha256 of src>-p<PATCH_VERSION>.tflite``, written atomically
-    (temp file + rename); an unwritable cache only costs the patch time (about 0.3 s) per process.
+    The cache file is ``<cache_dir>/fastspeech2-<sha256 of src>-p<PATCH_VERSION>.tflite``,
+    written atomically (temp file + rename); an unwritable cache only costs the patch time
+    (about 0.3 s) per process.
     """
     raw = src.read_bytes()
     digest = hashlib.sha256(raw).hexdigest()
