@@ -244,7 +244,12 @@ def frames(track: FapTrack, face_model: Face, *, size: int = 512) -> Iterator[np
 
 def check_video_output(path: str | Path) -> None:
     """Fail early (before any synthesis) on an unsupported or unwritable video path."""
-    export.check_video_path(path)
+    if export.video_format(path) == "png":
+        folder = Path(path)
+        if not folder.is_dir():
+            export.check_writable(folder.parent / ".ttvs-frames-probe")
+    else:
+        export.check_writable(path)
 
 
 def write_video(
