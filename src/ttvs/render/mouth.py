@@ -30,24 +30,26 @@ __all__ = ["MouthModel", "InnerLips", "find_inner_lips", "opening_area"]
 # colours, RGB 0..255 (linear blend weights, not gamma-exact: this is a cartoon of the mouth)
 _CAVITY_DEEP = np.array([22.0, 6.0, 8.0], dtype=np.float32)
 _CAVITY_EDGE = np.array([98.0, 36.0, 40.0], dtype=np.float32)
-_TEETH = np.array([214.0, 205.0, 188.0], dtype=np.float32)
+_TEETH = np.array([206.0, 198.0, 184.0], dtype=np.float32)
 _GUM = np.array([186.0, 92.0, 96.0], dtype=np.float32)
-_TONGUE = np.array([190.0, 92.0, 96.0], dtype=np.float32)
-_TONGUE_DARK = np.array([118.0, 44.0, 50.0], dtype=np.float32)
+_TONGUE = np.array([172.0, 84.0, 86.0], dtype=np.float32)
+_TONGUE_DARK = np.array([96.0, 34.0, 38.0], dtype=np.float32)
 #: the colours the interior is a per-pixel weighted sum of (see ``MouthModel._weights``)
+_SHADOW = np.array([46.0, 16.0, 16.0], dtype=np.float32)  # light bounced off the mouth's walls
 _PALETTE = np.stack(
-    [_CAVITY_DEEP, _CAVITY_EDGE, _TONGUE_DARK, _TONGUE, _TEETH, _GUM * 0.8, _TEETH]
+    [_CAVITY_DEEP, _CAVITY_EDGE, _TONGUE_DARK, _TONGUE, _TEETH, _GUM * 0.8, _TEETH, _SHADOW]
 ).astype(np.float32)
 
 # geometry, in MNS0 (vertical) and MW0 (horizontal) of the face
 UPPER_TEETH_TOP = -0.10  #: upper teeth (gum line) above the neutral inner lip line, MNS0
-UPPER_TEETH_EDGE = 0.32  #: biting edge of the upper incisors below the neutral lip line, MNS0
-TEETH_OVERLAP = 0.10  #: the upper incisors cover the lower ones by this much at rest, MNS0
+UPPER_TEETH_EDGE = 0.16  #: biting edge of the upper incisors below the neutral lip line, MNS0
+TEETH_OVERLAP = 0.05  #: the upper incisors cover the lower ones by this much at rest, MNS0
 LOWER_TEETH_HEIGHT = 0.34  #: visible crown of the lower incisors, MNS0
-UPPER_TEETH_HALF_WIDTH = 0.40  #: half the width of the visible upper dentition, MW0
-LOWER_TEETH_HALF_WIDTH = 0.34  #: half the width of the visible lower dentition, MW0
+UPPER_TEETH_HALF_WIDTH = 0.35  #: half the width of the visible upper dentition, MW0
+LOWER_TEETH_HALF_WIDTH = 0.30  #: half the width of the visible lower dentition, MW0
 TOOTH_BOUNDARIES = (0.0, 0.13, 0.235, 0.32)  #: incisor, lateral, canine edges from the midline, MW0
 TONGUE_HALF_WIDTH = 0.36  #: MW0
+DORSUM_REST = 0.35  #: the tongue's dorsum above the teeth line at rest (front view), MNS0
 TIP_GAIN = 0.75  #: projected vertical motion of the tongue tip per unit of FAP 44 (front view)
 MIN_OPENING_PX2 = 0.5  #: an opening smaller than this (px^2 at the output size) is closed
 BODY_GAIN = 0.5  #: projected vertical motion of the tongue body per unit of FAP 46
@@ -289,7 +291,7 @@ class MouthModel:
         open_h = float(np.max(yl - yu))
         protrusion = max(float(f[15]), 0.0) + max(float(f[16]), 0.0)  # FAPs 16, 17 forward
         brightness = float(
-            _clip(0.55 + 0.6 * open_h / mns, 0.55, 1.0)
+            _clip(0.3 + 0.9 * open_h / mns, 0.3, 1.0)
             * (1.0 - 0.35 * _clip(protrusion / 500.0, 0.0, 1.0))
         )
 
@@ -310,7 +312,8 @@ class MouthModel:
         # front, its outline is the higher of the body's wide dome and the tip's narrow one.
         rest_y = line_y + (UPPER_TEETH_EDGE - 0.5 * TEETH_OVERLAP) * mns + jaw_dy
         tip_y = rest_y - TIP_GAIN * float(f[43]) * fapu_mns  # FAP 44 up
-        body_y = rest_y + 0.10 * mns - BODY_GAIN * float(f[45]) * fapu_mns  # FAP 46 up
+        # the dorsum, seen behind the tip, rises above the teeth line when the jaw is closed
+        body_y = rest_y - DORSUM_REST * mns - BODY_GAIN * float(f[45]) * fapu_mns  # FAP 46 up
         thrust = float(_clip(float(f[44]) / 600.0, -1.0, 1.0))  # FAP 45 forward (MW)
         roll = float(f[46]) / 512.0  # FAP 47 (AU; 512 is a clear U)
         tx = (xs - cx - jaw_dx) / (TONGUE_HALF_WIDTH * mw)
@@ -319,7 +322,7 @@ class MouthModel:
         tip_top = tip_y + 0.45 * mns * (tx / tip_w) ** 2
         top = np.minimum(body_top, tip_top)
         side = _clip((1.0 - np.abs(tx)) * 6.0, 0.0, 1.0)
-        a_t = _clip(ys - top + 0.5, 0.0, 1.0) * side
+        a_t = _clip((ys - top) * 0.6 + 0.5, 0.0, 1.0) * side  # a soft, rounded edge
         depth = _clip((ys - top) / (0.5 * mns), 0.0, 1.0)  # lit on top, darker lower down
         t_light = (1.0 - 0.65 * depth) * (1.0 - 0.5 * np.minimum(tx**2, 1.0)) * (1.0 + 0.1 * thrust)
 
@@ -331,7 +334,7 @@ class MouthModel:
             * _clip(lt_bot - ys + 0.5, 0.0, 1.0)
             * _clip((1.0 - np.abs(lx)) * 4.0, 0.0, 1.0)
         )
-        shade_lt = 0.70 * (1.0 - 0.6 * np.minimum(lx**2, 1.0)) * self._gaps(xs - cx - jaw_dx, 0.8)
+        shade_lt = 0.72 * (1.0 - 0.7 * np.minimum(lx**2, 1.0)) * self._gaps(xs - cx - jaw_dx, 0.8)
 
         # upper teeth: fixed to the skull, from the gum line to the biting edge (which curves up
         # at the sides, where the arch turns away), gum above
@@ -341,7 +344,7 @@ class MouthModel:
         a_gum = _clip(ut_top - ys + 0.5, 0.0, 1.0) * side_u
         a_ut = _clip(ys - ut_top + 0.5, 0.0, 1.0) * _clip(ut_edge - ys + 0.5, 0.0, 1.0) * side_u
         edge_d = _clip((ut_edge - ys) / (0.12 * mns), 0.0, 1.0)  # translucent, greyer edge
-        shade_ut = (1.0 - 0.55 * np.minimum(ux**2, 1.0)) * self._gaps(xs - cx, 1.0)
+        shade_ut = (1.0 - 0.7 * np.minimum(ux**2, 1.0)) * self._gaps(xs - cx, 1.0)
 
         # light: the upper lip shades the top of the opening, the corners are in shadow
         light = (
@@ -364,6 +367,7 @@ class MouthModel:
         wts[..., 4] = v_lt * shade_lt * light
         wts[..., 5] = v_gum * light
         wts[..., 6] = v_ut * (shade_ut * (0.85 + 0.15 * edge_d)) * light
+        wts[..., 7] = (1.0 - light) * (1.0 - v_cav)  # shadows are warm, not grey
         return wts
 
     def _gaps(self, dx: np.ndarray, scale: float) -> np.ndarray:
@@ -372,5 +376,5 @@ class MouthModel:
         w = max(0.010 * self.mw, 0.5)
         for b in TOOTH_BOUNDARIES:
             for s in (-1.0, 1.0) if b else (1.0,):
-                g *= 1.0 - 0.22 * np.exp(-(((dx - s * b * scale * self.mw) / w) ** 2))
+                g *= 1.0 - 0.16 * np.exp(-(((dx - s * b * scale * self.mw) / w) ** 2))
         return g

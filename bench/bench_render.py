@@ -1,0 +1,129 @@
+"""Frames per second of the face renderer (deform + warp + mouth) and of the video encoders.
+
+Drives the default face (``ttvs.face``) with a FAP track that sweeps between rest, the paper's
+table-4 ``F_a``, a rounded and a spread shape and blinks, at 512 x 512, without encoding; then
+encodes the same frames to MP4 (H.264 + AAC) and WebM separately. The machine is shared, so each
+measurement is repeated and the best and median runs are printed.
+
+Run: ``.venv/bin/python bench/bench_render.py [--size 512] [--frames 250] [--repeats 5]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ttvs import face as face_mod
+from ttvs.export import write_video
+from ttvs.render import Renderer
+from ttvs.types import N_FAPS
+
+GOAL_FPS = 300.0
+
+
+def _faps(**kw: float) -> np.ndarray:
+    out = np.zeros(N_FAPS)
+    for k, v in kw.items():
+        out[int(k[1:]) - 1] = v
+    return out
+
+
+F_A = _faps(
+    f3=510, f4=-100, f5=-690, f6=-30, f7=-30, f8=-90, f9=-90, f10=-620, f11=-620, f12=-160,
+    f13=-160, f16=-30, f44=-400, f45=-100, f46=-300, f51=-100, f52=-510, f53=-45, f54=-45,
+    f55=-40, f56=-40, f57=-520, f58=-520, f59=-260, f60=-260,
+)  # fmt: skip
+ROUND = _faps(f3=150, f4=-60, f5=-120, f6=-250, f7=-250, f16=300, f17=300, f53=-200, f54=-200)
+SPREAD = _faps(f3=120, f4=-60, f5=-100, f6=200, f7=200, f53=200, f54=200, f46=300)
+BLINK = _faps(f19=1024, f20=1024, f21=200, f22=200)
+
+
+def track(n: int) -> np.ndarray:
+    """(n, 68) FAP values: smooth sweeps through the shapes above, a blink every 60 frames."""
+    shapes = [np.zeros(N_FAPS), F_A, ROUND, F_A * 0.5, SPREAD]
+    out = np.empty((n, N_FAPS))
+    for k in range(n):
+        seg, t = divmod(k / 6.0, 1.0)
+        a, b = shapes[int(seg) % len(shapes)], shapes[(int(seg) + 1) % len(shapes)]
+        w = 3 * t**2 - 2 * t**3
+        out[k] = a + w * (b - a)
+        if k % 60 in (1, 2, 3):
+            out[k] += BLINK * (1.0 - abs(k % 60 - 2) / 2.0)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--size", type=int, default=512)
+    ap.add_argument("--frames", type=int, default=250)
+    ap.add_argument("--repeats", type=int, default=5)
+    args = ap.parse_args(argv)
+
+    face = face_mod.load_face()
+    deform = face_mod.deformer(face)
+    renderer = Renderer(face, size=args.size)
+    values = track(args.frames)
+    for v in values[:20]:  # warm-up
+        renderer.frame(deform(v), v)
+
+    runs = []
+    for _ in range(args.repeats):
+        t0 = time.perf_counter()
+        for v in values:
+            renderer.frame(deform(v), v)
+        runs.append(args.frames / (time.perf_counter() - t0))
+    best, med = max(runs), statistics.median(runs)
+    print(
+        f"render (deform + warp + mouth) {args.size}x{args.size}, {face.name!r} face "
+        f"({len(face.vertices)} vertices, {len(face.triangles)} triangles): "
+        f"best {best:.0f} frames/s, median {med:.0f} frames/s "
+        f"(goal {GOAL_FPS:.0f}: {'met' if best >= GOAL_FPS else 'NOT met'})"
+    )
+    # parts, best of the repeats, on the full-F_a frame
+    v = F_A
+    verts = deform(v)
+    v_out = renderer.to_output(verts)
+    tris = renderer.moving_triangles(verts)
+    out = renderer.neutral_frame()
+    parts = {
+        "deform": lambda: deform(v),
+        "warp": lambda: renderer._warper.warp(v_out, out, tris),
+        "mouth": lambda: renderer.mouth.draw(out, v_out, v) if renderer.mouth else None,
+    }
+    line = []
+    for name, fn in parts.items():
+        best_us = min(_time(fn, 200) for _ in range(args.repeats))
+        line.append(f"{name} {best_us:.0f} us")
+    print(f"  per frame at F_a ({tris.size} moving triangles): " + ", ".join(line))
+
+    frames = [renderer.frame(deform(v), v) for v in values]
+    sr = 24000
+    n_samples = int((args.frames - 1) / 25.0 * sr)  # the frames cover the audio exactly
+    audio = (0.1 * np.sin(np.arange(n_samples) * 0.05)).astype(np.float32)
+    with tempfile.TemporaryDirectory() as d:
+        for ext in ("mp4", "webm"):
+            t0 = time.perf_counter()
+            write_video(
+                Path(d) / f"bench.{ext}", iter(frames), fps=25.0, audio=audio, sample_rate=sr,
+                progress=False,
+            )  # fmt: skip
+            fps = args.frames / (time.perf_counter() - t0)
+            print(f"encode {ext} {args.size}x{args.size} with audio: {fps:.0f} frames/s")
+    return 0
+
+
+def _time(fn, n: int) -> float:
+    t0 = time.perf_counter()
+    for _ in range(n):
+        fn()
+    return (time.perf_counter() - t0) / n * 1e6
+
+
+if __name__ == "__main__":
+    sys.exit(main())
