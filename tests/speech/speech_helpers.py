@@ -18,8 +18,11 @@ def span_rms(sp: Speech, phone) -> float:
     return float(np.sqrt(np.mean(seg**2))) if len(seg) else 0.0
 
 
-def assert_timeline_ok(sp: Speech) -> None:
-    """Contiguous from 0, monotonic, every syllable covered, ends at the audio's end."""
+def assert_timeline_ok(sp: Speech, *, edges: bool = True) -> None:
+    """Contiguous from 0, monotonic, every syllable covered, ends at the audio's end.
+
+    ``edges``: also require leading and trailing pauses (an alignment may start at 0).
+    """
     tl = sp.timeline
     assert tl.phones[0].start_s == 0.0
     for a, b in zip(tl.phones, tl.phones[1:], strict=False):
@@ -41,7 +44,8 @@ def assert_timeline_ok(sp: Speech) -> None:
     # no two pauses in a row
     kinds = [p.kind for p in tl.phones]
     assert all(not (a == b == "pause") for a, b in zip(kinds, kinds[1:], strict=False))
-    assert tl.phones[0].kind == "pause" and tl.phones[-1].kind == "pause"
+    if edges:
+        assert tl.phones[0].kind == "pause" and tl.phones[-1].kind == "pause"
     if sp.audio is not None:
         assert sp.audio.dtype == np.float32 and sp.audio.ndim == 1
         assert tl.duration_s == len(sp.audio) / sp.sample_rate

@@ -72,7 +72,6 @@ def split(toneless: str) -> tuple[str, str]:
             rest = "u" + rest[2:]
         elif rest.startswith("w"):
             rest = "u" + rest[1:]
-        rest = {"iou": "iou", "io": "iou", "uen": "uen", "uei": "uei"}.get(rest, rest)
     elif ini in ("j", "q", "x") and rest.startswith("u"):
         rest = "v" + rest[1:]
     if ini in ("z", "c", "s", "zh", "ch", "sh", "r") and rest == "i":
@@ -86,7 +85,7 @@ def split(toneless: str) -> tuple[str, str]:
 
 
 _FINALS = frozenset(
-    "a o e ai ei ao ou an en ang eng ong er -i i ia ie iao iou ian in iang ing iong "
+    "a o e ai ei ao ou an en ang eng ong er -i i ia io ie iao iou ian in iang ing iong "
     "u ua uo uai uei uan uen uang ueng v ve van vn ê".split()
 )
 

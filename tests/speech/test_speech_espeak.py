@@ -1,0 +1,77 @@
+"""The espeak engine: our pinyin in, a timeline that matches its audio out."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from speech_helpers import assert_timeline_ok, span_rms
+
+from ttvs import speech, text
+from ttvs.speech import espeak
+from ttvs.speech.pinyin import syllable
+from ttvs.types import Break, SpeechOptions
+
+
+def test_paragraph_timeline(espeak_paragraph):
+    sp = espeak_paragraph
+    assert sp.sample_rate == 22050 and sp.timeline.engine == "espeak"
+    assert_timeline_ok(sp)
+
+
+def test_pauses_quiet_finals_loud(espeak_paragraph):
+    sp = espeak_paragraph
+    finals = [span_rms(sp, p) for p in sp.timeline.phones if p.kind == "final"]
+    pauses = [span_rms(sp, p) for p in sp.timeline.phones if p.kind == "pause"]
+    assert len(pauses) >= 4
+    assert max(pauses) < 0.1 * float(np.median(finals))
+    assert min(finals) > 0.02
+
+
+def test_polyphones_follow_our_pinyin():
+    # 银行行长: eSpeak's own reading of the hanzi gets 行 wrong; we send the pinyin we resolved
+    sy = [syllable(p, break_after=Break.WORD) for p in ("yin2", "hang2", "hang2", "zhang3")]
+    ini, fin = zip(*[espeak.mnemonics(s, s.tone) for s in sy], strict=True)
+    assert fin[1] == fin[2] == "'A35N" and ini[3] == "ts."
+    other = espeak.mnemonics(syllable("xing2"), 2)
+    assert other == ("S;", "'i35N")
+
+
+def test_timeline_initials_match_events(sylls):
+    sp = speech.synthesize(sylls("是不是"), engine="espeak")
+    assert_timeline_ok(sp)
+    # 不 before 是 (tone 4) -> bu2 in the voice; the timeline keeps bu4
+    assert [s.pinyin for s in sp.timeline.syllables] == ["shi4", "bu4", "shi4"]
+    assert speech.surface_tones(sp.timeline.syllables) == [4, 5, 4]
+    ini = [p for p in sp.timeline.phones if p.kind == "initial"]
+    assert [p.label for p in ini] == ["sh", "b", "sh"]
+    assert all(0.01 < p.end_s - p.start_s < 0.2 for p in ini)
+
+
+def test_rate_makes_it_faster(sylls):
+    sy = sylls("今天天气很好，我们一起去公园散步吧。")
+    base = speech.synthesize(sy, engine="espeak").timeline.duration_s
+    fast = speech.synthesize(sy, engine="espeak", options=SpeechOptions(rate=2.0))
+    assert_timeline_ok(fast)
+    assert fast.timeline.duration_s < 0.7 * base
+
+
+def test_every_mandarin_syllable_has_espeak_phonemes():
+    for py in text.SYLLABLES:
+        for tone in (1, 3, 5):
+            for s in text.parse_pinyin(f"{py}{tone}"):
+                ini, fin = espeak.mnemonics(s, tone)
+                assert fin and "'" in fin, s
+
+
+@pytest.mark.slow
+def test_every_final_is_spoken():
+    """Each final of the table makes one eSpeak word with audible phonemes."""
+    finals = sorted({s.final for py in text.SYLLABLES for s in text.parse_pinyin(f"{py}1")})
+    sy = []
+    for f in finals:
+        py_ = next(p for p in text.SYLLABLES if text.parse_pinyin(f"{p}1")[0].final == f)
+        sy.append(syllable(f"{py_}1", break_after=Break.PHRASE))
+    sp = speech.synthesize(sy, engine="espeak")
+    assert_timeline_ok(sp)
+    fin = [p for p in sp.timeline.phones if p.kind == "final"]
+    assert all(span_rms(sp, p) > 0.01 for p in fin)
