@@ -41,7 +41,7 @@ _PALETTE = np.stack(
 ).astype(np.float32)
 
 # geometry, in MNS0 (vertical) and MW0 (horizontal) of the face
-UPPER_TEETH_TOP = -0.10  #: upper teeth (gum line) above the neutral inner lip line, MNS0
+UPPER_TEETH_TOP = -0.35  #: the gum line above the neutral inner lip line (crowns ~10 mm), MNS0
 UPPER_TEETH_EDGE = 0.16  #: biting edge of the upper incisors below the neutral lip line, MNS0
 TEETH_OVERLAP = 0.05  #: the upper incisors cover the lower ones by this much at rest, MNS0
 LOWER_TEETH_HEIGHT = 0.34  #: visible crown of the lower incisors, MNS0
@@ -186,6 +186,9 @@ def opening_area(upper: np.ndarray, lower: np.ndarray) -> float:
     return max(a, 0.0)
 
 
+_SUBCOLUMNS = np.array([-0.375, -0.125, 0.125, 0.375])
+
+
 def _clip(a, lo, hi):
     """``np.clip`` without its per-call overhead (this runs ~40 times per frame)."""
     return np.minimum(np.maximum(a, lo), hi)
@@ -245,22 +248,28 @@ class MouthModel:
         y1 = min(int(np.ceil(max(up[:, 1].max(), lo[:, 1].max()))) + 2, h_img)
         if x1 - x0 < 2 or y1 - y0 < 2:
             return False
+        # the contours sampled at 4 sub-columns per pixel: exact vertical coverage in each,
+        # averaged, anti-aliases steep edges (the corners) as well as flat ones
         xs = np.arange(x0, x1, dtype=np.float64)
-        yu = np.interp(xs, _monotone(up[:, 0]), up[:, 1])
-        yl = np.interp(xs, _monotone(lo[:, 0]), lo[:, 1])
+        xsub = (xs[:, None] + _SUBCOLUMNS).ravel()
+        yu_s = np.interp(xsub, _monotone(up[:, 0]), up[:, 1])
+        yl_s = np.interp(xsub, _monotone(lo[:, 0]), lo[:, 1])
         # a neutral mesh may keep a hairline gap between the lips: only opening beyond it counts
         gap_n = np.maximum(
-            np.interp(xs, self._nl_x, self._nl_y) - np.interp(xs, self._nu_x, self._nu_y), 0.0
+            np.interp(xsub, self._nl_x, self._nl_y) - np.interp(xsub, self._nu_x, self._nu_y), 0.0
         )
-        yl = yl - gap_n
-        height = yl - yu
-        if float(height.max()) <= 0.02:
+        yl_s = yl_s - gap_n
+        if float((yl_s - yu_s).max()) <= 0.02:
             return False
         ys = np.arange(y0, y1, dtype=np.float32)[:, None]
-        xs32, yu32, yl32 = xs.astype(np.float32), yu.astype(np.float32), yl.astype(np.float32)
-        cov = _clip(np.minimum(ys + 0.5, yl32) - np.maximum(ys - 0.5, yu32), 0.0, 1.0)
+        yu_s32, yl_s32 = yu_s.astype(np.float32), yl_s.astype(np.float32)
+        cov = _clip(np.minimum(ys + 0.5, yl_s32) - np.maximum(ys - 0.5, yu_s32), 0.0, 1.0)
+        cov = cov.reshape(cov.shape[0], -1, _SUBCOLUMNS.size).mean(axis=2)
         if not cov.any():
             return False
+        xs32 = xs.astype(np.float32)
+        yu32 = yu_s32.reshape(-1, _SUBCOLUMNS.size).mean(axis=1)
+        yl32 = yl_s32.reshape(-1, _SUBCOLUMNS.size).mean(axis=1)
         weights = self._weights(xs32, ys, yu32, yl32, fap_values)  # (h, w, K)
         weights *= cov[..., None]
         region = out[y0:y1, x0:x1]
