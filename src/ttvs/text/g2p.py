@@ -4,12 +4,14 @@ How a character's reading is chosen (measured on the CPP dev split, see ``bench/
 
 1. ttvs's own phrase table (``data/text/phrases.txt``): the longest entry covering the character
    wins. It holds real words whose reading pypinyin's phrase dictionary gets wrong or lacks, and
-   words the neural model reads wrongly with high confidence.
+   words the neural model reads wrongly with high confidence. Then the context rules of
+   ``data/text/polyphone_rules.txt`` (``《...传》`` is zhuàn, ``很长`` is cháng, ...).
 2. A polyphonic character (several readings in CC-CEDICT) gets the reading of its word from
    pypinyin's phrase dictionary -- the jieba word containing it, or else the one reading that all
    dictionary phrases covering it agree on -- unless the g2pM BiLSTM (:mod:`ttvs.text.bilstm`)
    prefers another reading with probability above :data:`MODEL_OVERRULES`. Without a phrase,
-   the BiLSTM decides. (pypinyin's phrases alone: 87.5 %; g2pM alone: 97.4 %; this: see bench.)
+   the character's default from ``polyphone_rules.txt`` if it has one, else the BiLSTM decides.
+   (pypinyin's phrases alone: 87.5 %; g2pM alone: 97.4 %; this: see ``bench/bench_g2p.py``.)
 3. A character with one reading: its word's phrase reading (lexical neutral tones such as
    ``peng2 you5``), else CC-CEDICT's reading, else pypinyin's first reading.
 
@@ -138,6 +140,44 @@ def own_phrases() -> dict[str, tuple[str, ...]]:
 
 
 @cache
+def polyphone_rules() -> tuple[list[tuple[re.Pattern, str]], dict[str, str]]:
+    """``data/text/polyphone_rules.txt``: (context rules, per-character defaults), validated."""
+    name = "ttvs/data/text/polyphone_rules.txt"
+    rules: list[tuple[re.Pattern, str]] = []
+    defaults: dict[str, str] = {}
+    for n, line in enumerate(read_text("text/polyphone_rules.txt").splitlines(), 1):
+        if not line.strip() or line.startswith("#"):
+            continue
+        kind, _, rest = line.partition("\t")
+        what, _, reading = rest.partition("\t")
+        reading = reading.strip()
+        if reading[-1:] not in tuple("12345") or valid(reading[:-1], int(reading[-1])) != reading:
+            raise DataFileError(name, f"bad reading {reading!r}", n)
+        if kind == "rule":
+            try:
+                rules.append((re.compile(what), reading))
+            except re.error as exc:
+                raise DataFileError(name, f"bad regex {what!r}: {exc}", n) from None
+        elif kind == "default" and len(what) == 1 and HANZI_RE.fullmatch(what):
+            defaults[what] = reading
+        else:
+            raise DataFileError(
+                name, "expected rule<TAB>regex<TAB>reading or default<TAB>char<TAB>reading", n
+            )
+    return rules, defaults
+
+
+def _rule_readings(text: str) -> dict[int, str]:
+    """Positions of ``text`` that a context rule reads, and their readings."""
+    out: dict[int, str] = {}
+    for pattern, reading in polyphone_rules()[0]:
+        for m in pattern.finditer(text):
+            if m.end() - m.start() == 1:
+                out.setdefault(m.start(), reading)
+    return out
+
+
+@cache
 def _own_max_len() -> int:
     return max((len(w) for w in own_phrases()), default=1)
 
@@ -240,6 +280,7 @@ def sentences_pinyin_words(
     """
     m = bilstm.model()
     jb = _jieba()
+    defaults = polyphone_rules()[1]
     results: list[list[str | None]] = []
     ends: list[list[bool]] = []
     pending: list[tuple[int, int, str | None]] = []  # (sentence, position, phrase hint)
@@ -253,16 +294,21 @@ def sentences_pinyin_words(
             continue
         pos = 0
         poly: list[int] = []
+        ruled = _rule_readings(text)
         for word in jb.cut(text):
             for off, ch in enumerate(word):
                 i = pos + off
                 if not HANZI_RE.fullmatch(ch):
                     continue
-                own = _own_reading(text, i)
+                own = _own_reading(text, i) or ruled.get(i)
                 if own is not None:
                     out[i] = own
                 elif ch in m.candidates and ch not in _CITATION:
-                    pending.append((si, i, _phrase_hint(text, i, word, off)))
+                    hint = _phrase_hint(text, i, word, off)
+                    if hint is None and ch in defaults:
+                        out[i] = defaults[ch]
+                        continue
+                    pending.append((si, i, hint))
                     poly.append(i)
                 else:
                     r = (
