@@ -153,3 +153,45 @@ def test_page_reports_errors_and_keeps_working(server, page):
                            timeout=30000)
     assert not page.errors, page.errors
 
+
+
+LONG = ("今天天气很好，我们一起去公园散步吧。公园里有很多花，红的黄的白的都有。"
+        "小朋友们在草地上玩游戏，老人们在树下下棋。我们走累了就坐在湖边休息一会儿，"
+        "看看水里的小鱼游来游去。傍晚的时候，太阳慢慢落山了，我们高高兴兴地回家了。"
+        "第二天早上，我们又去图书馆看书。")
+
+
+def test_long_text_streams_sentence_by_sentence(server, page):
+    assert len(LONG) > 120  # the page streams texts over 120 characters
+    page.goto(server + "/")
+    page.wait_for_function("window.ttvs && window.ttvs.ready", timeout=30000)
+    page.select_option("#engine", "silent")
+    page.fill("#text", LONG)
+    page.click("#speak")
+    page.wait_for_function("window.ttvs.streamDone && !window.ttvs.error", timeout=60000)
+    n_chunks = page.evaluate("window.ttvs.chunks.length")
+    assert n_chunks == LONG.count("。")
+    n_syl = page.evaluate("window.ttvs.syllables.length")
+    assert page.locator(".syl").count() == n_syl > 60
+    # chunks are laid end to end on one time line
+    gaps = page.evaluate("""window.ttvs.chunks.slice(1).map((c, i) =>
+        c.offset - (window.ttvs.chunks[i].offset + window.ttvs.chunks[i].duration))""")
+    assert all(abs(g) < 1e-6 for g in gaps), gaps
+    # play across the first boundary: the highlight moves into the second sentence
+    seen = page.evaluate("""async () => {
+      const st = window.ttvs; const out = [];
+      const el = [...document.querySelectorAll('.syl')];
+      el[0].click();  // clicking a syllable plays from it
+      await new Promise(r => setTimeout(r, 200));
+      const target = st.chunks[1].syllables[0];
+      el[target.index - 1].click();
+      const t0 = performance.now();
+      while (performance.now() - t0 < 2500) {
+        await new Promise(r => setTimeout(r, 50));
+        const cur = st.currentSyllable;
+        if (cur >= 0) out.push(st.syllables[cur].chunk);
+      }
+      return out;
+    }""")
+    assert 0 in seen and 1 in seen, seen
+    assert not page.errors, page.errors

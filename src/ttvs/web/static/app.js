@@ -24,9 +24,13 @@ const PLOT_FAPS = [
 const state = {
   face: null,        // normalized face (see normalizeFace)
   photo: null,       // HTMLImageElement
-  result: null,      // the /speak payload
-  track: null,       // {fps, n, k, data: Float32Array, colOf: Int16Array(69)}
-  syllables: [],
+  result: null,      // the /speak payload (or the first streamed sentence's timeline)
+  chunks: [],        // {offset, duration, track, audioUrl, urls, display, syllables, ...}
+  track: null,       // the first chunk's {fps, n, k, faps, data: Float32Array, colOf}
+  syllables: [],     // every chunk's syllables, global times
+  total: 0,          // seconds of speech received so far
+  cur: -1,           // the chunk whose audio is playing
+  streamDone: false,
   playing: false,
   clock: { mode: "none", t0: 0, lastAudioT: -1, lastAudioChange: 0 },
   frameCount: 0,
@@ -79,19 +83,25 @@ function normalizeFace(doc) {
   const tri = new Uint32Array(tris.length * 3);
   tris.forEach((t, i) => { tri[3 * i] = t[0]; tri[3 * i + 1] = t[1]; tri[3 * i + 2] = t[2]; });
   const fp = doc.feature_points || {};
-  const innerFromDoc = pick(doc.landmarks || {}, "inner_lip", "inner_lips", "mouth_inner");
+  const contours = doc.contours || {};
+  const lm = doc.landmarks || {};
   let inner = null;
-  if (Array.isArray(innerFromDoc) && innerFromDoc.length >= 4 && Number.isInteger(innerFromDoc[0])) {
-    inner = innerFromDoc;
+  const up = contours.lip_inner_upper, lo = contours.lip_inner_lower;
+  if (Array.isArray(up) && Array.isArray(lo) && up.length >= 3 && lo.length >= 3) {
+    // corner -> upper lip -> corner, then back along the lower lip (corners shared)
+    inner = up.concat(lo.slice(1, -1).reverse());
   } else if (INNER_LIP.every((k) => fp[k] !== undefined)) {
     inner = INNER_LIP.map((k) => fp[k]);
   }
+  const line = (k) => (Array.isArray(lm[k]) && lm[k].length >= 2 ? lm[k] : null);
   const outer = OUTER_LIP.every((k) => fp[k] !== undefined) ? OUTER_LIP.map((k) => fp[k]) : null;
   const size = doc.image_size || [doc.width, doc.height];
   return {
     id: doc.id, width: size[0], height: size[1], nV, neutral, tri,
     mRows: Int32Array.from(rows), mCols: Int32Array.from(cols), mVals: Float64Array.from(vals),
     fp, fapu: doc.fapu || {}, inner, outer, photoUrl: doc.photo_url,
+    teethTop: line("upper_teeth_top"), teethUpper: line("upper_teeth_edge"),
+    teethLower: line("lower_teeth_edge"),
   };
 }
 
@@ -205,59 +215,86 @@ function warpTriangle(ctx, img, s, s0x, s0y, s1x, s1y, s2x, s2y, d0x, d0y, d1x, 
 }
 
 /* A dark cavity inside the inner lip contour, upper teeth fixed to the skull, lower teeth moving
- * with the jaw; brighter as the mouth opens. */
+ * with the jaw (FAP 3), a tongue behind them; brighter as the mouth opens, darker as the lips
+ * protrude (FAPs 16/17). Teeth lines come from the face's landmarks when it has them. */
 function drawMouth(ctx, s) {
   const f = state.face;
   if (!f.inner) return;
-  const V = state.verts, N = f.neutral;
+  const V = state.verts, fap = state.fap;
   const pts = f.inner.map((i) => [V[2 * i] * s, V[2 * i + 1] * s]);
   let area = 0;
   for (let i = 0; i < pts.length; i++) {
     const [x0, y0] = pts[i], [x1, y1] = pts[(i + 1) % pts.length];
     area += x0 * y1 - x1 * y0;
   }
-  if (Math.abs(area) / 2 < 1.5) return;
+  if (Math.abs(area) / 2 < 1.0) return;
   let minX = 1e9, maxX = -1e9, minY = 1e9, maxY = -1e9;
   for (const [x, y] of pts) {
     minX = Math.min(minX, x); maxX = Math.max(maxX, x); minY = Math.min(minY, y); maxY = Math.max(maxY, y);
   }
-  const mw = (f.fapu.MW0 || (maxX - minX)) * s;
+  const mw = (f.fapu.MW0 || (maxX - minX) / s) * s;
+  const mns = (f.fapu.MNS0 || 0.4 * mw / s) * s;
   const open = maxY - minY;
+  const cx = (minX + maxX) / 2;
+  const jaw = (fap[3] || 0) * mns / 1024;  // FAP 3 open_jaw moves the chin down, in MNS units
+  const protrude = Math.max(0, fap[16] || 0, fap[17] || 0) / 1024;
+  const light = Math.max(0.15, Math.min(1, 0.3 + open / (0.22 * mw)) * (1 - Math.min(0.5, protrude)));
   ctx.save();
   ctx.beginPath();
   pts.forEach(([x, y], i) => (i ? ctx.lineTo(x, y) : ctx.moveTo(x, y)));
   ctx.closePath();
   ctx.clip();
-  const grad = ctx.createLinearGradient(0, minY, 0, maxY);
-  grad.addColorStop(0, "#2a0a0c");
-  grad.addColorStop(0.6, "#4a1416");
-  grad.addColorStop(1, "#240809");
+  const grad = ctx.createRadialGradient(cx, (minY + maxY) / 2, 1, cx, (minY + maxY) / 2, (maxX - minX) / 2);
+  grad.addColorStop(0, "#160406");
+  grad.addColorStop(1, "#5a1c20");
   ctx.fillStyle = grad;
   ctx.fillRect(minX - 2, minY - 2, maxX - minX + 4, maxY - minY + 4);
-  const light = Math.min(1, 0.35 + open / (0.25 * mw));
-  const teethH = 0.10 * mw;
-  const ci = (k) => f.fp[k];
-  const yTop = ci("2.2") !== undefined ? N[2 * ci("2.2") + 1] * s : minY;
-  const half = 0.36 * (maxX - minX);
-  const cx = (minX + maxX) / 2;
+  const P = (p, dy = 0) => [p[0] * s, p[1] * s + dy];
+  const band = (top, bottom, colour) => {
+    ctx.fillStyle = colour;
+    ctx.beginPath();
+    top.forEach(([x, y], i) => (i ? ctx.lineTo(x, y) : ctx.moveTo(x, y)));
+    for (let i = bottom.length - 1; i >= 0; i--) ctx.lineTo(bottom[i][0], bottom[i][1]);
+    ctx.closePath();
+    ctx.fill();
+  };
+  let upTop, upEdge, lowEdge;
+  if (f.teethTop && f.teethUpper && f.teethLower) {
+    upTop = f.teethTop.map((p) => P(p));
+    upEdge = f.teethUpper.map((p) => P(p));
+    lowEdge = f.teethLower.map((p) => P(p, jaw));
+  } else {  // no landmarks: bands under the neutral upper lip line
+    const N = f.neutral, i22 = f.fp["2.2"];
+    const y0 = i22 !== undefined ? N[2 * i22 + 1] * s : minY;
+    const h = 0.34 * mns, half = 0.36 * (maxX - minX);
+    upTop = [[cx - half, y0 - h], [cx + half, y0 - h]];
+    upEdge = [[cx - half, y0 - 0.04 * mns], [cx + half, y0 - 0.04 * mns]];
+    lowEdge = [[cx - half, y0 + 0.06 * mns + jaw], [cx + half, y0 + 0.06 * mns + jaw]];
+  }
+  const toothH = Math.max(2, upEdge[0][1] - upTop[0][1]);
+  const lowBottom = lowEdge.map(([x, y]) => [x, y + toothH]);
   ctx.globalAlpha = light;
-  ctx.fillStyle = "#ebe6da";
-  ctx.fillRect(cx - half, yTop - 1, 2 * half, teethH);       // upper teeth: fixed to the skull
-  let jaw = 0;
-  if (ci("2.1") !== undefined) jaw = V[2 * ci("2.1") + 1] * s - N[2 * ci("2.1") + 1] * s;
-  const yLowTeeth = yTop + jaw + 0.02 * mw;
-  ctx.fillStyle = "#d9d3c5";
-  ctx.fillRect(cx - half * 0.9, yLowTeeth, 1.8 * half, teethH * 0.9);  // lower teeth: with the jaw
-  ctx.globalAlpha = light * 0.9;
-  ctx.fillStyle = "#a3373a";                                  // tongue, resting low
+  // tongue: behind the lower teeth, riding on the jaw; FAP 46 raises its body
+  const tongueTop = lowEdge[0][1] + 0.12 * mns - Math.max(0, fap[46] || 0) * mns / 1024;
+  ctx.fillStyle = "#8e3136";
   ctx.beginPath();
-  ctx.ellipse(cx, maxY + 0.02 * mw, 0.3 * (maxX - minX), Math.max(2, 0.35 * open), 0, Math.PI, 2 * Math.PI);
+  ctx.ellipse(cx, tongueTop + 0.5 * mns, 0.3 * mw, 0.5 * mns, 0, 0, 2 * Math.PI);
   ctx.fill();
+  band(lowEdge, lowBottom, "#d6cfc0");  // lower teeth: move with the jaw
+  band(upTop, upEdge, "#e8e2d4");       // upper teeth: fixed to the skull
+  ctx.globalAlpha = 1;
+  // the lips' shadow on the interior
+  ctx.strokeStyle = "rgba(20, 4, 6, 0.55)";
+  ctx.lineWidth = Math.max(1, 0.04 * mns);
+  ctx.beginPath();
+  pts.forEach(([x, y], i) => (i ? ctx.lineTo(x, y) : ctx.moveTo(x, y)));
+  ctx.closePath();
+  ctx.stroke();
   ctx.restore();
 }
 
 /* ---------------------------------------------------------------------------------------- */
-/* Track, syllables, plots                                                                     */
+/* Chunks: one per /speak result or per sentence of /speak/stream                              */
 
 function decodeTrack(tr) {
   const bin = atob(tr.data);
@@ -269,12 +306,60 @@ function decodeTrack(tr) {
   return { fps: tr.fps, n: tr.shape[0], k: tr.shape[1], faps: tr.faps, data, colOf };
 }
 
-/* FAP values at time t (s): linear interpolation between frames floor(t*fps) and the next. */
+function wavBlobUrl(b64) {
+  const bin = atob(b64);
+  const bytes = new Uint8Array(bin.length);
+  for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
+  return URL.createObjectURL(new Blob([bytes], { type: "audio/wav" }));
+}
+
+/* Add a chunk: {offset, duration, track, audioUrl, urls, display}; times become global. */
+function addChunk(ch) {
+  const i = state.chunks.length;
+  ch.index = i;
+  const base = state.syllables.length;
+  const off = ch.offset;
+  ch.syllables = ch.display.syllables.map((s, j) => ({
+    ...s, index: base + j, chunk: i, start_s: s.start_s + off, end_s: s.end_s + off }));
+  ch.phones = ch.display.phones.map((p) => ({ ...p, start_s: p.start_s + off, end_s: p.end_s + off }));
+  ch.keyframes = ch.display.keyframes.map((k) => ({ ...k, t_s: k.t_s + off }));
+  state.chunks.push(ch);
+  state.total = off + ch.duration;
+  state.syllables.push(...ch.syllables);
+  if (i === 0) state.track = ch.track;
+  appendSyllables(ch.syllables);
+  drawBarBase();
+  drawPlotBase();
+}
+
+function resetChunks() {
+  for (const ch of state.chunks) if (ch.blob) URL.revokeObjectURL(ch.audioUrl);
+  state.chunks = [];
+  state.syllables = [];
+  state.total = 0;
+  state.cur = -1;
+  state.currentSyllable = -1;
+  state.streamDone = false;
+  $("syllables").textContent = "";
+}
+
+function duration() { return state.total || 0; }
+
+function chunkAt(t) {
+  const cs = state.chunks;
+  for (let i = cs.length - 1; i >= 0; i--) if (t >= cs[i].offset) return cs[i];
+  return cs[0];
+}
+
+/* FAP values at global time t (s): linear interpolation between the two track frames around
+ * it, in the chunk that covers t. */
 function sampleTrack(t) {
-  const tr = state.track, fap = state.fap;
+  const fap = state.fap;
   fap.fill(0);
+  if (!state.chunks.length) return;
+  const ch = chunkAt(t), tr = ch.track;
   if (!tr || tr.n === 0) return;
-  const x = Math.max(0, Math.min(tr.n - 1, t * tr.fps));
+  const x = Math.max(0, Math.min(tr.n - 1, (t - ch.offset) * tr.fps));
   const k0 = Math.floor(x), k1 = Math.min(tr.n - 1, k0 + 1), w = x - k0;
   const r0 = k0 * tr.k, r1 = k1 * tr.k;
   for (let j = 0; j < tr.k; j++) {
@@ -282,15 +367,12 @@ function sampleTrack(t) {
   }
 }
 
-function duration() {
-  return state.result ? state.result.duration_s : 0;
-}
+/* ---------------------------------------------------------------------------------------- */
+/* Syllable strip, viseme bar, FAP plot                                                        */
 
-function buildSyllables(display) {
+function appendSyllables(list) {
   const box = $("syllables");
-  box.textContent = "";
-  state.syllables = display.syllables;
-  for (const s of display.syllables) {
+  for (const s of list) {
     const el = document.createElement("div");
     el.className = "syl";
     el.dataset.index = s.index;
@@ -302,7 +384,6 @@ function buildSyllables(display) {
     el.addEventListener("click", () => play(s.start_s));
     box.appendChild(el);
   }
-  state.currentSyllable = -1;
 }
 
 function highlight(t) {
@@ -312,12 +393,14 @@ function highlight(t) {
   }
   if (cur === state.currentSyllable) return;
   state.currentSyllable = cur;
-  for (const el of $("syllables").children) {
-    const i = Number(el.dataset.index);
-    el.classList.toggle("current", i === cur);
-    const s = state.syllables.find((q) => q.index === i);
-    el.classList.toggle("done", s && t >= s.end_s);
+  const els = $("syllables").children;
+  for (let i = 0; i < els.length; i++) {
+    const s = state.syllables[i];
+    els[i].classList.toggle("current", s.index === cur);
+    els[i].classList.toggle("done", t >= s.end_s);
   }
+  const el = cur >= 0 ? els[cur] : null;
+  if (el && el.scrollIntoView && state.chunks.length > 1) el.scrollIntoView({ block: "nearest" });
 }
 
 const KIND_COLOUR = { initial: "#f0c9a8", final: "#f6d9d3", pause: "#e6e6e6" };
@@ -329,18 +412,17 @@ function drawBarBase() {
   const ctx = cv.getContext("2d"), W = cv.width, H = cv.height, T = duration() || 1;
   ctx.font = "11px system-ui, sans-serif";
   ctx.textBaseline = "middle";
-  for (const p of state.result.display.phones) {
-    const x0 = (p.start_s / T) * W, x1 = (p.end_s / T) * W;
-    ctx.fillStyle = KIND_COLOUR[p.kind] || "#eee";
-    ctx.fillRect(x0, 0, x1 - x0, H * 0.55);
-    ctx.strokeStyle = "#fff";
-    ctx.strokeRect(x0, 0, x1 - x0, H * 0.55);
-    if (x1 - x0 > 14) { ctx.fillStyle = "#333"; ctx.fillText(p.label, x0 + 2, H * 0.28); }
-  }
-  ctx.fillStyle = "#555";
-  for (const k of state.result.display.keyframes) {
-    const x = (k.t_s / T) * W;
-    ctx.fillRect(x - 0.5, H * 0.55, 1, H * 0.45);
+  for (const ch of state.chunks) {
+    for (const p of ch.phones) {
+      const x0 = (p.start_s / T) * W, x1 = (p.end_s / T) * W;
+      ctx.fillStyle = KIND_COLOUR[p.kind] || "#eee";
+      ctx.fillRect(x0, 0, x1 - x0, H * 0.55);
+      ctx.strokeStyle = "#fff";
+      ctx.strokeRect(x0, 0, x1 - x0, H * 0.55);
+      if (x1 - x0 > 14) { ctx.fillStyle = "#333"; ctx.fillText(p.label, x0 + 2, H * 0.28); }
+    }
+    ctx.fillStyle = "#555";
+    for (const k of ch.keyframes) ctx.fillRect((k.t_s / T) * W - 0.5, H * 0.55, 1, H * 0.45);
   }
   state.barBase = cv;
 }
@@ -349,13 +431,17 @@ function drawPlotBase() {
   const cv = document.createElement("canvas");
   const plot = $("plot");
   cv.width = plot.width; cv.height = plot.height;
-  const ctx = cv.getContext("2d"), W = cv.width, H = cv.height, tr = state.track;
+  const ctx = cv.getContext("2d"), W = cv.width, H = cv.height, T = duration() || 1;
   ctx.fillStyle = "#fff"; ctx.fillRect(0, 0, W, H);
-  const shown = PLOT_FAPS.filter(([n]) => tr.colOf[n] >= 0);
+  const first = state.chunks[0].track;
+  const shown = PLOT_FAPS.filter(([n]) => first.colOf[n] >= 0);
   let lo = 0, hi = 0;
-  for (const [n] of shown) {
-    const j = tr.colOf[n];
-    for (let r = 0; r < tr.n; r++) { const v = tr.data[r * tr.k + j]; lo = Math.min(lo, v); hi = Math.max(hi, v); }
+  for (const ch of state.chunks) {
+    const tr = ch.track;
+    for (const [n] of shown) {
+      const j = tr.colOf[n];
+      for (let r = 0; r < tr.n; r++) { const v = tr.data[r * tr.k + j]; lo = Math.min(lo, v); hi = Math.max(hi, v); }
+    }
   }
   if (hi - lo < 1) { hi += 1; lo -= 1; }
   const pad = 0.05 * (hi - lo);
@@ -366,11 +452,13 @@ function drawPlotBase() {
   ctx.fillText(`${Math.round(hi)}`, 2, 11); ctx.fillText(`${Math.round(lo)}`, 2, H - 3);
   ctx.fillText("FAP units", W - 60, 11);
   for (const [n, , colour] of shown) {
-    const j = tr.colOf[n];
     ctx.strokeStyle = colour; ctx.lineWidth = 1.5; ctx.beginPath();
-    for (let r = 0; r < tr.n; r++) {
-      const px = tr.n > 1 ? (r / (tr.n - 1)) * W : 0, py = y(tr.data[r * tr.k + j]);
-      r ? ctx.lineTo(px, py) : ctx.moveTo(px, py);
+    for (const ch of state.chunks) {
+      const tr = ch.track, j = tr.colOf[n];
+      for (let r = 0; r < tr.n; r++) {
+        const px = ((ch.offset + r / tr.fps) / T) * W, py = y(tr.data[r * tr.k + j]);
+        r ? ctx.lineTo(px, py) : ctx.moveTo(px, py);
+      }
     }
     ctx.stroke();
   }
@@ -404,16 +492,19 @@ const audio = $("audio");
 
 function speed() { return Number($("speed").value) || 1; }
 
-/* Seconds into the utterance. The audio element is the clock while it plays and advances;
- * otherwise (no audio, autoplay refused, no audio device) a timer at the chosen speed. */
+/* Global seconds into the utterance. The audio element of the current chunk is the clock while
+ * it plays and advances; otherwise (no audio, autoplay refused, no audio device, the next chunk
+ * still loading) a timer at the chosen speed, kept in step with the audio whenever it runs. */
 function now() {
   const c = state.clock, tNow = performance.now();
-  if (c.mode === "audio" && !audio.paused && !audio.ended) {
+  const ch = state.chunks[state.cur];
+  if (c.mode === "audio" && ch && !audio.paused && !audio.ended) {
     const at = audio.currentTime;
     if (at !== c.lastAudioT) { c.lastAudioT = at; c.lastAudioChange = tNow; }
     if (tNow - c.lastAudioChange < 400) {
-      c.t0 = tNow - (at * 1000) / speed();  // keep the timer in step for a fall-back
-      return at;
+      const t = ch.offset + at;
+      c.t0 = tNow - (t * 1000) / speed();
+      return t;
     }
     c.mode = "timer";  // audio stalled: go on with the timer
     $("clock-note").textContent = "audio clock stalled: timed by the page";
@@ -421,11 +512,56 @@ function now() {
   return ((tNow - c.t0) / 1000) * speed();
 }
 
+function anchor(t) { state.clock.t0 = performance.now() - (t * 1000) / speed(); }
+
+/* Make chunk i current at local time `local` (s): its audio (if any) starts there. */
+async function startChunk(i, local) {
+  const ch = state.chunks[i], c = state.clock;
+  state.cur = i;
+  setDownloads(ch.urls, state.chunks.length > 1 ? i : -1);
+  c.mode = "timer";
+  anchor(ch.offset + local);
+  if (!ch.audioUrl) {
+    $("clock-note").textContent = "engine without audio: timed by the page";
+    return;
+  }
+  audio.muted = $("mute").checked;
+  audio.preservesPitch = true;
+  try {
+    if (!audio.src.endsWith(ch.audioUrl)) audio.src = ch.audioUrl;
+    audio.playbackRate = speed();
+    audio.currentTime = local;
+    await audio.play();
+    if (state.cur === i && state.playing) {
+      c.mode = "audio";
+      c.lastAudioT = -1;
+      c.lastAudioChange = performance.now();
+      $("clock-note").textContent = "";
+    }
+  } catch (err) {
+    if (state.cur === i) {
+      $("clock-note").textContent = `audio could not play here: timed by the page (${err.name})`;
+    }
+  }
+}
+
 function tick() {
   if (!state.playing) return;
   let t = now();
-  const T = duration();
-  if (t >= T) { t = T; state.playing = false; }
+  const ch = state.chunks[state.cur];
+  if (ch && t >= ch.offset + ch.duration) {
+    const next = state.chunks[state.cur + 1];
+    if (next) {
+      startChunk(state.cur + 1, Math.max(0, t - next.offset));
+    } else if (state.streamDone) {
+      t = duration();
+      state.playing = false;
+    } else {  // the next sentence is still on its way: hold the last frame
+      t = ch.offset + ch.duration;
+      anchor(t);
+      $("clock-note").textContent = "waiting for the next sentence…";
+    }
+  }
   sampleTrack(t);
   deform();
   draw();
@@ -436,30 +572,13 @@ function tick() {
   else { $("replay").disabled = false; audio.pause(); }
 }
 
-async function play(from = 0) {
-  if (!state.result) return;
+function play(from = 0) {
+  if (!state.chunks.length) return;
+  const wasPlaying = state.playing;
   state.playing = true;
-  const c = state.clock;
-  c.t0 = performance.now() - (from * 1000) / speed();
-  c.lastAudioT = -1; c.lastAudioChange = performance.now();
-  c.mode = "timer";
-  $("clock-note").textContent = "";
-  if (state.result.audio_url) {
-    audio.muted = $("mute").checked;
-    audio.playbackRate = speed();
-    audio.preservesPitch = true;
-    try {
-      audio.currentTime = from;
-      await audio.play();
-      c.mode = "audio";
-      c.lastAudioChange = performance.now();
-    } catch (err) {
-      $("clock-note").textContent = "audio could not play here: timed by the page (" + err.name + ")";
-    }
-  } else {
-    $("clock-note").textContent = "engine without audio: timed by the page";
-  }
-  requestAnimationFrame(tick);
+  const ch = chunkAt(from);
+  startChunk(ch.index, Math.max(0, from - ch.offset));
+  if (!wasPlaying) requestAnimationFrame(tick);
 }
 
 /* Show the frame at t (s), paused (tests, and clicking the plot). */
@@ -477,18 +596,23 @@ state.seek = seek;
 
 /* The time of the widest mouth opening (largest FAP 3 open_jaw), for a still. */
 state.widestOpen = () => {
-  const tr = state.track;
-  if (!tr || tr.colOf[3] < 0) return 0;
   let best = 0, bestV = -Infinity;
-  for (let r = 0; r < tr.n; r++) {
-    const v = tr.data[r * tr.k + tr.colOf[3]];
-    if (v > bestV) { bestV = v; best = r; }
+  for (const ch of state.chunks) {
+    const tr = ch.track;
+    if (tr.colOf[3] < 0) continue;
+    for (let r = 0; r < tr.n; r++) {
+      const v = tr.data[r * tr.k + tr.colOf[3]];
+      if (v > bestV) { bestV = v; best = ch.offset + r / tr.fps; }
+    }
   }
-  return best / tr.fps;
+  return best;
 };
 
 /* ---------------------------------------------------------------------------------------- */
 /* Speak                                                                                       */
+
+/* Texts longer than this are streamed sentence by sentence. */
+const STREAM_CHARS = 120;
 
 function requestBody() {
   const src = $("text").value.trim();
@@ -507,7 +631,7 @@ function requestBody() {
   return body;
 }
 
-function setDownloads(r) {
+function setDownloads(r, sentence = -1) {
   const links = { "dl-mp4": r.video_url, "dl-wav": r.audio_url, "dl-fap": r.fap_url,
                   "dl-json": r.json_url, "dl-textgrid": r.textgrid_url };
   for (const [id, url] of Object.entries(links)) {
@@ -515,6 +639,72 @@ function setDownloads(r) {
     if (url) { a.href = url + "?download=true"; a.classList.remove("disabled"); }
     else { a.removeAttribute("href"); a.classList.add("disabled"); }
   }
+  $("dl-note").textContent = sentence >= 0 ? `(sentence ${sentence + 1})` : "";
+}
+
+async function waitAudio(url) {
+  if (!url) return;
+  audio.src = url;
+  await new Promise((resolve) => {
+    let done = false;
+    const fin = () => { if (!done) { done = true; resolve(); } };
+    audio.addEventListener("canplaythrough", fin, { once: true });
+    audio.addEventListener("error", fin, { once: true });
+    setTimeout(fin, 3000);
+    audio.load();
+  });
+}
+
+async function speakWhole(body) {
+  const r = await api("/speak", {
+    method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body),
+  });
+  state.result = r;
+  await waitAudio(r.audio_url);
+  addChunk({ offset: 0, duration: r.duration_s, track: decodeTrack(r.track),
+             audioUrl: r.audio_url, urls: r, display: r.display });
+  state.streamDone = true;
+  return r;
+}
+
+/* NDJSON from /speak/stream: play the first sentence as soon as it arrives. */
+async function speakStream(body) {
+  const res = await fetch(API + "/speak/stream", {
+    method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body),
+  });
+  if (!res.ok) {
+    let msg = `HTTP ${res.status}`;
+    try { msg = (await res.json()).error || msg; } catch (e) { /* not JSON */ }
+    throw new Error(msg);
+  }
+  const reader = res.body.getReader();
+  const dec = new TextDecoder();
+  let buf = "";
+  const handle = (line) => {
+    if (!line.trim()) return;
+    const c = JSON.parse(line);
+    if (c.error) throw new Error(`sentence ${c.index + 1}: ${c.error}`);
+    if (c.done) { state.streamDone = true; return; }
+    const ch = { offset: c.offset_s, duration: c.duration_s, track: decodeTrack(c.track),
+                 audioUrl: c.audio_wav_base64 ? wavBlobUrl(c.audio_wav_base64) : null,
+                 blob: !!c.audio_wav_base64, urls: c.timeline, display: c.display };
+    if (!state.result) state.result = c.timeline;
+    addChunk(ch);
+    setStatus(`streaming: ${state.chunks.length} sentence(s), ${duration().toFixed(1)} s so far`);
+    if (ch.index === 0) { $("replay").disabled = false; play(0); }
+  };
+  for (;;) {
+    const { value, done } = await reader.read();
+    if (done) break;
+    buf += dec.decode(value, { stream: true });
+    let nl;
+    while ((nl = buf.indexOf("\n")) >= 0) {
+      handle(buf.slice(0, nl));
+      buf = buf.slice(nl + 1);
+    }
+  }
+  handle(buf);
+  state.streamDone = true;
 }
 
 async function speak() {
@@ -522,37 +712,26 @@ async function speak() {
   btn.disabled = true;
   state.playing = false;
   audio.pause();
-  setStatus("synthesizing…");
   state.error = null;
+  state.result = null;
+  resetChunks();
+  setStatus("synthesizing…");
   const t0 = performance.now();
   try {
-    const r = await api("/speak", {
-      method: "POST", headers: { "Content-Type": "application/json" },
-      body: JSON.stringify(requestBody()),
-    });
-    state.result = r;
-    state.track = decodeTrack(r.track);
-    buildSyllables(r.display);
-    drawBarBase();
-    drawPlotBase();
-    setDownloads(r);
-    if (r.audio_url) {
-      audio.src = r.audio_url;
-      await new Promise((resolve) => {
-        const done = () => { audio.removeEventListener("canplaythrough", done); resolve(); };
-        audio.addEventListener("canplaythrough", done);
-        audio.addEventListener("error", done, { once: true });
-        setTimeout(done, 3000);
-        audio.load();
-      });
+    const body = requestBody();
+    const src = body.text !== undefined ? body.text : body.pinyin;
+    if (src.length > STREAM_CHARS) {
+      await speakStream(body);
+      setStatus(`${state.syllables.length} syllables in ${state.chunks.length} sentences, ` +
+                `${duration().toFixed(2)} s (streamed)`);
     } else {
-      audio.removeAttribute("src");
+      const r = await speakWhole(body);
+      const ms = Math.round(performance.now() - t0);
+      setStatus(`${r.display.syllables.length} syllables, ${r.duration_s.toFixed(2)} s, ` +
+                `${r.track.n_frames} frames at ${r.track.fps} fps (${ms} ms)`);
+      $("replay").disabled = false;
+      play(0);
     }
-    const ms = Math.round(performance.now() - t0);
-    setStatus(`${r.display.syllables.length} syllables, ${r.duration_s.toFixed(2)} s, ` +
-              `${r.track.n_frames} frames at ${r.track.fps} fps (${ms} ms)`);
-    $("replay").disabled = false;
-    play(0);
   } catch (err) {
     setStatus(err.message, true);
   } finally {
@@ -573,14 +752,13 @@ async function init() {
   $("speak").addEventListener("click", speak);
   $("replay").addEventListener("click", () => play(0));
   $("speed").addEventListener("change", () => {
-    const t = state.t || 0;
     audio.playbackRate = speed();
-    state.clock.t0 = performance.now() - (t * 1000) / speed();
+    anchor(state.t || 0);
   });
   $("mute").addEventListener("change", () => { audio.muted = $("mute").checked; });
   $("plot").addEventListener("click", (e) => {
     const r = e.target.getBoundingClientRect();
-    if (state.result) seek(((e.clientX - r.left) / r.width) * duration());
+    if (state.chunks.length) seek(((e.clientX - r.left) / r.width) * duration());
   });
   $("text").addEventListener("keydown", (e) => {
     if (e.key === "Enter" && (e.ctrlKey || e.metaKey)) speak();
@@ -595,9 +773,9 @@ async function init() {
         sel.appendChild(o);
       }
     };
-    fill($("engine"), info.engines, info.default_engine);
+    fill($("engine"), info.engines.filter((e) => e !== "aligned"), info.default_engine);
     fill($("interp"), info.interpolators, info.defaults.interp);
-    $("text").maxLength = info.limits.max_text_chars;
+    $("text").maxLength = info.limits.max_stream_chars;
     await loadFace(null);
     setStatus("ready");
   } catch (err) {
