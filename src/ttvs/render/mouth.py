@@ -21,38 +21,38 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ttvs import resources
 from ttvs.types import Face
 
 log = logging.getLogger(__name__)
 
 __all__ = ["MouthModel", "InnerLips", "find_inner_lips", "opening_area"]
 
-# colours, RGB 0..255 (linear blend weights, not gamma-exact: this is a cartoon of the mouth)
-_CAVITY_DEEP = np.array([22.0, 6.0, 8.0], dtype=np.float32)
-_CAVITY_EDGE = np.array([98.0, 36.0, 40.0], dtype=np.float32)
-_TEETH = np.array([206.0, 198.0, 184.0], dtype=np.float32)
-_GUM = np.array([186.0, 92.0, 96.0], dtype=np.float32)
-_TONGUE = np.array([172.0, 84.0, 86.0], dtype=np.float32)
-_TONGUE_DARK = np.array([96.0, 34.0, 38.0], dtype=np.float32)
+# The model's numbers (colours, dental geometry, light) and their provenance: data/render/mouth.toml
+_P = resources.load_toml("render/mouth.toml")
+_C = {k: np.array(v, dtype=np.float32) for k, v in _P["colors"].items()}
+_G = _P["geometry"]
+_L = _P["light"]
+_CAVITY_DEEP, _CAVITY_EDGE, _TEETH = _C["cavity_deep"], _C["cavity_edge"], _C["teeth"]
+_GUM, _TONGUE, _TONGUE_DARK, _SHADOW = _C["gum"], _C["tongue"], _C["tongue_dark"], _C["shadow"]
 #: the colours the interior is a per-pixel weighted sum of (see ``MouthModel._weights``)
-_SHADOW = np.array([46.0, 16.0, 16.0], dtype=np.float32)  # light bounced off the mouth's walls
 _PALETTE = np.stack(
-    [_CAVITY_DEEP, _CAVITY_EDGE, _TONGUE_DARK, _TONGUE, _TEETH, _GUM * 0.8, _TEETH, _SHADOW]
+    [_CAVITY_DEEP, _CAVITY_EDGE, _TONGUE_DARK, _TONGUE, _TEETH, _GUM, _TEETH, _SHADOW]
 ).astype(np.float32)
 
 # geometry, in MNS0 (vertical) and MW0 (horizontal) of the face
-UPPER_TEETH_TOP = -0.35  #: the gum line above the neutral inner lip line (crowns ~10 mm), MNS0
-UPPER_TEETH_EDGE = 0.16  #: biting edge of the upper incisors below the neutral lip line, MNS0
-TEETH_OVERLAP = 0.05  #: the upper incisors cover the lower ones by this much at rest, MNS0
-LOWER_TEETH_HEIGHT = 0.34  #: visible crown of the lower incisors, MNS0
-UPPER_TEETH_HALF_WIDTH = 0.35  #: half the width of the visible upper dentition, MW0
-LOWER_TEETH_HALF_WIDTH = 0.30  #: half the width of the visible lower dentition, MW0
-TOOTH_BOUNDARIES = (0.0, 0.13, 0.235, 0.32)  #: incisor, lateral, canine edges from the midline, MW0
-TONGUE_HALF_WIDTH = 0.36  #: MW0
-DORSUM_REST = 0.35  #: the tongue's dorsum above the teeth line at rest (front view), MNS0
-TIP_GAIN = 0.75  #: projected vertical motion of the tongue tip per unit of FAP 44 (front view)
-MIN_OPENING_PX2 = 0.5  #: an opening smaller than this (px^2 at the output size) is closed
-BODY_GAIN = 0.5  #: projected vertical motion of the tongue body per unit of FAP 46
+UPPER_TEETH_TOP = float(_G["upper_teeth_top"])
+UPPER_TEETH_EDGE = float(_G["upper_teeth_edge"])
+TEETH_OVERLAP = float(_G["teeth_overlap"])
+LOWER_TEETH_HEIGHT = float(_G["lower_teeth_height"])
+UPPER_TEETH_HALF_WIDTH = float(_G["upper_teeth_half_width"])
+LOWER_TEETH_HALF_WIDTH = float(_G["lower_teeth_half_width"])
+TOOTH_BOUNDARIES = tuple(float(x) for x in _G["tooth_boundaries"])
+TONGUE_HALF_WIDTH = float(_G["tongue_half_width"])
+DORSUM_REST = float(_G["dorsum_rest"])
+TIP_GAIN = float(_G["tip_gain"])
+BODY_GAIN = float(_G["body_gain"])
+MIN_OPENING_PX2 = float(_L["min_opening_px2"])
 
 
 @dataclass(frozen=True)
@@ -300,8 +300,8 @@ class MouthModel:
         open_h = float(np.max(yl - yu))
         protrusion = max(float(f[15]), 0.0) + max(float(f[16]), 0.0)  # FAPs 16, 17 forward
         brightness = float(
-            _clip(0.3 + 0.9 * open_h / mns, 0.3, 1.0)
-            * (1.0 - 0.35 * _clip(protrusion / 500.0, 0.0, 1.0))
+            _clip(_L["base"] + _L["per_opening"] * open_h / mns, _L["base"], _L["max"])
+            * (1.0 - _L["protrusion_drop"] * _clip(protrusion / _L["protrusion_full"], 0.0, 1.0))
         )
 
         line_y = np.interp(xs, self._nu_x, self._nu_y).astype(np.float32)  # skull reference
