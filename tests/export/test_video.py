@@ -126,9 +126,17 @@ def test_unsupported_extension_fails_before_any_work(tmp_path, name):
         video_format(name)
 
 
-def test_missing_directory_fails_before_any_work(tmp_path):
+@pytest.mark.parametrize("name", ["nope/a.mp4", "nope/frames/", "nope/frames"])
+def test_missing_directory_fails_before_any_work(tmp_path, name):
     with pytest.raises(OutputError, match="does not exist"):
-        write_video(tmp_path / "nope" / "a.mp4", _untouchable(), fps=25.0)
+        write_video(tmp_path / name, _untouchable(), fps=25.0)
+    assert _leftovers(tmp_path) == []
+
+
+def test_extensionless_existing_file_is_refused(tmp_path):
+    (tmp_path / "video").write_bytes(b"x")
+    with pytest.raises(OutputError, match="without extension"):
+        write_video(tmp_path / "video", _untouchable(), fps=25.0)
 
 
 def _failing(n_ok: int, exc: BaseException):

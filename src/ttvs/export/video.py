@@ -316,10 +316,21 @@ def _write_png_folder(
     import cv2
 
     target = Path(os.fspath(path)).expanduser()
-    if target.exists() and not target.is_dir():  # pragma: no cover - video_format said folder
-        raise OutputError(f"output path {str(target)!r} exists and is not a folder")
-    parent = target.parent if str(target.parent) else Path(".")
-    check_writable(parent / "probe.png")  # the parent exists and is writable
+    if target.exists() and not target.is_dir():
+        raise OutputError(
+            f"output path {str(target)!r} is a file without extension; give .mp4, .webm, .gif or "
+            "a folder for PNG frames"
+        )
+    parent = target.parent
+    if not parent.is_dir():
+        raise OutputError(
+            f"cannot write {str(target)!r}: directory {str(parent)!r} does not exist; "
+            "create it first"
+        )
+    if not os.access(parent, os.W_OK | os.X_OK) or (
+        target.is_dir() and not os.access(target, os.W_OK | os.X_OK)
+    ):
+        raise OutputError(f"cannot write {str(target)!r}: the folder is not writable")
     tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}{TMP_MARK}", dir=parent))
     bar = _progress(n_frames, progress, target.name)
     try:
