@@ -226,3 +226,30 @@ def test_default_face_renders(default_face_and_deformer):
     ]
     top = int(eyes_y.max()) + 10
     np.testing.assert_array_equal(out[:top], ref[:top])
+
+
+def test_default_face_opening_grows_and_bpm_closes(default_face_and_deformer):
+    from ttvs.types import VISEME_COLUMNS
+    from ttvs.viseme import load_visemes
+
+    face, deform = default_face_and_deformer
+    r = Renderer(face, size=SIZE)
+    lips = r.mouth.lips
+
+    def area(f):
+        v = r.to_output(deform(f))
+        return opening_area(v[lips.upper], v[lips.lower])
+
+    areas = [area(F_A * s) for s in np.linspace(0, 1, 6)]
+    assert areas[0] == 0.0 and all(b > a for a, b in zip(areas, areas[1:], strict=False))
+    table = load_visemes()
+    for vid in ("I_bpm", "REST"):
+        f = np.zeros(68)
+        f[VISEME_COLUMNS] = np.asarray(table.get(vid), dtype=float)
+        v = r.to_output(deform(f))
+        warped = r.neutral_frame()
+        r._warper.warp(v, warped)
+        np.testing.assert_array_equal(r.frame(deform(f), f), warped)  # no interior drawn
+    f = np.zeros(68)
+    f[VISEME_COLUMNS] = np.asarray(table.get("F_a"), dtype=float)
+    np.testing.assert_array_equal(f, F_A)  # table 4, exactly
