@@ -214,8 +214,21 @@ def _covering(text: str, i: int, table, max_len: int) -> list[tuple[str, int]]:
     return out
 
 
-def _own_reading(text: str, i: int) -> str | None:
-    hits = _covering(text, i, own_phrases(), _own_max_len())
+def _own_reading(text: str, i: int, span: list[tuple[int, int, bool]]) -> str | None:
+    """The reading of ``text[i]`` from the longest own phrase covering it.
+
+    A phrase may not cut through a dictionary word of the segmentation (``span[k]``: start, end
+    and "is a multi-character word of jieba's dictionary" of the word holding character ``k``),
+    so 调节 is not read inside 强调|节拍; words jieba only guessed (its HMM) do not block.
+    """
+    hits = []
+    for w, off in _covering(text, i, own_phrases(), _own_max_len()):
+        s, e = i - off, i - off + len(w)
+        first, last = span[s], span[e - 1]  # only these two words can be cut
+        cut_first = first[2] and first[0] < s and first[1] < e
+        cut_last = last[2] and last[1] > e and last[0] > s
+        if not (cut_first or cut_last):
+            hits.append((w, off))
     if not hits:
         return None
     w, off = max(hits, key=lambda h: len(h[0]))  # longest entry wins; ties: leftmost
@@ -295,12 +308,18 @@ def sentences_pinyin_words(
         pos = 0
         poly: list[int] = []
         ruled = _rule_readings(text)
-        for word in jb.cut(text):
+        words = list(jb.cut(text))
+        span: list[tuple[int, int, bool]] = []  # per character: its word's start, end, strength
+        for word in words:
+            start = len(span)
+            item = (start, start + len(word), len(word) > 1 and bool(jb.dt.FREQ.get(word)))
+            span += [item] * len(word)
+        for word in words:
             for off, ch in enumerate(word):
                 i = pos + off
                 if not HANZI_RE.fullmatch(ch):
                     continue
-                own = _own_reading(text, i) or ruled.get(i)
+                own = _own_reading(text, i, span) or ruled.get(i)
                 if own is not None:
                     out[i] = own
                 elif ch in m.candidates and ch not in _CITATION:
