@@ -574,7 +574,7 @@ def test_page_is_self_contained(client):
     refs = re.findall(r'(?:src|href)="([^"]+)"', r.text)
     assert "/static/app.js" in refs and "/static/style.css" in refs
     assert not [u for u in refs if u.startswith(("http:", "https:", "//"))], refs
-    for name in ("app.js", "style.css"):
+    for name in ("app.js", "style.css", "docs.js"):
         s = client.get(f"/static/{name}")
         assert s.status_code == 200
         assert not re.search(r"https?://|@import|url\(\s*['\"]?//", s.text), name
@@ -589,7 +589,10 @@ def test_openapi_documents_every_endpoint_and_limit(client):
     props = spec["components"]["schemas"]["SpeakRequest"]["properties"]
     assert props["fps"]["maximum"] == 60 and props["alpha"]["exclusiveMaximum"] == 0.5
     assert "max_upload_pixels=40000000" in spec["info"]["description"]
-    assert client.get("/docs").status_code == 200
+    r = client.get("/docs")
+    assert r.status_code == 200 and "/static/docs.js" in r.text and "https:" not in r.text
+    assert client.get("/static/docs.js").status_code == 200
+    assert "swagger" in client.get("/swagger").text.lower()
 
 
 def test_info(client):

@@ -2,8 +2,9 @@
 
 The server has no speech or animation logic of its own: it validates requests, calls the
 pipeline, caches results and enforces limits. ``ttvs serve`` runs :func:`serve`; tests and other
-ASGI servers use :func:`create_app`. The OpenAPI page is at ``/docs`` (schema at
-``/openapi.json``), the page at ``/``.
+ASGI servers use :func:`create_app`. The API is documented at ``/docs``, an offline reader of the
+framework's OpenAPI schema (``/openapi.json``; FastAPI's Swagger UI is at ``/swagger`` but loads
+its script from a CDN), the page is at ``/``.
 
 Endpoints
 ---------
@@ -76,6 +77,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from fastapi import FastAPI, File, Query, Request, UploadFile
 from fastapi.exceptions import RequestValidationError
+from fastapi.openapi.docs import get_swagger_ui_html
 from fastapi.responses import FileResponse, JSONResponse, Response, StreamingResponse
 from fastapi.staticfiles import StaticFiles
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -550,8 +552,11 @@ class Service:
         self.files = FileCache(self.dir / "results", limits.cache_bytes)
         self.profiles = self.dir / "profiles"
         self.uploads = self.dir / "uploads"
-        self.profiles.mkdir(parents=True, exist_ok=True)
-        self.uploads.mkdir(parents=True, exist_ok=True)
+        # uploads (photo + fitted face JSON) and inline profiles are capped on disk as well
+        self.upload_files = FileCache(self.uploads, limits.max_faces * (limits.max_upload_bytes
+                                                                       + (1 << 20)))
+        self.profile_files = FileCache(self.profiles, 16 << 20)
+        self._photos = LRU(4)
         self.faces = LRU(limits.max_faces)
         self._default_face: Any = None
         self._face_json: dict[str, dict] = {}
@@ -622,7 +627,7 @@ class Service:
         if not path.exists():
             tmp = self.profiles / f".tmp-{threading.get_ident()}-{digest}.toml"
             tmp.write_text(src, encoding="utf-8")
-            tmp.replace(path)
+            self.profile_files.commit(tmp, path.name)
         return str(path)
 
     def check_length(self, req: SpeakRequest, limit: int) -> None:
@@ -771,13 +776,18 @@ class Service:
         return doc
 
     def face_photo(self, face_id: str | None) -> bytes:
-        import cv2  # the photo is encoded once per face
+        import cv2
 
+        key = face_id or "default"
+        hit = self._photos.get(key)
+        if hit is not None:
+            return hit
         f = self.face(face_id)
         ok, buf = cv2.imencode(".jpg", np.ascontiguousarray(f.image[:, :, ::-1]),
                                [cv2.IMWRITE_JPEG_QUALITY, 92])
         if not ok:  # pragma: no cover
             raise ApiError(500, "could not encode the face photo")
+        self._photos.put(key, buf.tobytes())
         return buf.tobytes()
 
     def fit(self, data: bytes, ext: str) -> str:
@@ -790,6 +800,7 @@ class Service:
         saved = self.uploads / f"{face_id}.json"
         fitted = pipeline.fit_face(str(photo), str(saved))
         self.faces.put(face_id, fitted)
+        self.upload_files.trim(keep=saved)
         return face_id
 
 
@@ -926,12 +937,13 @@ def create_app(*, cache_dir: str | Path | None = None, fit_available: bool | Non
 
     app = FastAPI(
         lifespan=lifespan,
+        docs_url=None,  # /docs is our offline reader of /openapi.json; Swagger UI at /swagger
+        redoc_url=None,
         title="ttvs",
         version="1",
         summary="Chinese text to a talking face: speech, MPEG-4 FAP track, video.",
         description=__doc__.split("Limits (defaults")[0].split("\n", 2)[-1]
         + "\nLimits: " + ", ".join(f"{k}={v}" for k, v in asdict(lim).items()),
-        responses={400: {"model": ErrorBody}, 422: {"model": ErrorBody}},
     )
     app.state.service = svc
     app.add_middleware(BodyGuard, limits=lim)
@@ -985,6 +997,14 @@ def create_app(*, cache_dir: str | Path | None = None, fit_available: bool | Non
     @app.get("/", include_in_schema=False)
     async def index() -> FileResponse:
         return FileResponse(STATIC_DIR / "index.html", media_type="text/html")
+
+    @app.get("/docs", include_in_schema=False)
+    async def docs() -> FileResponse:
+        return FileResponse(STATIC_DIR / "docs.html", media_type="text/html")
+
+    @app.get("/swagger", include_in_schema=False)
+    async def swagger() -> Response:
+        return get_swagger_ui_html(openapi_url=app.openapi_url, title="ttvs API (Swagger UI)")
 
     @app.get(f"{API}/info", summary="Engines, interpolators, defaults and limits")
     async def info() -> dict:
