@@ -1,20 +1,11 @@
-"""Fixtures for the web tests: an app on a temporary cache folder and its test client.
-
-Stage entry points that have not landed yet are filled with the stand-ins of ``fakes.py``
-(only the missing ones; real code is always preferred).
-"""
+"""Fixtures for the web tests: an app on a temporary cache folder and its test client."""
 
 from __future__ import annotations
 
 import pytest
+from fastapi.testclient import TestClient
 
-from . import fakes
-
-fakes.install_missing()
-
-from fastapi.testclient import TestClient  # noqa: E402
-
-from ttvs.web.server import create_app  # noqa: E402
+from ttvs.web.server import create_app
 
 
 @pytest.fixture
