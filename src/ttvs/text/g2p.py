@@ -214,6 +214,12 @@ def _covering(text: str, i: int, table, max_len: int) -> list[tuple[str, int]]:
     return out
 
 
+def _cuts_word(span: list[tuple[int, int, bool]], s: int, e: int) -> bool:
+    """Whether ``[s, e)`` cuts through a dictionary word (see :func:`_own_reading`)."""
+    first, last = span[s], span[e - 1]  # only these two words can be cut
+    return (first[2] and first[0] < s and first[1] < e) or (last[2] and last[1] > e and last[0] > s)
+
+
 def _own_reading(text: str, i: int, span: list[tuple[int, int, bool]]) -> str | None:
     """The reading of ``text[i]`` from the longest own phrase covering it.
 
@@ -221,29 +227,30 @@ def _own_reading(text: str, i: int, span: list[tuple[int, int, bool]]) -> str | 
     and "is a multi-character word of jieba's dictionary" of the word holding character ``k``),
     so 调节 is not read inside 强调|节拍; words jieba only guessed (its HMM) do not block.
     """
-    hits = []
-    for w, off in _covering(text, i, own_phrases(), _own_max_len()):
-        s, e = i - off, i - off + len(w)
-        first, last = span[s], span[e - 1]  # only these two words can be cut
-        cut_first = first[2] and first[0] < s and first[1] < e
-        cut_last = last[2] and last[1] > e and last[0] > s
-        if not (cut_first or cut_last):
-            hits.append((w, off))
+    hits = [
+        (w, off)
+        for w, off in _covering(text, i, own_phrases(), _own_max_len())
+        if not _cuts_word(span, i - off, i - off + len(w))
+    ]
     if not hits:
         return None
     w, off = max(hits, key=lambda h: len(h[0]))  # longest entry wins; ties: leftmost
     return own_phrases()[w][off]
 
 
-def _phrase_hint(text: str, i: int, word: str, off: int) -> str | None:
+def _phrase_hint(
+    text: str, i: int, word: str, off: int, span: list[tuple[int, int, bool]]
+) -> str | None:
     """The phrase-dictionary reading of ``text[i]``: its jieba word's, else the one all covering
-    phrases agree on."""
+    phrases that cut no dictionary word agree on."""
     if len(word) > 1:
         r = _phrase_reading(word)
         if r is not None:
             return r[off]
     found = set()
     for w, o in _covering(text, i, _phrases(), _MAX_PHRASE):
+        if _cuts_word(span, i - o, i - o + len(w)):
+            continue
         r = _phrase_reading(w)
         if r is not None and r[o] is not None:
             found.add(r[o])
@@ -323,7 +330,7 @@ def sentences_pinyin_words(
                 if own is not None:
                     out[i] = own
                 elif ch in m.candidates and ch not in _CITATION:
-                    hint = _phrase_hint(text, i, word, off)
+                    hint = _phrase_hint(text, i, word, off, span)
                     if hint is None and ch in defaults:
                         out[i] = defaults[ch]
                         continue
