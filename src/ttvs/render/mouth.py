@@ -180,7 +180,7 @@ def opening_area(upper: np.ndarray, lower: np.ndarray) -> float:
     """
     poly = np.concatenate([upper, lower[::-1]])
     x, y = poly[:, 0], poly[:, 1]
-    a = 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+    a = 0.5 * float(np.dot(x[:-1], y[1:]) - np.dot(y[:-1], x[1:]) + x[-1] * y[0] - y[-1] * x[0])
     # with y down, upper (left to right) then lower (right to left) gives a positive area;
     # lips that cross give a negative one: closed
     return max(a, 0.0)
@@ -220,6 +220,11 @@ class MouthModel:
         self._nu_x, self._nu_y = _monotone(up[:, 0]), up[:, 1].copy()
         self._nl_x, self._nl_y = _monotone(lo[:, 0]), lo[:, 1].copy()
         self.center_x = 0.5 * (up[0, 0] + up[-1, 0])  # the skull's midline at the mouth
+        # the dark lines between teeth, tabulated once over the mouth's width at 1/4 px
+        half = 0.6 * self.mw + 4.0
+        self._gap_dx = np.arange(-half, half, 0.25)
+        self._gap_upper = self._gaps(self._gap_dx, 1.0).astype(np.float32)
+        self._gap_lower = self._gaps(self._gap_dx, 0.8).astype(np.float32)
 
     def opening(self, vertices: np.ndarray) -> float:
         """Area of the lips' opening in px^2 for deformed output-pixel ``vertices``."""
@@ -343,7 +348,11 @@ class MouthModel:
             * _clip(lt_bot - ys + 0.5, 0.0, 1.0)
             * _clip((1.0 - np.abs(lx)) * 4.0, 0.0, 1.0)
         )
-        shade_lt = 0.72 * (1.0 - 0.7 * np.minimum(lx**2, 1.0)) * self._gaps(xs - cx - jaw_dx, 0.8)
+        shade_lt = (
+            0.72
+            * (1.0 - 0.7 * np.minimum(lx**2, 1.0))
+            * np.interp(xs - cx - jaw_dx, self._gap_dx, self._gap_lower)
+        )
 
         # upper teeth: fixed to the skull, from the gum line to the biting edge (which curves up
         # at the sides, where the arch turns away), gum above
@@ -353,7 +362,9 @@ class MouthModel:
         a_gum = _clip(ut_top - ys + 0.5, 0.0, 1.0) * side_u
         a_ut = _clip(ys - ut_top + 0.5, 0.0, 1.0) * _clip(ut_edge - ys + 0.5, 0.0, 1.0) * side_u
         edge_d = _clip((ut_edge - ys) / (0.12 * mns), 0.0, 1.0)  # translucent, greyer edge
-        shade_ut = (1.0 - 0.7 * np.minimum(ux**2, 1.0)) * self._gaps(xs - cx, 1.0)
+        shade_ut = (1.0 - 0.7 * np.minimum(ux**2, 1.0)) * np.interp(
+            xs - cx, self._gap_dx, self._gap_upper
+        )
 
         # light: the upper lip shades the top of the opening, the corners are in shadow
         light = (
