@@ -291,6 +291,9 @@ def test_face_and_photo(client):
     assert len(d["triangles"]) == len(face.triangles)
     assert d["feature_points"]["2.2"] == face.feature_points["2.2"]
     assert d["image_size"] == [face.image.shape[1], face.image.shape[0]]
+    # the renderer's mouth model goes with it, so the page draws the same interior
+    mouth = d["mouth"]
+    assert mouth["geometry"]["upper_teeth_edge"] > 0 and len(mouth["colors"]["teeth"]) == 3
     r = client.get(d["photo_url"])
     assert r.status_code == 200 and r.headers["content-type"] == "image/jpeg"
     img = cv2.imdecode(np.frombuffer(r.content, np.uint8), cv2.IMREAD_COLOR)

@@ -83,7 +83,7 @@ from fastapi.staticfiles import StaticFiles
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from ttvs import export, pipeline
+from ttvs import export, pipeline, resources
 from ttvs.errors import (
     DataFileError,
     EngineError,
@@ -771,6 +771,10 @@ class Service:
         doc["photo_url"] = f"{API}/face/photo" + ("" if key == "default" else f"?face_id={key}")
         doc["feature_points"] = {str(k): int(v) for k, v in f.feature_points.items()}
         doc["fapu"] = {str(k): float(v) for k, v in f.fapu.items()}
+        try:  # the renderer's mouth model (a data table), so the page draws the same interior
+            doc["mouth"] = resources.load_toml("render/mouth.toml")
+        except (OSError, ValueError, TtvsError):
+            _LOGGER.info("no render/mouth.toml: the page uses its built-in mouth model")
         if len(self._face_json) < 4 * self.limits.max_faces:
             self._face_json[key] = doc
         return doc

@@ -93,15 +93,18 @@ function normalizeFace(doc) {
   } else if (INNER_LIP.every((k) => fp[k] !== undefined)) {
     inner = INNER_LIP.map((k) => fp[k]);
   }
-  const line = (k) => (Array.isArray(lm[k]) && lm[k].length >= 2 ? lm[k] : null);
+  const innerUpper = Array.isArray(up) && up.length >= 2 ? up
+    : ["2.5", "2.7", "2.2", "2.6", "2.4"].map((k) => fp[k]).filter((v) => v !== undefined);
+  const mc = Array.isArray(lm.mouth_center) && lm.mouth_center.length ? lm.mouth_center[0] : null;
+  let centerX = mc ? mc[0] : null;
+  if (centerX === null && fp["2.2"] !== undefined) centerX = verts[fp["2.2"]][0];
   const outer = OUTER_LIP.every((k) => fp[k] !== undefined) ? OUTER_LIP.map((k) => fp[k]) : null;
   const size = doc.image_size || [doc.width, doc.height];
   return {
     id: doc.id, width: size[0], height: size[1], nV, neutral, tri,
     mRows: Int32Array.from(rows), mCols: Int32Array.from(cols), mVals: Float64Array.from(vals),
     fp, fapu: doc.fapu || {}, inner, outer, photoUrl: doc.photo_url,
-    teethTop: line("upper_teeth_top"), teethUpper: line("upper_teeth_edge"),
-    teethLower: line("lower_teeth_edge"),
+    innerUpper, centerX, mouth: doc.mouth || MOUTH_DEFAULT,
   };
 }
 
@@ -214,82 +217,130 @@ function warpTriangle(ctx, img, s, s0x, s0y, s1x, s1y, s2x, s2y, d0x, d0y, d1x, 
   ctx.restore();
 }
 
-/* A dark cavity inside the inner lip contour, upper teeth fixed to the skull, lower teeth moving
- * with the jaw (FAP 3), a tongue behind them; brighter as the mouth opens, darker as the lips
- * protrude (FAPs 16/17). Teeth lines come from the face's landmarks when it has them. */
+/* The mouth model of the server's renderer (data/render/mouth.toml, sent with the face; these
+ * are its values as a fall-back): lengths in MNS0 (vertical) and MW0 (horizontal) from the
+ * NEUTRAL inner upper lip line. */
+const MOUTH_DEFAULT = {
+  colors: { cavity_deep: [22, 6, 8], cavity_edge: [98, 36, 40], teeth: [206, 198, 184],
+            gum: [149, 74, 77], tongue: [172, 84, 86], tongue_dark: [96, 34, 38],
+            shadow: [46, 16, 16] },
+  geometry: { upper_teeth_top: -0.35, upper_teeth_edge: 0.16, teeth_overlap: 0.05,
+              lower_teeth_height: 0.34, upper_teeth_half_width: 0.35, lower_teeth_half_width: 0.30,
+              tooth_boundaries: [0.0, 0.13, 0.235, 0.32], tongue_half_width: 0.36,
+              dorsum_rest: 0.35, tip_gain: 0.75, body_gain: 0.5 },
+  light: { base: 0.3, per_opening: 0.9, max: 1.0, protrusion_drop: 0.35, protrusion_full: 500.0 },
+};
+
+const clamp = (x, lo, hi) => Math.max(lo, Math.min(hi, x));
+
+/* Inside the inner lip contour: a dark cavity, the tongue riding on the jaw (FAPs 44, 46), the
+ * lower teeth moving with the jaw (FAP 3), the gum and upper teeth fixed to the skull, all lit by
+ * a brightness that rises with the opening and falls with protrusion (FAPs 16/17). */
 function drawMouth(ctx, s) {
   const f = state.face;
   if (!f.inner) return;
-  const V = state.verts, fap = state.fap;
+  const V = state.verts, N = f.neutral, fap = state.fap;
   const pts = f.inner.map((i) => [V[2 * i] * s, V[2 * i + 1] * s]);
   let area = 0;
   for (let i = 0; i < pts.length; i++) {
     const [x0, y0] = pts[i], [x1, y1] = pts[(i + 1) % pts.length];
     area += x0 * y1 - x1 * y0;
   }
-  if (Math.abs(area) / 2 < 1.0) return;
+  if (Math.abs(area) / 2 < 0.5) return;
   let minX = 1e9, maxX = -1e9, minY = 1e9, maxY = -1e9;
   for (const [x, y] of pts) {
     minX = Math.min(minX, x); maxX = Math.max(maxX, x); minY = Math.min(minY, y); maxY = Math.max(maxY, y);
   }
+  const M = f.mouth, G = M.geometry, L = M.light, C = M.colors;
   const mw = (f.fapu.MW0 || (maxX - minX) / s) * s;
-  const mns = (f.fapu.MNS0 || 0.4 * mw / s) * s;
+  const mns = (f.fapu.MNS0 || 0.43 * mw / s) * s;
+  const jaw = Math.max(0, fap[3] || 0) * mns / 1024;  // FAP 3 open_jaw: the chin goes down
+  const protrusion = Math.max(0, fap[16] || 0) + Math.max(0, fap[17] || 0);
   const open = maxY - minY;
-  const cx = (minX + maxX) / 2;
-  const jaw = (fap[3] || 0) * mns / 1024;  // FAP 3 open_jaw moves the chin down, in MNS units
-  const protrude = Math.max(0, fap[16] || 0, fap[17] || 0) / 1024;
-  const light = Math.max(0.15, Math.min(1, 0.3 + open / (0.22 * mw)) * (1 - Math.min(0.5, protrude)));
+  const light = clamp(L.base + L.per_opening * open / mns, L.base, L.max)
+    * (1 - L.protrusion_drop * clamp(protrusion / L.protrusion_full, 0, 1));
+  const col = (c, k = 1) => {  // lit colour: c x light, the rest bounced light off the walls
+    const sh = C.shadow, l = light * k;
+    return `rgb(${c.map((v, i) => Math.round(v * l + sh[i] * (1 - l))).join(",")})`;
+  };
+  // the neutral inner upper lip line y(x): the skull's reference for the teeth
+  const line = f.innerUpper.map((i) => [N[2 * i] * s, N[2 * i + 1] * s]).sort((a, b) => a[0] - b[0]);
+  const lineY = (x) => {
+    if (x <= line[0][0]) return line[0][1];
+    for (let i = 1; i < line.length; i++) {
+      if (x <= line[i][0]) {
+        const [x0, y0] = line[i - 1], [x1, y1] = line[i], w = (x - x0) / ((x1 - x0) || 1);
+        return y0 + w * (y1 - y0);
+      }
+    }
+    return line[line.length - 1][1];
+  };
+  const cx = f.centerX * s;
   ctx.save();
   ctx.beginPath();
   pts.forEach(([x, y], i) => (i ? ctx.lineTo(x, y) : ctx.moveTo(x, y)));
   ctx.closePath();
   ctx.clip();
-  const grad = ctx.createRadialGradient(cx, (minY + maxY) / 2, 1, cx, (minY + maxY) / 2, (maxX - minX) / 2);
-  grad.addColorStop(0, "#160406");
-  grad.addColorStop(1, "#5a1c20");
+  // cavity: dark at the back, redder toward the lips and corners
+  const midY = (minY + maxY) / 2, rx = Math.max(1, (maxX - minX) / 2);
+  const grad = ctx.createRadialGradient(cx, midY, 0, cx, midY, rx);
+  grad.addColorStop(0, col(C.cavity_deep));
+  grad.addColorStop(1, col(C.cavity_edge));
   ctx.fillStyle = grad;
   ctx.fillRect(minX - 2, minY - 2, maxX - minX + 4, maxY - minY + 4);
-  const P = (p, dy = 0) => [p[0] * s, p[1] * s + dy];
-  const band = (top, bottom, colour) => {
-    ctx.fillStyle = colour;
+  // a filled outline between top(x) and bottom(x) for x in [x0, x1]
+  const shape = (x0, x1, top, bottom, fill) => {
+    const n = 24, xs = [];
+    for (let k = 0; k <= n; k++) xs.push(x0 + (k / n) * (x1 - x0));
     ctx.beginPath();
-    top.forEach(([x, y], i) => (i ? ctx.lineTo(x, y) : ctx.moveTo(x, y)));
-    for (let i = bottom.length - 1; i >= 0; i--) ctx.lineTo(bottom[i][0], bottom[i][1]);
+    xs.forEach((x, k) => (k ? ctx.lineTo(x, top(x)) : ctx.moveTo(x, top(x))));
+    for (let k = n; k >= 0; k--) ctx.lineTo(xs[k], bottom(xs[k]));
     ctx.closePath();
+    ctx.fillStyle = fill;
     ctx.fill();
   };
-  let upTop, upEdge, lowEdge;
-  if (f.teethTop && f.teethUpper && f.teethLower) {
-    upTop = f.teethTop.map((p) => P(p));
-    upEdge = f.teethUpper.map((p) => P(p));
-    lowEdge = f.teethLower.map((p) => P(p, jaw));
-  } else {  // no landmarks: bands under the neutral upper lip line
-    const N = f.neutral, i22 = f.fp["2.2"];
-    const y0 = i22 !== undefined ? N[2 * i22 + 1] * s : minY;
-    const h = 0.34 * mns, half = 0.36 * (maxX - minX);
-    upTop = [[cx - half, y0 - h], [cx + half, y0 - h]];
-    upEdge = [[cx - half, y0 - 0.04 * mns], [cx + half, y0 - 0.04 * mns]];
-    lowEdge = [[cx - half, y0 + 0.06 * mns + jaw], [cx + half, y0 + 0.06 * mns + jaw]];
+  const deep = maxY + mns;
+  // tongue: rests where the teeth meet; its tip follows FAP 44, its dorsum FAP 46
+  const restY = (x) => lineY(x) + (G.upper_teeth_edge - 0.5 * G.teeth_overlap) * mns + jaw;
+  const thw = G.tongue_half_width * mw;
+  const tongueTop = (x) => {
+    const tx = (x - cx) / thw, r = restY(x);
+    const body = r - G.dorsum_rest * mns - G.body_gain * (fap[46] || 0) * mns / 1024 + 0.28 * mns * tx * tx;
+    const tip = r - G.tip_gain * (fap[44] || 0) * mns / 1024 + 0.45 * mns * (tx / 0.4) ** 2;
+    return Math.min(body, tip);
+  };
+  const tg = ctx.createLinearGradient(0, restY(cx) - 0.4 * mns, 0, restY(cx) + 0.5 * mns);
+  tg.addColorStop(0, col(C.tongue));
+  tg.addColorStop(1, col(C.tongue_dark));
+  shape(cx - thw, cx + thw, tongueTop, () => deep, tg);
+  // lower teeth: with the jaw; the edge dips toward the sides
+  const lhw = G.lower_teeth_half_width * mw;
+  const ltTop = (x) => lineY(x) + (G.upper_teeth_edge - G.teeth_overlap) * mns + jaw
+    + 0.10 * mns * ((x - cx) / lhw) ** 2;
+  shape(cx - lhw, cx + lhw, ltTop, (x) => ltTop(x) + G.lower_teeth_height * mns, col(C.teeth, 0.72));
+  // gum and upper teeth: fixed to the skull; the biting edge curves up at the sides
+  const uhw = G.upper_teeth_half_width * mw;
+  const utTop = (x) => lineY(x) + G.upper_teeth_top * mns;
+  const utEdge = (x) => lineY(x) + G.upper_teeth_edge * mns * (1 - 0.35 * Math.min(((x - cx) / uhw) ** 2, 1));
+  shape(cx - uhw, cx + uhw, (x) => utTop(x) - mns, utTop, col(C.gum));
+  shape(cx - uhw, cx + uhw, utTop, utEdge, col(C.teeth));
+  // gaps between the upper teeth
+  ctx.strokeStyle = "rgba(60, 40, 36, 0.35)";
+  ctx.lineWidth = Math.max(0.6, 0.012 * mw);
+  ctx.beginPath();
+  for (const b of G.tooth_boundaries) {
+    for (const side of b === 0 ? [0] : [-1, 1]) {
+      const x = cx + side * b * mw;
+      ctx.moveTo(x, utTop(x)); ctx.lineTo(x, utEdge(x));
+    }
   }
-  const toothH = Math.max(2, upEdge[0][1] - upTop[0][1]);
-  const lowBottom = lowEdge.map(([x, y]) => [x, y + toothH]);
-  ctx.globalAlpha = light;
-  // tongue: behind the lower teeth, riding on the jaw; FAP 46 raises its body
-  const tongueTop = lowEdge[0][1] + 0.12 * mns - Math.max(0, fap[46] || 0) * mns / 1024;
-  ctx.fillStyle = "#8e3136";
-  ctx.beginPath();
-  ctx.ellipse(cx, tongueTop + 0.5 * mns, 0.3 * mw, 0.5 * mns, 0, 0, 2 * Math.PI);
-  ctx.fill();
-  band(lowEdge, lowBottom, "#d6cfc0");  // lower teeth: move with the jaw
-  band(upTop, upEdge, "#e8e2d4");       // upper teeth: fixed to the skull
-  ctx.globalAlpha = 1;
-  // the lips' shadow on the interior
-  ctx.strokeStyle = "rgba(20, 4, 6, 0.55)";
-  ctx.lineWidth = Math.max(1, 0.04 * mns);
-  ctx.beginPath();
-  pts.forEach(([x, y], i) => (i ? ctx.lineTo(x, y) : ctx.moveTo(x, y)));
-  ctx.closePath();
   ctx.stroke();
+  // the upper lip shades the top of the opening
+  const sh = ctx.createLinearGradient(0, minY, 0, minY + 0.25 * mns);
+  sh.addColorStop(0, "rgba(30, 8, 10, 0.55)");
+  sh.addColorStop(1, "rgba(30, 8, 10, 0)");
+  ctx.fillStyle = sh;
+  ctx.fillRect(minX - 2, minY - 2, maxX - minX + 4, 0.25 * mns + 2);
   ctx.restore();
 }
 
