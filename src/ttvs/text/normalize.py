@@ -4,10 +4,11 @@ The rules run in this order on NFKC-normalized text (so full-width digits, lette
 half-width; full-width punctuation that NFKC maps, such as ``，`` -> ``,``, keeps its meaning):
 
 1. dates ``2024年3月5日``, ``2024-03-05``, ``2024/3/5`` (years digit by digit: 二零二四年);
-2. times ``12:30`` and ``12:30:15`` (十二点三十分十五秒; ``:05`` -> 零五分);
+2. year ranges ``2019-2020赛季`` (二零一九到二零二零); times ``12:30`` and ``12:30:15``
+   (十二点三十分十五秒; ``:05`` -> 零五分); other ``a:b`` are scores (``2:1`` -> 二比一);
 3. percentages and per-mille ``50%`` ``3.5‰`` (百分之五十, 千分之三点五);
-4. phone-like digit strings -- 7 or more digits, or digit groups joined by ``-`` such as
-   ``010-12345678`` -- read digit by digit with 幺 for 1 (``13800138000`` -> 幺三八...);
+4. phone-like digit strings -- 7 or more digits, ``010-12345678``, ``138-0013-8000`` -- read
+   digit by digit with 幺 for 1 (``13800138000`` -> 幺三八...);
 5. ranges ``3-5`` / ``3~5`` (三到五) and signs ``-5`` (负五);
 6. numbers with units or currency signs from ``data/text/units.csv`` (``5kg`` -> 五公斤,
    ``¥20`` -> 二十元); the other numbers: integers by cn2an (一百二十三), ``2`` before a measure
@@ -56,13 +57,15 @@ def digits(s: str, *, phone: bool = False) -> str:
 def integer(s: str) -> str:
     """Read a non-negative integer string as a number (一百二十三); long ones digit by digit.
 
-    >>> integer("10"), integer("1024"), integer("100000000"), integer("007")
-    ('十', '一千零二十四', '一亿', '零零七')
+    >>> integer("10"), integer("1024"), integer("100000000"), integer("007"), integer("2000")
+    ('十', '一千零二十四', '一亿', '零零七', '两千')
     """
     s = s.replace(",", "")
     if len(s) > 1 and s[0] == "0" or len(s) > 16:
         return digits(s)
-    return cn2an.an2cn(s, "low")
+    out = cn2an.an2cn(s, "low")
+    # a leading 2 of thousands and up is spoken 两: 两千, 两万, 两亿 (not in 十二万)
+    return "两" + out[1:] if out[:2] in ("二千", "二万", "二亿") else out
 
 
 def number(s: str) -> str:
@@ -100,10 +103,14 @@ def _patterns() -> dict[str, re.Pattern]:
             r"(\d{4})\s*(?:年|[-/.])\s*(\d{1,2})\s*(?:月|[-/.])\s*(\d{1,2})(?=\s*[日号])"
             r"|(\d{4})[-/.](\d{1,2})[-/.](\d{1,2})(?!\d)"
         ),
+        "year_range": re.compile(
+            r"(?<![\d.])(\d{4})\s*[-–—~～至到]\s*(\d{4})(?=\s*(?:年|赛季|学年|财年|年度))"
+        ),
         "year": re.compile(r"(?<![\d.])(\d{2,4})(?=\s*年)"),
+        "ratio": re.compile(r"(?<![\d:.])(\d+):(\d+)(?![\d:])"),
         "time": re.compile(r"(?<![\d:])(\d{1,2}):(\d{2})(?::(\d{2}))?(?![\d:])"),
         "percent": re.compile(rf"(-?)({num})\s*([%‰])"),
-        "phone": re.compile(r"(?<![\d.])(?:\d{7,}|\d{2,4}(?:-\d{3,8}){1,3})(?![\d.])"),
+        "phone": re.compile(r"(?<![\d.])(?:\d{7,}|\d{3,4}-\d{7,8}|\d{3}-\d{3,4}-\d{4})(?![\d.])"),
         "range": re.compile(rf"(?<![\d.])({num})\s*[-~～—]\s*({num})(?![\d.])"),
         "currency": re.compile(rf"({_alternation(before)})\s*({num})"),
         "unit": re.compile(rf"({num})\s*({_alternation(after)})(?![A-Za-z])"),
@@ -157,8 +164,10 @@ def normalize(text: str) -> str:
     after, before, anywhere = _units()
     t = unicodedata.normalize("NFKC", text)
     t = p["date"].sub(_date, t)
+    t = p["year_range"].sub(lambda m: f"{digits(m.group(1))}到{digits(m.group(2))}", t)
     t = p["year"].sub(lambda m: digits(m.group(1)), t)
     t = p["time"].sub(_time, t)
+    t = p["ratio"].sub(lambda m: f"{m.group(1)}比{m.group(2)}", t)  # a score: 2:1 -> 二比一
     t = p["percent"].sub(
         lambda m: (
             ("负" if m.group(1) else "")
