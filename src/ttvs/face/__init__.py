@@ -96,11 +96,14 @@ def load_face(spec: str | Path | None = None) -> Face:
         read_photo(p)  # bad photos fail with their own message before the detector check
         if not have_detector():
             raise FaceError(
-                f"fitting the photo {p.name!r} needs the landmark detector: pip install 'ttvs[fit]', "
+                f"fitting the photo {p.name!r} needs the landmark detector: "
+                "pip install 'ttvs[fit]', "
                 "or pass a FACE.json made by `ttvs fit`"
             )
         return fit(p)
-    raise FaceError(f"face {str(p)!r} does not exist (give a FACE.json, a photo, or nothing for the default)")
+    raise FaceError(
+        f"face {str(p)!r} does not exist (give a FACE.json, a photo, or nothing for the default)"
+    )
 
 
 __all__ = [

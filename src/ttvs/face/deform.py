@@ -7,7 +7,9 @@
 - each FAP moves its feature point by ``value x FAPU0 / 1024`` along its image direction
   (``resources.fap_table()`` dx, dy);
 - the lip rings interpolate their contour's FAPs along the contour (linear hats between the
-  corner, side and middle points), the mid ring follows inner and outer contour half each;
+  corner, side and middle points), the mid ring follows inner and outer contour half each; the
+  corners of all rings follow the mean of the inner and outer corner FAPs (2.4/8.3 and 2.5/8.4
+  are only a few pixels apart: moved apart they would fold the lip);
 - the jaw (chin, jaw line, skin under the chin) follows open_jaw with a raised-cosine falloff from
   2.1; the lower lip follows only its own FAPs (5, 10, 11, 52, 57, 58), never FAP 3 a second time;
   the skin ring between lower lip and chin blends both;
@@ -83,7 +85,9 @@ class _Acc:
 
     def vector(self, fap: int, idx, vec) -> None:
         """Move vertices ``idx`` by ``vec`` (n, 2) pixels-per-unit-of-FAPU x the FAP's unit."""
-        self.W[np.asarray(idx), :, fap - 1] += np.asarray(vec, dtype=np.float64) * self.unit[fap - 1]
+        self.W[np.asarray(idx), :, fap - 1] += (
+            np.asarray(vec, dtype=np.float64) * self.unit[fap - 1]
+        )
 
 
 def _hats(t: np.ndarray, knots: np.ndarray) -> np.ndarray:
@@ -96,9 +100,10 @@ def _lips(acc: _Acc, face: Face, cfg: dict[str, Any]) -> None:
     c = face.contours
     fp = face.feature_points
     knots = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
-    mw0, mns0 = face.fapu["MW0"], face.fapu["MNS0"]
+    mw0 = face.fapu["MW0"]
     center_x = 0.5 * (acc.v[fp["2.4"], 0] + acc.v[fp["2.5"], 0])
     jaw_w = _jaw_weight(acc, face)
+    done: set[int] = set()
     for ring in LIP_RINGS:
         for side in ("upper", "lower"):
             idx = np.asarray(c[f"lip_{ring}_{side}"])
@@ -114,20 +119,25 @@ def _lips(acc: _Acc, face: Face, cfg: dict[str, Any]) -> None:
             else:
                 g_in, g_out = cfg[f"ring_{ring}"]
                 gv = gh = 1.0
-            # Corners are shared by the upper and lower chain: count them once (upper pass).
-            sel = np.ones(n + 1, bool)
-            if side == "lower":
-                sel[[0, n]] = False
-            for gain, vert_faps, stretch in (
-                (g_in, cfg[f"inner_{side}"], cfg["inner_stretch"]),
-                (g_out, cfg[f"outer_{side}"], cfg["outer_stretch"]),
-            ):
-                if gain == 0.0:
-                    continue
-                for k, fap in enumerate(vert_faps):
-                    acc.along(fap, idx[sel], gain * gv * h[sel, k])
+            # Corners are shared by several chains: count each vertex once.
+            sel = np.array([i not in done for i in idx])
+            done.update(int(i) for i in idx)
+            # Mid-contour knots (t = 0.25, 0.5, 0.75): the ring's own mix of inner/outer FAPs.
+            for gain, vert_faps in ((g_in, cfg[f"inner_{side}"]), (g_out, cfg[f"outer_{side}"])):
+                for k in (1, 2, 3):
+                    if gain:
+                        acc.along(vert_faps[k], idx[sel], gain * gv * h[sel, k])
+            # Corners (t = 0, 1) and the horizontal stretch: the inner and outer corners are a few
+            # pixels apart, so every ring's corner follows the mean of the inner and outer corner
+            # FAPs (as Xface models do with one vertex for 2.4 and 8.3); no ring crosses another.
+            g_c = 0.5 * (g_in + g_out)
+            gcv = gh if ring == "skin" else gv  # the skin ring follows the corners closely
+            for vert_faps in (cfg[f"inner_{side}"], cfg[f"outer_{side}"]):
+                for k in (0, 4):
+                    acc.along(vert_faps[k], idx[sel], g_c * gcv * h[sel, k])
+            for stretch in (cfg["inner_stretch"], cfg["outer_stretch"]):
                 for k, fap in enumerate(stretch):
-                    acc.along(fap, idx[sel], gain * gh * stretch_w[sel, k])
+                    acc.along(fap, idx[sel], g_c * gh * stretch_w[sel, k])
             if ring == "skin" and side == "lower":
                 acc.along(3, idx[sel], cfg["skin_lower_jaw"] * jaw_w[idx[sel]])
             # Protrusion cues: thicken (outer half of the lip moves away from the slit) and narrow.
@@ -141,7 +151,7 @@ def _lips(acc: _Acc, face: Face, cfg: dict[str, Any]) -> None:
             share = np.where(corner, 0.5, 1.0)[:, None]  # corners: half from 16, half from 17
             acc.vector(push, idx[sel], (vec * share)[sel])
             if side == "upper":
-                acc.vector(16, idx[corner], 0.5 * vec[corner])
+                acc.vector(16, idx[corner & sel], 0.5 * vec[corner & sel])
 
 
 def _jaw_weight(acc: _Acc, face: Face) -> np.ndarray:
@@ -161,12 +171,18 @@ def _jaw(acc: _Acc, face: Face, cfg: dict[str, Any]) -> None:
     acc.vector(14, jaw, np.stack([np.zeros(jaw.size), cfg["thrust_down"] * w[jaw]], axis=1))
     acc.along(15, jaw, w[jaw])
     p210 = acc.v[fp["2.10"]]
-    acc.along(18, jaw, raised_cosine(np.hypot(*(acc.v[jaw] - p210).T) / (cfg["chin_radius"] * face.fapu["MW0"])))
+    acc.along(
+        18,
+        jaw,
+        raised_cosine(np.hypot(*(acc.v[jaw] - p210).T) / (cfg["chin_radius"] * face.fapu["MW0"])),
+    )
     # Lower cheeks ride with the jaw, ramping in below the mouth-corner level.
     cheek = np.flatnonzero(regions == REGIONS["cheek"])
     yc = 0.5 * (acc.v[fp["2.4"], 1] + acc.v[fp["2.5"], 1])
     mns0 = face.fapu["MNS0"]
-    ramp = np.clip((acc.v[cheek, 1] - (yc - cfg["ramp_start"] * mns0)) / (cfg["ramp_length"] * mns0), 0, 1)
+    ramp = np.clip(
+        (acc.v[cheek, 1] - (yc - cfg["ramp_start"] * mns0)) / (cfg["ramp_length"] * mns0), 0, 1
+    )
     acc.along(3, cheek, cfg["cheek_gain"] * ramp * w[cheek])
     acc.along(15, cheek, cfg["cheek_gain"] * ramp * w[cheek])
 
@@ -188,18 +204,29 @@ def _cheeks(acc: _Acc, face: Face, cfg: dict[str, Any], lips: dict[str, Any]) ->
     mw0, es0, mns0 = face.fapu["MW0"], face.fapu["ES0"], face.fapu["MNS0"]
     cheek = np.flatnonzero(regions == REGIONS["cheek"])
     pc = acc.v[cheek]
-    # Face's right corner: inner 2.5 (FAPs 7 h, 13 v), outer 8.4 (54, 60); left: 2.4 (6, 12), 8.3 (53, 59).
-    for inner_pt, outer_pt, faps in (("2.5", "8.4", (7, 13, 54, 60)), ("2.4", "8.3", (6, 12, 53, 59))):
+    # Face's right corner: inner 2.5 (FAPs 7 h, 13 v), outer 8.4 (54, 60);
+    # left: 2.4 (6, 12), 8.3 (53, 59).
+    for inner_pt, outer_pt, faps in (
+        ("2.5", "8.4", (7, 13, 54, 60)),
+        ("2.4", "8.3", (6, 12, 53, 59)),
+    ):
         corner = 0.5 * (acc.v[fp[inner_pt]] + acc.v[fp[outer_pt]])
-        w = cfg["corner_gain"] * raised_cosine(np.hypot(*(pc - corner).T) / (cfg["corner_radius"] * mw0))
+        w = cfg["corner_gain"] * raised_cosine(
+            np.hypot(*(pc - corner).T) / (cfg["corner_radius"] * mw0)
+        )
         for fap in faps:
             acc.along(fap, cheek, 0.5 * w)
     for fap, label in ((39, "5.1"), (40, "5.2"), (41, "5.3"), (42, "5.4")):
         w = raised_cosine(np.hypot(*(pc - acc.v[fp[label]]).T) / (cfg["cheek_radius"] * es0))
         acc.along(fap, cheek, w)
     # Skin between nose and upper lip (upper_lip region, not on a lip ring).
-    ring_v = {i for r in LIP_RINGS for s in ("upper", "lower") for i in face.contours[f"lip_{r}_{s}"]}
-    ph = np.array([i for i in np.flatnonzero(regions == REGIONS["upper_lip"]) if i not in ring_v], dtype=np.intp)
+    ring_v = {
+        i for r in LIP_RINGS for s in ("upper", "lower") for i in face.contours[f"lip_{r}_{s}"]
+    }
+    ph = np.array(
+        [i for i in np.flatnonzero(regions == REGIONS["upper_lip"]) if i not in ring_v],
+        dtype=np.intp,
+    )
     if ph.size:
         labels = ("8.4", "8.6", "8.1", "8.5", "8.3")
         ctrl = acc.v[[fp[k] for k in labels]]
@@ -208,7 +235,9 @@ def _cheeks(acc: _Acc, face: Face, cfg: dict[str, Any], lips: dict[str, Any]) ->
         for k, fap in enumerate(lips["outer_upper"]):
             acc.along(fap, ph, att * share[:, k])
         for fap, label in ((54, "8.4"), (53, "8.3")):
-            w = cfg["philtrum_gain"] * raised_cosine(np.hypot(*(acc.v[ph] - acc.v[fp[label]]).T) / (cfg["corner_radius"] * mw0))
+            w = cfg["philtrum_gain"] * raised_cosine(
+                np.hypot(*(acc.v[ph] - acc.v[fp[label]]).T) / (cfg["corner_radius"] * mw0)
+            )
             acc.along(fap, ph, w)
 
 
@@ -229,8 +258,10 @@ def _eyes(acc: _Acc, face: Face, cfg: dict[str, Any]) -> None:
         ux, uy = _lid_profile(acc.v, up)
         lx, ly = _lid_profile(acc.v, lo)
 
-        def gap_at(x: np.ndarray) -> np.ndarray:
-            return np.clip(np.interp(x, lx, ly, left=np.nan, right=np.nan) - np.interp(x, ux, uy), 0, None)
+        def gap_at(x: np.ndarray, lx=lx, ly=ly, ux=ux, uy=uy) -> np.ndarray:
+            """Lid gap (px) at image x; NaN outside the eye."""
+            lower = np.interp(x, lx, ly, left=np.nan, right=np.nan)
+            return np.clip(lower - np.interp(x, ux, uy), 0, None)
 
         ui, li = up[1:-1], lo[1:-1]
         acc.along(up_fap, ui, np.nan_to_num(gap_at(acc.v[ui, 0])) / irisd0)
@@ -239,7 +270,10 @@ def _eyes(acc: _Acc, face: Face, cfg: dict[str, Any]) -> None:
         px, py = acc.v[pupil, 0], acc.v[pupil, 1]
         acc.along(up_fap, pupil, np.clip(np.interp(px, lx, ly) - py, 0, None) / irisd0)
         acc.along(lo_fap, pupil, np.clip(py - np.interp(px, ux, uy), 0, None) / irisd0)
-        for ring, fap, gain in (("above", up_fap, cfg["above_gain"]), ("below", lo_fap, cfg["below_gain"])):
+        for ring, fap, gain in (
+            ("above", up_fap, cfg["above_gain"]),
+            ("below", lo_fap, cfg["below_gain"]),
+        ):
             if f"eye_{side}_{ring}" not in c:
                 continue
             ri = np.asarray(c[f"eye_{side}_{ring}"])
@@ -263,7 +297,9 @@ def _brows(acc: _Acc, face: Face, cfg: dict[str, Any]) -> None:
         share, _ = _idw(acc.v[idx], acc.v[[fp[k] for k in labels]])
         for k, fap in enumerate(faps):
             acc.along(fap, idx, share[:, k])
-        w = raised_cosine(np.hypot(*(acc.v[idx] - acc.v[fp[inner]]).T) / (cfg["squeeze_radius"] * es0))
+        w = raised_cosine(
+            np.hypot(*(acc.v[idx] - acc.v[fp[inner]]).T) / (cfg["squeeze_radius"] * es0)
+        )
         acc.along(squeeze, idx, w)
 
 
@@ -353,4 +389,9 @@ def deformer(face: Face) -> Deformer:
     """Precompute the deformation of ``face`` (one sparse matrix)."""
     m = build_matrix(face)
     moving = np.abs(m).sum(axis=1).A1.reshape(-1, 2).sum(axis=1) > 0
-    return Deformer(matrix=m, neutral=np.asarray(face.vertices, dtype=np.float64).copy(), moving_vertices=moving, face=face)
+    return Deformer(
+        matrix=m,
+        neutral=np.asarray(face.vertices, dtype=np.float64).copy(),
+        moving_vertices=moving,
+        face=face,
+    )

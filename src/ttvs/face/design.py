@@ -12,7 +12,6 @@ import numpy as np
 
 from ttvs.face.mesh import (
     LIP_FDP_T,
-    LIP_RINGS,
     REGIONS,
     block_polygons,
     close_slit,
@@ -70,6 +69,11 @@ def design(landmarks: np.ndarray, image_size: tuple[int, int]) -> dict[str, Any]
                 if side == "lower" and k in (0, n):
                     chain.append(up[k])  # corners shared by both contours
                     continue
+                if ring in ("outer", "mid") and k in (0, n):
+                    # One corner vertex for the inner, mid and outer contour (2.4 = 8.3, 2.5 = 8.4,
+                    # as in Xface models): they are a few pixels apart and must move together.
+                    chain.append(ring_idx["inner"][side][k])
+                    continue
                 region = "lip_corner" if k in (0, n) else f"{side}_lip"
                 if ring in ("inner", "outer"):
                     rec = {"k": "curve", "c": f"{ring}_{side}", "t": t}
@@ -82,7 +86,12 @@ def design(landmarks: np.ndarray, image_size: tuple[int, int]) -> dict[str, Any]
                     }
                 else:
                     outer = ring_idx["outer"]
-                    sy = lips["skin_scale_y_upper"] if side == "upper" else lips["skin_scale_y_lower"]
+                    sy = (
+                        lips["skin_scale_y_upper"]
+                        if side == "upper"
+                        else lips["skin_scale_y_lower"]
+                    )
+                    oy = lips["skin_offset_upper"] if side == "upper" else lips["skin_offset_lower"]
                     rec = {
                         "k": "scaled",
                         "of": outer[side][k],
@@ -90,6 +99,8 @@ def design(landmarks: np.ndarray, image_size: tuple[int, int]) -> dict[str, Any]
                         "sx": lips["skin_scale_x"],
                         "sy": sy,
                     }
+                    if k not in (0, n):
+                        rec["oy"] = oy
                 chain.append(b.add(rec, region))
         ring_idx[ring] = {"upper": up, "lower": lo}
         b.contours[f"lip_{ring}_upper"] = up
@@ -105,8 +116,15 @@ def design(landmarks: np.ndarray, image_size: tuple[int, int]) -> dict[str, Any]
     # Eyes: lid contours, pupil, skin rings.
     eyes = tpl["eyes"]
     for side in ("r", "l"):
-        b.contours[f"eye_{side}_upper"] = [b.mp(i, "eye") for i in eyes[f"{side}_upper"]]
-        b.contours[f"eye_{side}_lower"] = [b.mp(i, "eye") for i in eyes[f"{side}_lower"]]
+        up_mp = eyes[f"{side}_upper"]
+        n_lid = len(up_mp) - 1
+        corner_o, corner_i = b.mp(up_mp[0], "eye"), b.mp(up_mp[-1], "eye")
+        for lid in ("upper", "lower"):
+            inner = [
+                b.add({"k": "lid", "eye": side, "lid": lid, "f": k / n_lid}, "eye")
+                for k in range(1, n_lid)
+            ]
+            b.contours[f"eye_{side}_{lid}"] = [corner_o, *inner, corner_i]
         b.contours[f"eye_{side}_pupil"] = [b.mp(eyes[f"{side}_pupil"], "eye")]
         b.contours[f"eye_{side}_above"] = [b.mp(i, "eye") for i in eyes[f"{side}_above"]]
         b.contours[f"eye_{side}_below"] = [b.mp(i, "eye") for i in eyes[f"{side}_below"]]
@@ -144,7 +162,14 @@ def design(landmarks: np.ndarray, image_size: tuple[int, int]) -> dict[str, Any]
             return "cheek"
         return "static"
 
+    # Lid centres: the middle lid column (not a landmark).
+    for side, (top, bottom) in (("l", ("3.1", "3.3")), ("r", ("3.2", "3.4"))):
+        mid = len(b.contours[f"eye_{side}_upper"]) // 2
+        b.fp[top] = b.contours[f"eye_{side}_upper"][mid]
+        b.fp[bottom] = b.contours[f"eye_{side}_lower"][mid]
     for label, i in tpl["fdp"].items():
+        if label in b.fp:
+            continue
         if int(i) not in b.by_mp:
             b.mp(i, classify(lm[i]))
     for label, i in tpl["fdp"].items():
@@ -154,7 +179,11 @@ def design(landmarks: np.ndarray, image_size: tuple[int, int]) -> dict[str, Any]
     # Fill: farthest-point sampling over the remaining landmarks.
     verts, _ = evaluate_recipes(b.recipes, lm, image_size, oval)
     fill = tpl["fill"]
-    lip_mp = {int(i) for name in ("inner_upper", "inner_lower", "outer_upper", "outer_lower") for i in lips[name]}
+    lip_mp = {
+        int(i)
+        for name in ("inner_upper", "inner_lower", "outer_upper", "outer_lower")
+        for i in lips[name]
+    }
     cand = np.array([i for i in range(468) if i not in b.by_mp and i not in lip_mp])
     cp = lm[cand]
     ok = polygon_contains(oval_poly, cp) & (point_segment_distance(cp, oval_poly) > 0.05 * es)
@@ -185,8 +214,15 @@ def design(landmarks: np.ndarray, image_size: tuple[int, int]) -> dict[str, Any]
     for scale, every, clip in zip(m["ring_scales"], m["ring_every"], (0.05, 0.02), strict=True):
         for k in range(0, len(oval), every):
             src = oval[k]
-            region = "jaw" if (b.regions[src] == REGIONS["jaw"] and scale == m["ring_scales"][0]) else "static"
-            b.add({"k": "scaled", "of": src, "center": oval, "sx": scale, "sy": scale, "clip": clip}, region)
+            region = (
+                "jaw"
+                if (b.regions[src] == REGIONS["jaw"] and scale == m["ring_scales"][0])
+                else "static"
+            )
+            b.add(
+                {"k": "scaled", "of": src, "center": oval, "sx": scale, "sy": scale, "clip": clip},
+                region,
+            )
     segs = m["box_segments"]
     for k in range(4 * segs):
         side, f = divmod(k, segs)
@@ -197,7 +233,9 @@ def design(landmarks: np.ndarray, image_size: tuple[int, int]) -> dict[str, Any]
     return {
         "recipes": b.recipes,
         "regions": b.regions,
-        "feature_points": dict(sorted(b.fp.items(), key=lambda kv: [int(x) for x in kv[0].split(".")])),
+        "feature_points": dict(
+            sorted(b.fp.items(), key=lambda kv: [int(x) for x in kv[0].split(".")])
+        ),
         "contours": b.contours,
         "oval": oval,
     }
@@ -210,6 +248,9 @@ def realize(
     lm = np.asarray(landmarks, dtype=np.float64)[:, :2]
     verts, crop = evaluate_recipes(design_["recipes"], lm, image_size, design_["oval"])
     lips = template()["lips"]
-    mouth_mns = 0.5 * (lm[lips["inner_upper"][0], 1] + lm[lips["inner_upper"][-1], 1]) - lm[int(template()["fdp"]["9.15"]), 1]
+    mouth_mns = (
+        0.5 * (lm[lips["inner_upper"][0], 1] + lm[lips["inner_upper"][-1], 1])
+        - lm[int(template()["fdp"]["9.15"]), 1]
+    )
     close_slit(verts, design_["contours"], tol_px=0.03 * mouth_mns)
     return verts, crop

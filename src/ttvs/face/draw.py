@@ -47,23 +47,49 @@ def draw_mesh(
     v = np.asarray(face.vertices if vertices is None else vertices, dtype=np.float64)
     img = np.asarray(face.image if image is None else image)
     x0, y0, x1, y1 = box or (0, 0, img.shape[1], img.shape[0])
-    out = cv2.resize(np.ascontiguousarray(img[y0:y1, x0:x1]), None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA if scale < 1 else cv2.INTER_LINEAR)
+    out = cv2.resize(
+        np.ascontiguousarray(img[y0:y1, x0:x1]),
+        None,
+        fx=scale,
+        fy=scale,
+        interpolation=cv2.INTER_AREA if scale < 1 else cv2.INTER_LINEAR,
+    )
     out = np.ascontiguousarray(out)
     p = (v - (x0, y0)) * scale
     sh = 4
     pi = np.round(p * (1 << sh)).astype(np.int32)
     polys = [pi[t].reshape(-1, 1, 2) for t in np.asarray(face.triangles)]
     cv2.polylines(out, polys, True, (255, 255, 255), 1, cv2.LINE_AA, shift=sh)
-    slit = list(face.contours.get("lip_inner_upper", ())) + list(face.contours.get("lip_inner_lower", ()))[-2:0:-1]
+    slit = (
+        list(face.contours.get("lip_inner_upper", ()))
+        + list(face.contours.get("lip_inner_lower", ()))[-2:0:-1]
+    )
     if slit:
-        cv2.polylines(out, [pi[slit].reshape(-1, 1, 2)], True, (255, 0, 0), 1, cv2.LINE_AA, shift=sh)
+        cv2.polylines(
+            out, [pi[slit].reshape(-1, 1, 2)], True, (255, 0, 0), 1, cv2.LINE_AA, shift=sh
+        )
     r = max(1, int(round(1.5 * scale**0.5)))
     for i, q in enumerate(np.round(p).astype(int)):
-        cv2.circle(out, (int(q[0]), int(q[1])), r, REGION_COLORS.get(int(face.regions[i]), (255, 255, 255)), -1)
+        cv2.circle(
+            out,
+            (int(q[0]), int(q[1])),
+            r,
+            REGION_COLORS.get(int(face.regions[i]), (255, 255, 255)),
+            -1,
+        )
     if labels:
         for k, i in face.feature_points.items():
             q = np.round(p[i]).astype(int)
-            cv2.putText(out, k, (int(q[0]) + 3, int(q[1]) - 3), cv2.FONT_HERSHEY_SIMPLEX, 0.3 + 0.05 * scale, (255, 255, 0), 1, cv2.LINE_AA)
+            cv2.putText(
+                out,
+                k,
+                (int(q[0]) + 3, int(q[1]) - 3),
+                cv2.FONT_HERSHEY_SIMPLEX,
+                0.3 + 0.05 * scale,
+                (255, 255, 0),
+                1,
+                cv2.LINE_AA,
+            )
     return out
 
 

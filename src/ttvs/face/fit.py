@@ -32,6 +32,7 @@ from ttvs.face.io import read_photo
 from ttvs.face.mesh import (
     LIP_FDP_T,
     REGIONS,
+    align_lid_columns,
     close_slit,
     evaluate_recipes,
     measure_fapu,
@@ -84,11 +85,15 @@ def detect_landmarks(image: np.ndarray) -> np.ndarray:
     with face_mesh.FaceMesh(static_image_mode=True, refine_landmarks=True, max_num_faces=1) as fm:
         res = fm.process(np.ascontiguousarray(image))
     if not res.multi_face_landmarks:
-        raise FaceError("no face found in the photo: give a frontal photo of one face, eyes open, mouth closed")
+        raise FaceError(
+            "no face found in the photo: give a frontal photo of one face, eyes open, mouth closed"
+        )
     lm = res.multi_face_landmarks[0].landmark
     pts = np.array([[p.x * w, p.y * h] for p in lm], dtype=np.float64)
     if pts.shape != (478, 2):
-        raise FaceError(f"landmark detector returned {len(pts)} points, expected 478 (refined irises)")
+        raise FaceError(
+            f"landmark detector returned {len(pts)} points, expected 478 (refined irises)"
+        )
     return pts
 
 
@@ -100,9 +105,12 @@ def _assemble(
     fp = dict(tpl["feature_points"])
     mns = verts[fp["2.2"], 1] - verts[fp["9.15"], 1]
     close_slit(verts, contours, tol_px=0.03 * max(mns, 1.0))
+    align_lid_columns(verts, contours)
     kinds = np.array([r["k"] for r in tpl["recipes"]])
     regions = np.asarray(tpl["regions"], dtype=np.int8)
-    free = (kinds == "mp") & np.isin(regions, [REGIONS["static"], REGIONS["jaw"], REGIONS["cheek"], REGIONS["upper_lip"]])
+    free = (kinds == "mp") & np.isin(
+        regions, [REGIONS["static"], REGIONS["jaw"], REGIONS["cheek"], REGIONS["upper_lip"]]
+    )
     block = {i for c in contours if c.startswith(("lip_", "eye_")) for i in contours[c]}
     free &= ~np.isin(np.arange(len(verts)), list(block))
     push_out_of_holes(verts, contours, free, margin_px=0.02 * max(mns, 1.0))
@@ -162,14 +170,19 @@ def _read_points(points: str | Path | Mapping) -> tuple[dict[str, np.ndarray], s
         out[str(k)] = xy
     missing = [k for k in HAND_REQUIRED if k not in out]
     if missing:
-        raise FaceError(f"{where}: missing points {', '.join(missing)} (see ttvs.face.fit.HAND_REQUIRED)")
+        raise FaceError(
+            f"{where}: missing points {', '.join(missing)} (see ttvs.face.fit.HAND_REQUIRED)"
+        )
     if isinstance(photo, str) and base is not None and not Path(photo).is_absolute():
         photo = str(base / photo)
     return out, photo if isinstance(photo, str) else None
 
 
 def place_on_points(
-    image: np.ndarray, points: Mapping[str, np.ndarray], name: str = "face", photo: str | None = None
+    image: np.ndarray,
+    points: Mapping[str, np.ndarray],
+    name: str = "face",
+    photo: str | None = None,
 ) -> Face:
     """The template carried onto hand-placed FDP points by a thin-plate spline."""
     from scipy.interpolate import RBFInterpolator
@@ -182,27 +195,46 @@ def place_on_points(
         if not (0 <= xy[0] < w and 0 <= xy[1] < h):
             raise FaceError(f"point {k} = {xy.tolist()} is outside the {w}x{h} photo")
     merged = {a: b for a, b in _SLIT_PAIRS}
-    labels = [k for k in points if k in fp and k not in merged.values()]
-    src = np.array([tv[fp[k]] if k not in merged else 0.5 * (tv[fp[k]] + tv[fp[merged[k]]]) for k in labels])
-    dst = np.array([points[k] if k not in merged else 0.5 * (points[k] + points[merged[k]]) for k in labels])
+    labels, seen = [], set()
+    for k in points:  # one control point per vertex (2.4 = 8.3 and 2.5 = 8.4 share one)
+        if k in fp and k not in merged.values() and fp[k] not in seen:
+            labels.append(k)
+            seen.add(fp[k])
+    src = np.array(
+        [tv[fp[k]] if k not in merged else 0.5 * (tv[fp[k]] + tv[fp[merged[k]]]) for k in labels]
+    )
+    dst = np.array(
+        [points[k] if k not in merged else 0.5 * (points[k] + points[merged[k]]) for k in labels]
+    )
     try:
         tps = RBFInterpolator(src, dst - src, kernel="thin_plate_spline", smoothing=0.0)
     except (np.linalg.LinAlgError, ValueError):
-        raise FaceError("hand-placed points are degenerate (several points coincide or all on a line)") from None
+        raise FaceError(
+            "hand-placed points are degenerate (several points coincide or all on a line)"
+        ) from None
     base = tv + tps(tv)
     # The lip contours through the given points: add the hat-interpolated residual at the five
     # control points of each contour (the spline sees merged slit points).
     n = len(tpl["contours"]["lip_inner_upper"]) - 1
     t = np.arange(n + 1) / n
     tk = np.array(sorted(LIP_FDP_T))
-    for col, contour in ((0, "lip_inner_upper"), (1, "lip_inner_lower"), (2, "lip_outer_upper"), (3, "lip_outer_lower")):
+    for col, contour in (
+        (0, "lip_inner_upper"),
+        (1, "lip_inner_lower"),
+        (2, "lip_outer_upper"),
+        (3, "lip_outer_lower"),
+    ):
         idx = np.asarray(tpl["contours"][contour])
         res = np.array([points[LIP_FDP_T[x][col]] - base[fp[LIP_FDP_T[x][col]]] for x in tk])
         base[idx] += np.stack([np.interp(t, tk, res[:, 0]), np.interp(t, tk, res[:, 1])], 1)
     for k, xy in points.items():  # the other given points exactly where placed
-        if k in fp and not k.startswith(("2.2", "2.3", "2.4", "2.5", "2.6", "2.7", "2.8", "2.9", "8.")):
+        if k in fp and not k.startswith(
+            ("2.2", "2.3", "2.4", "2.5", "2.6", "2.7", "2.8", "2.9", "8.")
+        ):
             base[fp[k]] = xy
-    verts, crop = evaluate_recipes(tpl["recipes"], None, (w, h), tpl["contours"]["face_oval"], base=base)
+    verts, crop = evaluate_recipes(
+        tpl["recipes"], None, (w, h), tpl["contours"]["face_oval"], base=base
+    )
     return _assemble(image, verts, tuple(crop), name, photo)
 
 

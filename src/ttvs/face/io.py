@@ -64,7 +64,8 @@ def read_photo(path: str | Path) -> np.ndarray:
             w, h = im.size
             if w * h > MAX_PIXELS:
                 raise FaceError(
-                    f"photo {p.name!r} is {w}x{h} = {w * h / 1e6:.1f} megapixels, over the limit of "
+                    f"photo {p.name!r} is {w}x{h} = {w * h / 1e6:.1f} megapixels, over the "
+                    "limit of "
                     f"{MAX_PIXELS / 1e6:.0f}; scale it down first"
                 )
             if min(w, h) < 64:
@@ -76,7 +77,9 @@ def read_photo(path: str | Path) -> np.ndarray:
     except FaceError:
         raise
     except (UnidentifiedImageError, Image.DecompressionBombError) as exc:
-        raise FaceError(f"photo {p.name!r} is not a readable image ({exc.__class__.__name__})") from None
+        raise FaceError(
+            f"photo {p.name!r} is not a readable image ({exc.__class__.__name__})"
+        ) from None
     except (OSError, ValueError, SyntaxError) as exc:
         raise FaceError(f"photo {p.name!r} is corrupt or truncated: {exc}") from None
     if arr.ndim != 3 or arr.shape[2] != 3:
@@ -88,7 +91,9 @@ def _num(x: float) -> float:
     return round(float(x), 3)
 
 
-def face_to_json(face: Face, photo_ref: str | None = None, extra: Mapping[str, Any] | None = None) -> dict:
+def face_to_json(
+    face: Face, photo_ref: str | None = None, extra: Mapping[str, Any] | None = None
+) -> dict:
     """The JSON-able dict of a face (see the module docstring)."""
     d: dict[str, Any] = {
         "format": FORMAT,
@@ -104,7 +109,9 @@ def face_to_json(face: Face, photo_ref: str | None = None, extra: Mapping[str, A
         "feature_points": {k: int(v) for k, v in face.feature_points.items()},
         "fapu": {k: _num(v) for k, v in face.fapu.items()},
         "contours": {k: [int(i) for i in v] for k, v in face.contours.items()},
-        "landmarks": {k: [[_num(x), _num(y)] for x, y in np.asarray(v)] for k, v in face.landmarks.items()},
+        "landmarks": {
+            k: [[_num(x), _num(y)] for x, y in np.asarray(v)] for k, v in face.landmarks.items()
+        },
     }
     if extra:
         d.update(extra)
@@ -122,7 +129,9 @@ def dumps_face(d: Mapping[str, Any]) -> str:
             body = ",\n    ".join(rows)
             lines.append(f'  "{k}": [\n    {body}\n  ]{comma}')
         elif isinstance(v, dict) and v and all(isinstance(x, list) for x in v.values()):
-            rows = [f"{json.dumps(kk)}: {json.dumps(vv, separators=(',', ':'))}" for kk, vv in v.items()]
+            rows = [
+                f"{json.dumps(kk)}: {json.dumps(vv, separators=(',', ':'))}" for kk, vv in v.items()
+            ]
             body = ",\n    ".join(rows)
             lines.append(f'  "{k}": {{\n    {body}\n  }}{comma}')
         else:
@@ -179,10 +188,12 @@ def _arr(d: Mapping[str, Any], key: str, file: str, shape_tail: int, dtype) -> n
     return a
 
 
-def face_from_json(d: Mapping[str, Any], base: Path, file: str, image: np.ndarray | None = None) -> Face:
-    """Build and validate a :class:`Face` from a face-JSON dict; photo paths relative to ``base``."""
+def face_from_json(
+    d: Mapping[str, Any], base: Path, file: str, image: np.ndarray | None = None
+) -> Face:
+    """Build and validate a :class:`Face` from a face-JSON dict; photos relative to ``base``."""
     if not isinstance(d, Mapping) or d.get("format") != FORMAT:
-        raise FaceError(f"face file {file}: not a ttvs face (expected \"format\": \"{FORMAT}\")")
+        raise FaceError(f'face file {file}: not a ttvs face (expected "format": "{FORMAT}")')
     verts = _arr(d, "vertices", file, 2, np.float64)
     tris = _arr(d, "triangles", file, 3, np.int64)
     if not np.isfinite(verts).all():
@@ -192,7 +203,9 @@ def face_from_json(d: Mapping[str, Any], base: Path, file: str, image: np.ndarra
         raise FaceError(f"face file {file}: a triangle refers to a vertex outside 0..{nv - 1}")
     regions = np.asarray(d.get("regions", [0] * nv), dtype=np.int8)
     if regions.shape != (nv,) or regions.min() < 0 or regions.max() >= len(REGION_NAMES):
-        raise FaceError(f"face file {file}: 'regions' must give one code 0..{len(REGION_NAMES) - 1} per vertex")
+        raise FaceError(
+            f"face file {file}: 'regions' must give one code 0..{len(REGION_NAMES) - 1} per vertex"
+        )
     fp_raw = d.get("feature_points")
     if not isinstance(fp_raw, Mapping):
         raise FaceError(f"face file {file}: missing 'feature_points'")
@@ -202,7 +215,9 @@ def face_from_json(d: Mapping[str, Any], base: Path, file: str, image: np.ndarra
     try:
         fp = {str(k): int(v) for k, v in fp_raw.items()}
     except (TypeError, ValueError):
-        raise FaceError(f"face file {file}: feature points must map labels to vertex indices") from None
+        raise FaceError(
+            f"face file {file}: feature points must map labels to vertex indices"
+        ) from None
     bad = [k for k, v in fp.items() if not 0 <= v < nv]
     if bad:
         raise FaceError(f"face file {file}: feature points {', '.join(bad)} refer to no vertex")
@@ -233,7 +248,12 @@ def face_from_json(d: Mapping[str, Any], base: Path, file: str, image: np.ndarra
     else:
         photo_str = None
     h, w = image.shape[:2]
-    if (verts[:, 0].min() < -1 or verts[:, 1].min() < -1 or verts[:, 0].max() > w or verts[:, 1].max() > h):
+    if (
+        verts[:, 0].min() < -1
+        or verts[:, 1].min() < -1
+        or verts[:, 0].max() > w
+        or verts[:, 1].max() > h
+    ):
         raise FaceError(f"face file {file}: vertices fall outside the {w}x{h} photo")
     from ttvs.face.mesh import measure_fapu
 

@@ -7,10 +7,14 @@ of a photo (see ``ttvs/data/faces/template.toml``):
 - ``{"k": "curve", "c": "inner_upper", "t": 0.25}``: the point at parameter ``t`` of a lip contour
   (``t`` = 0 at the face's right corner, 0.5 at the midline landmark, 1 at the left corner; each
   half is resampled by arc length);
+- ``{"k": "lid", "eye": "r", "lid": "upper", "f": 0.25}``: the point of an eyelid contour at
+  ``x = x_outer + f (x_inner - x_outer)`` (both lids of an eye share these columns, so a lid
+  closes straight down onto the other);
 - ``{"k": "blend", "a": i, "b": j, "w": 0.5}``: ``(1 - w) * v_i + w * v_j`` of earlier vertices;
-- ``{"k": "scaled", "of": i, "center": [j, ...], "sx": 1.2, "sy": 1.6, "clip": 0.04}``: vertex
-  ``i`` scaled about the mean of ``center``, optionally clipped inside the crop box by ``clip`` x
-  its side;
+- ``{"k": "scaled", "of": i, "center": [j, ...], "sx": 1.2, "sy": 1.6, "oy": -0.05,
+  "clip": 0.04}``: vertex ``i`` scaled about the mean of ``center``, optionally shifted down by
+  ``oy`` x the extent of the ``center`` points and clipped inside the crop box by ``clip`` x its
+  side;
 - ``{"k": "box", "u": 0.5, "v": 0.0}``: a point on the crop box (fractions of its side).
 
 The same recipes place the template on any photo (``ttvs.face.fit``), so every face shares vertex
@@ -168,7 +172,9 @@ def signed_areas(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     on screen, where y points down). All our triangles are positive.
     """
     a, b, c = (vertices[triangles[:, k]] for k in range(3))
-    return 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+    return 0.5 * (
+        (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    )
 
 
 def point_segment_distance(pts: np.ndarray, poly: np.ndarray, closed: bool = True) -> np.ndarray:
@@ -194,6 +200,20 @@ def lip_curves(landmarks: np.ndarray) -> dict[str, tuple[np.ndarray, int]]:
         name: (landmarks[np.asarray(lips[name])], len(lips[name]) // 2)
         for name in ("inner_upper", "inner_lower", "outer_upper", "outer_lower")
     }
+
+
+def lid_point(lid: np.ndarray, f: float) -> np.ndarray:
+    """The point of a lid polyline (outer corner first) at x fraction ``f`` from outer to inner.
+
+    Examples
+    --------
+    >>> lid = np.array([[0.0, 0.0], [2.0, -2.0], [4.0, 0.0]])
+    >>> lid_point(lid, 0.25).tolist()
+    [1.0, -1.0]
+    """
+    x = lid[0, 0] + f * (lid[-1, 0] - lid[0, 0])
+    order = np.argsort(lid[:, 0])
+    return np.array([x, np.interp(x, lid[order, 0], lid[order, 1])])
 
 
 def crop_box(oval: np.ndarray, image_size: tuple[int, int]) -> tuple[int, int, int]:
@@ -224,12 +244,15 @@ def evaluate_recipes(
     the derived recipes (``blend``, ``scaled``, ``box``) are always recomputed.
     """
     curves = lip_curves(landmarks) if landmarks is not None else {}
+    eyes = template()["eyes"]
     verts = np.zeros((len(recipes), 2))
     crop: tuple[int, int, int] | None = None
     for i, r in enumerate(recipes):
         k = r["k"]
-        if base is not None and k in ("mp", "curve"):
+        if base is not None and k in ("mp", "curve", "lid"):
             verts[i] = base[i]
+        elif k == "lid":
+            verts[i] = lid_point(landmarks[np.asarray(eyes[f"{r['eye']}_{r['lid']}"])], r["f"])
         elif k == "mp":
             verts[i] = landmarks[r["i"]]
         elif k == "curve":
@@ -240,12 +263,17 @@ def evaluate_recipes(
         elif k == "scaled":
             c = verts[list(r["center"])].mean(axis=0)
             p = c + (verts[r["of"]] - c) * (r["sx"], r["sy"])
+            if r.get("oy"):  # plus a vertical offset in units of the centre points' spread
+                pts = verts[list(r["center"])]
+                p = p + (0.0, r["oy"] * float(np.hypot(*(pts.max(axis=0) - pts.min(axis=0)))))
             if r.get("clip"):
                 # The crop box is known once the face outline (evaluated earlier) is.
                 crop = crop or crop_box(verts[list(oval_vertices)], image_size)
                 x0, y0, side = crop
                 inset = r["clip"] * side
-                p = np.clip(p, (x0 + inset, y0 + inset), (x0 + side - 1 - inset, y0 + side - 1 - inset))
+                p = np.clip(
+                    p, (x0 + inset, y0 + inset), (x0 + side - 1 - inset, y0 + side - 1 - inset)
+                )
             verts[i] = p
         elif k == "box":
             crop = crop or crop_box(verts[list(oval_vertices)], image_size)
@@ -273,8 +301,29 @@ def close_slit(vertices: np.ndarray, contours: Mapping[str, Sequence[int]], tol_
     vertices[lo[close]] = mean[close]
 
 
+def align_lid_columns(vertices: np.ndarray, contours: Mapping[str, Sequence[int]]) -> None:
+    """Put each eye's upper and lower lid vertices on shared, evenly spaced columns (in place).
+
+    The lids keep their shape (each is re-sampled along its own polyline); vertex ``k`` of the upper
+    lid then lies straight above vertex ``k`` of the lower lid, so a blink never folds the eye.
+    """
+    for side in ("r", "l"):
+        up = np.asarray(contours[f"eye_{side}_upper"])
+        lo = np.asarray(contours[f"eye_{side}_lower"])
+        x0, x1 = vertices[up[0], 0], vertices[up[-1], 0]
+        xs = x0 + (x1 - x0) * np.arange(len(up)) / (len(up) - 1)
+        for chain in (up, lo):
+            pts = vertices[chain]
+            order = np.argsort(pts[:, 0])
+            ys = np.interp(xs[1:-1], pts[order, 0], pts[order, 1])
+            vertices[chain[1:-1]] = np.stack([xs[1:-1], ys], axis=1)
+
+
 def push_out_of_holes(
-    vertices: np.ndarray, contours: Mapping[str, Sequence[int]], movable: np.ndarray, margin_px: float
+    vertices: np.ndarray,
+    contours: Mapping[str, Sequence[int]],
+    movable: np.ndarray,
+    margin_px: float,
 ) -> None:
     """Move free vertices found inside the lip block or an eye block outside it (in place).
 
@@ -324,11 +373,31 @@ def _strip(a: Sequence[int], b: Sequence[int], v: np.ndarray) -> list[tuple[int,
     return tris
 
 
+def _eye_block(
+    contours: Mapping[str, Sequence[int]], side: str, v: np.ndarray
+) -> list[tuple[int, int, int]]:
+    """The eye opening: quads between the lid columns, the one holding the pupil fanned from it."""
+    up, lo = list(contours[f"eye_{side}_upper"]), list(contours[f"eye_{side}_lower"])
+    pupil = contours[f"eye_{side}_pupil"][0]
+    px = v[pupil, 0]
+    tris: list[tuple[int, int, int]] = []
+    for k in range(len(up) - 1):
+        cell = [up[k], up[k + 1], lo[k + 1], lo[k]]
+        cell = [c for n, c in enumerate(cell) if c not in cell[:n]]  # corners are shared
+        xs = sorted((v[up[k], 0], v[up[k + 1], 0]))
+        if xs[0] < px <= xs[1]:
+            tris += [(pupil, cell[n], cell[(n + 1) % len(cell)]) for n in range(len(cell))]
+        else:
+            tris += _strip([up[k], up[k + 1]], [lo[k], lo[k + 1]], v)
+    return tris
+
+
 def triangulate(vertices: np.ndarray, contours: Mapping[str, Sequence[int]]) -> np.ndarray:
     """Triangles (T, 3) int32, all of positive signed area, covering the crop box.
 
     The lip block is triangulated as strips between consecutive rings (none across the mouth
-    slit), each eye as a fan from its pupil, everything else by Delaunay with those blocks
+    slit), each eye opening as quads between its lid columns (the pupil's quad as a fan),
+    everything else by Delaunay with those blocks
     removed. Raises :class:`FaceError` if the blocks' borders are not edges of the result or a
     vertex is left out (a badly placed mesh).
     """
@@ -343,12 +412,8 @@ def triangulate(vertices: np.ndarray, contours: Mapping[str, Sequence[int]]) -> 
             tris += _strip(a, b, v)
             inner_block.update(a)
     for side in ("r", "l"):
-        up, lo = contours[f"eye_{side}_upper"], contours[f"eye_{side}_lower"]
-        pupil = contours[f"eye_{side}_pupil"][0]
-        ring = list(up) + list(lo[-2:0:-1])
-        for i in range(len(ring)):
-            tris.append((pupil, ring[i], ring[(i + 1) % len(ring)]))
-        inner_block.add(pupil)
+        tris += _eye_block(contours, side, v)
+        inner_block.add(contours[f"eye_{side}_pupil"][0])
     outside = np.array([i for i in range(len(v)) if i not in inner_block])
     dt = Delaunay(v[outside])
     out_tris = outside[dt.simplices]
