@@ -384,6 +384,7 @@ def test_sniff_image_reads_only_the_header():
 
 @pytest.mark.parametrize("body,status,needle", [
     ({"text": "你好", "engine": "nope"}, 422, "nope"),
+    ({"text": "你好", "engine": "aligned"}, 422, "not offered over HTTP"),
     ({"text": "你好", "interp": "cubic"}, 422, "cubic"),
     ({"text": "你好", "fps": 0}, 422, "fps"),
     ({"text": "你好", "fps": 1000}, 422, "fps"),
@@ -601,6 +602,7 @@ def test_openapi_documents_every_endpoint_and_limit(client):
 def test_info(client):
     d = client.get("/api/v1/info").json()
     assert "silent" in d["engines"] and d["default_engine"] in d["engines"]
+    assert "aligned" not in d["engines"]  # it reads files by path
     assert set(d["interpolators"]) >= {"linear", "hermite", "quadratic"}
     assert d["limits"]["max_text_chars"] == 2000 and d["limits"]["max_upload_bytes"] == 10 << 20
 

@@ -116,6 +116,8 @@ _MEDIA_TYPES = {
 EYELID_FAPS = (19, 20, 21, 22)
 #: Sentence ends for streaming chunks, kept with the sentence (a '.' only before a space: 3.5).
 _SENTENCE_RE = re.compile(r".*?(?:[。！？!?；;…\n]+|\.+(?=\s|$)|$)", re.S)
+#: Engines not offered over HTTP: ``aligned`` reads the user's audio and alignment files by path.
+NOT_OVER_HTTP = frozenset({"aligned"})
 #: Bumped when the result format changes (part of the cache key).
 _CACHE_VERSION = 1
 
@@ -631,6 +633,10 @@ class Service:
         return str(path)
 
     def check_length(self, req: SpeakRequest, limit: int) -> None:
+        """Per-app checks beyond the schema: text length, engines not offered over HTTP."""
+        if req.engine in NOT_OVER_HTTP:
+            raise ApiError(422, f"engine {req.engine!r} reads files by path and is not offered "
+                           "over HTTP; choose one of: " + ", ".join(web_engines()))
         src = req.text if req.text is not None else req.pinyin
         if len(src) > limit:
             raise ApiError(422, f"the text has {len(src)} characters; the limit is {limit} per "
@@ -1013,7 +1019,7 @@ def create_app(*, cache_dir: str | Path | None = None, fit_available: bool | Non
     @app.get(f"{API}/info", summary="Engines, interpolators, defaults and limits")
     async def info() -> dict:
         return {
-            "engines": list(pipeline.engine_names()),
+            "engines": web_engines(),
             "default_engine": pipeline.DEFAULT_ENGINE,
             "interpolators": list(pipeline.interpolator_names()),
             "defaults": SpeakRequest(text="x").model_dump(exclude={"text", "pinyin", "profile"}),
@@ -1146,6 +1152,11 @@ def create_app(*, cache_dir: str | Path | None = None, fit_available: bool | Non
     app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
 
     return app
+
+
+def web_engines() -> list[str]:
+    """The speech engines a client may ask for."""
+    return [e for e in pipeline.engine_names() if e not in NOT_OVER_HTTP]
 
 
 def _ndjson(obj: dict) -> bytes:

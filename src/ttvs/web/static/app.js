@@ -824,7 +824,7 @@ async function init() {
         sel.appendChild(o);
       }
     };
-    fill($("engine"), info.engines.filter((e) => e !== "aligned"), info.default_engine);
+    fill($("engine"), info.engines, info.default_engine);
     fill($("interp"), info.interpolators, info.defaults.interp);
     $("text").maxLength = info.limits.max_stream_chars;
     await loadFace(null);
