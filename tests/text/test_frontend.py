@@ -126,3 +126,23 @@ def test_long_text_20000_chars() -> None:
     one = analyze(line)
     assert len(syl) == n * len(one) > 14_000
     assert syl[-len(one) :] == one
+
+
+@pytest.mark.parametrize(
+    ("text", "char", "reading"),
+    [
+        ("《史记·李斯列传》", "传", "zhuan4"),  # context rule: book titles
+        ("这条河很长", "长", "chang2"),  # context rule: degree adverb + 长
+        ("尽得其真传", "尽", "jin4"),  # default reading without a phrase
+        ("尽管如此", "尽", "jin3"),  # ... the phrase dictionary still wins
+        ("把盐撒在地上", "撒", "sa3"),
+        ("不要撒谎", "撒", "sa1"),
+        ("预见性地警告", "地", "de5"),
+        ("刨子", "刨", "bao4"),
+        ("挥棒来强调节拍", "调", "diao4"),  # own phrase 调节 may not cut the word 强调
+        ("空调坏了", "调", "tiao2"),  # own phrase table
+    ],
+)
+def test_polyphone_rules(text: str, char: str, reading: str) -> None:
+    tokens = per_char_pinyin(text)
+    assert tokens[text.index(char)] == reading
