@@ -33,8 +33,9 @@ def test_paragraph_timeline(sylls):
 
 def test_initials_by_manner():
     stop, asp, fric = one("ba1")["initial"], one("pa1")["initial"], one("sa1")["initial"]
-    assert stop < asp < fric
-    assert one("da1")["initial"] == stop and one("ca1")["initial"] > one("za1")["initial"]
+    aff, asp_aff = one("za1")["initial"], one("ca1")["initial"]
+    assert stop < aff < asp_aff and stop < fric and stop < asp
+    assert one("da1")["initial"] == one("ga1")["initial"] == stop
 
 
 def test_finals_by_tone_and_position():

@@ -258,7 +258,7 @@ def initial_share(s: Syllable) -> float:
 
     >>> from ttvs.speech.pinyin import syllable
     >>> round(initial_share(syllable("ba1")), 3), initial_share(syllable("a1"))
-    (0.209, 0.0)
+    (0.169, 0.0)
     """
     if not s.initial:
         return 0.0

@@ -1,15 +1,15 @@
 """The ``silent`` engine: a rule-based duration model, no audio.
 
-Durations come from ``data/speech/durations.toml``: an initial's length depends on its manner of
-articulation (stops short, aspirated stops and affricates longer, fricatives longest); a final's on
-its tone (3 longest, 5 shortest) and position (lengthened before a word, phrase or sentence
-boundary); pauses on the boundary strength. ``SpeechOptions.rate`` divides every duration.
+Durations come from ``data/speech/durations.toml`` (measured on the fastspeech2 voice): an
+initial's length depends on its manner of articulation (unaspirated stops shortest); a final's on
+its spoken tone (after sandhi; 3 longest, 5 shortest) and position (lengthened before a word,
+phrase or sentence boundary); pauses on the boundary strength. ``SpeechOptions.rate`` divides every duration.
 
 >>> from ttvs.speech.pinyin import syllable
 >>> from ttvs.types import Break
 >>> sp = SilentEngine().synthesize([syllable("ni3"), syllable("hao3", break_after=Break.SENTENCE)])
 >>> [(p.label, round(p.end_s - p.start_s, 4)) for p in sp.timeline.phones]
-[('sil', 0.15), ('n', 0.06), ('i', 0.185), ('h', 0.105), ('ao', 0.2775), ('sil', 0.25)]
+[('sil', 0.17), ('n', 0.044), ('i', 0.157), ('h', 0.041), ('ao', 0.2432), ('sil', 0.17)]
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from collections.abc import Sequence
 from functools import cache
 
 from ttvs import resources
+from ttvs.speech import sandhi
 from ttvs.speech.engine import ENGINES, SpanBuilder, pause_after, pause_table
 from ttvs.types import Break, Speech, SpeechOptions, Syllable
 
@@ -58,11 +59,12 @@ class SilentEngine:
         b = SpanBuilder(TICKS_PER_S)
         b.pause(round(pauses["leading"] * k))
         last = len(syllables) - 1
+        tones = sandhi.surface_tones(syllables)  # the tones as spoken set the lengths
         for i, s in enumerate(syllables):
             if s.initial:
                 b.add("initial", i, round(initial_s.get(s.initial, 0.07) * k))
             brk = int(s.break_after) if i < last else int(Break.SENTENCE)
-            b.add("final", i, round(final_s.get(s.tone, 0.16) * lengthen[brk] * k))
+            b.add("final", i, round(final_s.get(tones[i], 0.16) * lengthen[brk] * k))
             if i < last:
                 b.pause(round(pause_after(s.break_after) * k))
         b.pause(round(pauses["trailing"] * k))
