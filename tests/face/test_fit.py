@@ -126,3 +126,24 @@ def test_hand_points_errors(man, tmp_path):
     (tmp_path / "bad.json").write_text("[1, 2]")
     with pytest.raises(FaceError, match="expected a JSON object"):
         fit(man, points=tmp_path / "bad.json")
+
+
+def test_draw_mesh_preview(face, tmp_path):
+    from PIL import Image
+
+    from ttvs.face import draw_mesh
+
+    out = draw_mesh(face, tmp_path / "p.png", box=(300, 450, 700, 750), scale=2)
+    assert out.shape == (600, 800, 3)
+    back = np.asarray(Image.open(tmp_path / "p.png"))
+    assert np.array_equal(back, out)
+    # The drawing differs from the photo where the mesh is.
+    assert (
+        np.abs(
+            out.astype(int)
+            - np.asarray(Image.fromarray(face.image[450:750, 300:700]).resize((800, 600))).astype(
+                int
+            )
+        ).mean()
+        > 5
+    )

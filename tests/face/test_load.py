@@ -109,6 +109,13 @@ def test_huge_image_refused_from_header(tmp_path):
         load_face(tmp_path / "f.json")
 
 
+def test_giant_image_header_refused(tmp_path):
+    # Far beyond PIL's own bomb limit too: still one clear line about the size.
+    bomb = png_header_only(tmp_path / "giant.png", 30000, 30000)
+    with pytest.raises(FaceError, match="megapixels"):
+        load_face(bomb)
+
+
 def test_tiny_image_refused(tmp_path):
     from PIL import Image
 

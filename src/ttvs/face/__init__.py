@@ -6,7 +6,7 @@ FAPUs, and the linear FAP -> vertex deformation.
 Public API
 ----------
 - :func:`load_face` (None -> default face, a face JSON, or a photo fitted on the fly)
-- :func:`fit` (photo [+ hand-placed points] -> Face), :func:`save_face`
+- :func:`fit` (photo [+ hand-placed points] -> Face), :func:`save_face`, :func:`draw_mesh`
 - :func:`deformer` -> :class:`Deformer` (``deformer(face)(values)`` -> vertex positions)
 - :data:`REGIONS`, :data:`MAX_PIXELS`
 
@@ -28,6 +28,7 @@ from pathlib import Path
 from ttvs import resources
 from ttvs.errors import FaceError
 from ttvs.face.deform import Deformer, deformer
+from ttvs.face.draw import draw_mesh
 from ttvs.face.fit import HAND_REQUIRED, fit, have_detector
 from ttvs.face.io import MAX_PIXELS, face_from_json, load_face_json, read_photo, save_face
 from ttvs.face.mesh import REGION_NAMES, REGIONS, REQUIRED_FDPS
@@ -114,6 +115,7 @@ __all__ = [
     "default_face",
     "fit",
     "save_face",
+    "draw_mesh",
     "have_detector",
     "HAND_REQUIRED",
     "REQUIRED_FDPS",

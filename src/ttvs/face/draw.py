@@ -24,17 +24,23 @@ REGION_COLORS = {
 
 def draw_mesh(
     face: Face,
-    vertices: np.ndarray | None = None,
+    path: str | Path | None = None,
     *,
+    vertices: np.ndarray | None = None,
     box: tuple[int, int, int, int] | None = None,
     scale: float = 1.0,
     labels: bool = True,
     image: np.ndarray | None = None,
 ) -> np.ndarray:
-    """RGB image (uint8) of the mesh drawn over the photo (or ``image``).
+    """RGB image (uint8) of the mesh drawn over the photo (or ``image``); saved if ``path``.
+
+    Triangles white, the mouth opening red, vertex dots coloured by region
+    (:data:`REGION_COLORS`), FDP labels yellow.
 
     Parameters
     ----------
+    path : str or Path, optional
+        Write the drawing there as PNG.
     vertices : ndarray (V, 2), optional
         Deformed positions to draw (default: the neutral mesh).
     box : (x0, y0, x1, y1), optional
@@ -90,12 +96,19 @@ def draw_mesh(
                 1,
                 cv2.LINE_AA,
             )
+    if path is not None:
+        save_png(out, path)
     return out
 
 
 def save_png(rgb: np.ndarray, path: str | Path) -> Path:
-    """Write an RGB uint8 image as PNG."""
+    """Write an RGB uint8 image as PNG (:class:`OutputError` if that fails)."""
     from PIL import Image
 
-    Image.fromarray(rgb).save(path)
+    from ttvs.errors import OutputError
+
+    try:
+        Image.fromarray(rgb).save(path, format="PNG")
+    except (OSError, ValueError) as exc:
+        raise OutputError(f"cannot write the mesh preview {str(path)!r}: {exc}") from None
     return Path(path)

@@ -76,7 +76,12 @@ def read_photo(path: str | Path) -> np.ndarray:
             arr = np.asarray(rgb, dtype=np.uint8)
     except FaceError:
         raise
-    except (UnidentifiedImageError, Image.DecompressionBombError) as exc:
+    except Image.DecompressionBombError:
+        raise FaceError(
+            f"photo {p.name!r} is far over the limit of {MAX_PIXELS / 1e6:.0f} megapixels; "
+            "scale it down first"
+        ) from None
+    except UnidentifiedImageError as exc:
         raise FaceError(
             f"photo {p.name!r} is not a readable image ({exc.__class__.__name__})"
         ) from None
