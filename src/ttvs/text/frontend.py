@@ -42,8 +42,20 @@ def _check_length(text: str) -> None:
 
 
 def _pieces(text: str) -> list[str]:
-    """``text`` cut after sentence-final marks and newlines (concatenation gives ``text`` back)."""
-    return [m.group(0) for m in _SPLIT_RE.finditer(text) if m.group(0)]
+    """``text`` cut after sentence-final marks and newlines (concatenation gives ``text`` back).
+
+    Trailing whitespace becomes a piece of its own, so that a sentence gives the polyphone model
+    the same context whether it stands alone or is one line of many.
+    """
+    out = []
+    for m in _SPLIT_RE.finditer(text):
+        piece = m.group(0)
+        body = piece.rstrip()
+        if body:
+            out.append(body)
+        if len(body) < len(piece):
+            out.append(piece[len(body) :])
+    return out
 
 
 def _mark_strength(ch: str) -> Break | None:
