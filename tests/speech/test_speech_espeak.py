@@ -75,3 +75,11 @@ def test_every_final_is_spoken():
     assert_timeline_ok(sp)
     fin = [p for p in sp.timeline.phones if p.kind == "final"]
     assert all(span_rms(sp, p) > 0.01 for p in fin)
+
+
+def test_long_phrase_without_punctuation():
+    base = "jin1 tian1 tian1 qi4 hen3 hao3 wo3 men5 yi4 qi3 qu4 gong1 yuan2 wan2 ba5".split()
+    sy = [syllable(base[i % len(base)], break_after=Break.WORD) for i in range(200)]
+    sp = speech.synthesize(sy, engine="espeak")  # eSpeak alone would split it its own way
+    assert_timeline_ok(sp)
+    assert max(len(r) for r in espeak.split_phrases(sy)) <= espeak.MAX_PHRASE

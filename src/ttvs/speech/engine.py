@@ -23,6 +23,8 @@ import logging
 from collections.abc import Sequence
 from typing import Protocol
 
+import numpy as np
+
 from ttvs import resources, timebase
 from ttvs.errors import EngineError, UsageError
 from ttvs.registry import Registry
@@ -203,3 +205,29 @@ def check_timeline(tl: Timeline, n_samples: int | None = None, rate: int | None 
         want = float(timebase.samples_to_seconds(n_samples, rate))
         if abs(want - tl.duration_s) > 1e-9:
             raise EngineError(f"{tl.engine}: timeline {tl.duration_s} s but audio {want} s")
+
+
+class AudioBuffer:
+    """A growing float32 buffer: amortized doubling, trimmed in place at the end, so a long
+    text costs its output plus one piece, not two copies of the output.
+
+    >>> b = AudioBuffer(4); b.append(np.ones(3, np.float32)); b.append(3); b.result().tolist()
+    [1.0, 1.0, 1.0, 0.0, 0.0, 0.0]
+    """
+
+    def __init__(self, capacity: int = 1 << 16) -> None:
+        self.data = np.zeros(max(int(capacity), 1), dtype=np.float32)
+        self.n = 0
+
+    def append(self, x: np.ndarray | int) -> None:
+        """Append samples, or ``x`` zeros when ``x`` is an int."""
+        m = int(x) if isinstance(x, int) else len(x)
+        if self.n + m > len(self.data):
+            self.data.resize(max(2 * len(self.data), self.n + m), refcheck=False)
+        self.data[self.n : self.n + m] = 0.0 if isinstance(x, int) else x
+        self.n += m
+
+    def result(self) -> np.ndarray:
+        """The samples, shape ``(n,)``; the buffer is not usable afterwards."""
+        self.data.resize(self.n, refcheck=False)
+        return self.data

@@ -22,7 +22,7 @@ import numpy as np
 from ttvs import resources, timebase
 from ttvs.errors import EngineError
 from ttvs.speech import sandhi
-from ttvs.speech.engine import ENGINES, SpanBuilder, pause_after, pause_table
+from ttvs.speech.engine import ENGINES, AudioBuffer, SpanBuilder, pause_after, pause_table
 from ttvs.types import Break, Speech, SpeechOptions, Syllable
 
 log = logging.getLogger(__name__)
@@ -90,11 +90,28 @@ def mnemonics(s: Syllable, tone: int) -> tuple[str, str]:
     return ini, template.replace("{t}", tab["tones"][str(tone)])
 
 
-def split_phrases(syllables: Sequence[Syllable]) -> list[range]:
-    """Index ranges ending after every boundary of strength PHRASE or more."""
+#: Longest phrase sent to eSpeak in one call (syllables); eSpeak splits longer clauses on its
+#: own (seen: word events repeat beyond about 90 words), so longer phrases are cut at the
+#: strongest boundary available and joined without a pause.
+MAX_PHRASE = 40
+
+
+def split_phrases(syllables: Sequence[Syllable], max_len: int = MAX_PHRASE) -> list[range]:
+    """Index ranges ending after every boundary of strength PHRASE or more, at most ``max_len``.
+
+    >>> from ttvs.speech.pinyin import syllable
+    >>> sy = [syllable("a1", break_after=b) for b in (0, 2, 1, 0, 1, 0, 3)]
+    >>> split_phrases(sy), split_phrases(sy, max_len=4)
+    ([range(0, 2), range(2, 7)], [range(0, 2), range(2, 5), range(5, 7)])
+    """
     out, start = [], 0
     for i, s in enumerate(syllables):
         if s.break_after >= Break.PHRASE or i == len(syllables) - 1:
+            while i + 1 - start > max_len:
+                window = range(start + max_len // 2, start + max_len)
+                cut = max(window, key=lambda j: (syllables[j - 1].break_after, j))
+                out.append(range(start, cut))
+                start = cut
             out.append(range(start, i + 1))
             start = i + 1
     return out
@@ -168,11 +185,11 @@ class EspeakEngine:
         tones = sandhi.surface_tones(syllables)
         rate = float(options.rate)
         spans = SpanBuilder(SAMPLE_RATE)
-        pieces: list[np.ndarray] = []
+        out = AudioBuffer(SAMPLE_RATE * 4)
         sec = lambda t: timebase.seconds_to_samples(t / rate, SAMPLE_RATE)  # noqa: E731
         lead = sec(pause_table()["leading"])
         spans.pause(lead)
-        pieces.append(np.zeros(lead, np.float32))
+        out.append(lead)
         with _LOCK:
             lib = self._lib
             lib.espeak_SetSynthCallback(self._cb)
@@ -184,15 +201,15 @@ class EspeakEngine:
                 text = "[[" + " ".join(a + b for a, b in mn) + "]]"
                 audio, events = self._synth(text)
                 end = self._phrase_spans(spans, phrase, mn, events, len(audio))
-                pieces.append(audio[:end].astype(np.float32) * (options.energy / 32768.0))
+                scale = options.energy / 32768.0
+                out.append(np.clip(audio[:end].astype(np.float32) * scale, -1.0, 1.0))
                 last = syllables[phrase.stop - 1]
                 gap = sec(pause_after(last.break_after) if phrase.stop < len(syllables) else 0.0)
                 if phrase.stop == len(syllables):
                     gap = sec(pause_table()["trailing"])
                 spans.pause(gap)
-                pieces.append(np.zeros(gap, np.float32))
-        out = np.clip(np.concatenate(pieces), -1.0, 1.0)
-        return Speech(spans.timeline(syllables, self.name), out, SAMPLE_RATE)
+                out.append(gap)
+        return Speech(spans.timeline(syllables, self.name), out.result(), SAMPLE_RATE)
 
     @staticmethod
     def _phrase_spans(

@@ -42,7 +42,7 @@ import numpy as np
 from ttvs import timebase
 from ttvs.errors import EngineError
 from ttvs.speech import sandhi
-from ttvs.speech.engine import ENGINES, SpanBuilder, pause_after, pause_table
+from ttvs.speech.engine import ENGINES, AudioBuffer, SpanBuilder, pause_after, pause_table
 from ttvs.types import Break, Speech, SpeechOptions, Syllable
 
 log = logging.getLogger(__name__)
@@ -277,29 +277,6 @@ def _cap(syllables: Sequence[Syllable], start: int, end: int, max_len: int) -> l
     return out
 
 
-class _Buffer:
-    """A growing float32 buffer (amortized doubling, trimmed in place at the end)."""
-
-    def __init__(self) -> None:
-        self.data = np.zeros(SAMPLE_RATE * 4, dtype=np.float32)
-        self.n = 0
-
-    def append(self, x: np.ndarray | int) -> None:
-        """Append samples, or ``x`` zeros when ``x`` is an int."""
-        m = x if isinstance(x, int) else len(x)
-        if self.n + m > len(self.data):
-            self.data.resize(max(2 * len(self.data), self.n + m), refcheck=False)
-        if not isinstance(x, int):
-            self.data[self.n : self.n + m] = x
-        else:
-            self.data[self.n : self.n + m] = 0.0
-        self.n += m
-
-    def result(self) -> np.ndarray:
-        self.data.resize(self.n, refcheck=False)
-        return self.data
-
-
 @ENGINES.register("fastspeech2")
 class FastSpeech2Engine:
     """The neural voice (female Standard Mandarin, Databaker corpus: non-commercial licence).
@@ -393,7 +370,7 @@ class FastSpeech2Engine:
         tones = sandhi.surface_tones(syllables)
         rate = float(options.rate)
         spans = SpanBuilder(SAMPLE_RATE)
-        out = _Buffer()
+        out = AudioBuffer(SAMPLE_RATE * 4)
         lead_pause = timebase.seconds_to_samples(pause_table()["leading"] / rate, SAMPLE_RATE)
         prev_trail = 0  # samples of silence the previous piece ended with
         # the decoder's position table ends at 2048 mel frames (25.6 s): slow rates get shorter

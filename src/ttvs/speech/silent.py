@@ -3,7 +3,8 @@
 Durations come from ``data/speech/durations.toml`` (measured on the fastspeech2 voice): an
 initial's length depends on its manner of articulation (unaspirated stops shortest); a final's on
 its spoken tone (after sandhi; 3 longest, 5 shortest) and position (lengthened before a word,
-phrase or sentence boundary); pauses on the boundary strength. ``SpeechOptions.rate`` divides every duration.
+phrase or sentence boundary); pauses on the boundary strength. ``SpeechOptions.rate`` divides
+every duration.
 
 >>> from ttvs.speech.pinyin import syllable
 >>> from ttvs.types import Break
