@@ -124,7 +124,9 @@ def _side_outputs(p: argparse.ArgumentParser, *, fap: bool) -> None:
     g.add_argument("--plot", metavar="OUT.png", help="plot of the main FAP curves")
 
 
-def _face_args(p: argparse.ArgumentParser) -> None:
+def _face_args(
+    p: argparse.ArgumentParser, *, size: int = 512, size_help: str = "output width and height in px"
+) -> None:
     g = p.add_argument_group("face")
     g.add_argument(
         "--face",
@@ -132,7 +134,7 @@ def _face_args(p: argparse.ArgumentParser) -> None:
         help="a face JSON from 'ttvs fit', or a photo (fitted on the fly with the [fit] extra); "
         "default: the bundled face",
     )
-    g.add_argument("--size", type=int, default=512, help="output width and height in px (default 512)")
+    g.add_argument("--size", type=int, default=size, help=f"{size_help} (default {size})")
 
 
 def get_parser() -> argparse.ArgumentParser:
@@ -213,7 +215,7 @@ def get_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.add_argument("--profile", metavar="FILE", help="TOML viseme profile overriding the vectors")
     p.add_argument("--sheet", metavar="OUT.png", help="write a contact sheet of the visemes on the face")
-    _face_args(p)
+    _face_args(p, size=256, size_help="size of one sheet cell in px")
     p.set_defaults(func=cmd_visemes)
 
     p = sub.add_parser("fit", help="fit the face mesh to a new frontal photo",
