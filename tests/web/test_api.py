@@ -340,6 +340,10 @@ def test_upload_a_face(fit_client):
     assert fit_client.get(d["photo_url"]).status_code == 200
     r = fit_client.post("/api/v1/video", json={**HELLO, "size": 128, "face_id": d["face_id"]})
     assert r.status_code == 200, r.text
+    sp = fit_client.post("/api/v1/speak", json=HELLO).json()
+    r = fit_client.get(sp["video_url"] + f"?face_id={d['face_id']}")
+    assert r.status_code == 200 and r.content[4:8] == b"ftyp"
+    _assert_error(fit_client.get(sp["video_url"] + "?face_id=" + "1" * 24), 404, "face")
 
 
 def test_upload_errors(fit_client):

@@ -37,13 +37,13 @@ def _free_port() -> int:
 
 
 @pytest.fixture
-def server(tmp_path):
+def server(tmp_path, request):
     import uvicorn
 
     from ttvs.web.server import create_app
 
     port = _free_port()
-    app = create_app(cache_dir=tmp_path / "cache")
+    app = create_app(cache_dir=tmp_path / "cache", **getattr(request, "param", {}))
     config = uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning",
                             lifespan="on")
     srv = uvicorn.Server(config)
@@ -194,4 +194,42 @@ def test_long_text_streams_sentence_by_sentence(server, page):
       return out;
     }""")
     assert 0 in seen and 1 in seen, seen
+    assert not page.errors, page.errors
+
+
+@pytest.fixture
+def stub_fitter(monkeypatch):
+    """The [fit] extra is optional: fitting returns the default face (the page's wiring is
+    what is tested here; tests/face tests the fitter)."""
+    from ttvs import pipeline
+
+    def fit(photo, output, **kw):
+        Path(output).write_text("{}")
+        return pipeline.load_face(None)
+
+    monkeypatch.setattr(pipeline, "fit_face", fit)
+
+
+@pytest.mark.parametrize("server", [{"fit_available": True}], indirect=True)
+def test_upload_a_photo_from_the_page(stub_fitter, server, page, tmp_path):
+    import cv2
+    import numpy as np
+
+    photo = tmp_path / "me.png"
+    cv2.imwrite(str(photo), np.full((64, 48, 3), 150, np.uint8))
+    page.goto(server + "/")
+    page.wait_for_function("window.ttvs && window.ttvs.ready && window.ttvs.face", timeout=30000)
+    assert page.is_visible("#photo")
+    page.set_input_files("#photo", str(photo))
+    page.wait_for_function("window.ttvs.face && window.ttvs.face.id !== 'default'"
+                           " || window.ttvs.error", timeout=30000)
+    assert page.evaluate("window.ttvs.error") is None
+    face_id = page.evaluate("window.ttvs.face.id")
+    assert len(face_id) == 24
+    page.select_option("#engine", "silent")
+    page.fill("#text", "你好")
+    page.click("#speak")
+    page.wait_for_function("window.ttvs.chunks.length === 1", timeout=30000)
+    href = page.get_attribute("#dl-mp4", "href")
+    assert f"face_id={face_id}" in href and "download=true" in href
     assert not page.errors, page.errors

@@ -1095,13 +1095,21 @@ def create_app(*, cache_dir: str | Path | None = None, fit_available: bool | Non
 
     @app.get(f"{API}/results/{{name}}", summary="A result file under its generated id",
              responses={404: {"model": ErrorBody}})
-    async def result_file(name: str, download: bool = False) -> FileResponse:
+    async def result_file(
+        name: str,
+        download: bool = False,
+        face_id: str | None = Query(None, pattern=ID_RE.pattern,
+                                    description="videos: an uploaded face instead of the default"),
+    ) -> FileResponse:
         m = RESULT_RE.fullmatch(name)
         if m is None:
             raise ApiError(404, "no such result (expected <24 hex digits>.<wav|fap|json|"
                            "TextGrid|mp4|webm>)")
+        video = m["ext"] in ("mp4", "webm")
+        if video and face_id is not None:
+            await asyncio.to_thread(svc.face, face_id)  # 404 before any rendering
         res = await svc.result_by_id(m["id"])
-        path = await svc.result_file(res, m["ext"])
+        path = await svc.result_file(res, m["ext"], face_id if video else None)
         return FileResponse(path, media_type=_MEDIA_TYPES[m["ext"]],
                             filename=f"ttvs-{m['id']}.{m['ext']}" if download else None,
                             headers={"Cache-Control": "max-age=3600"})

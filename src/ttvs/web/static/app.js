@@ -683,11 +683,15 @@ function requestBody() {
 }
 
 function setDownloads(r, sentence = -1) {
-  const links = { "dl-mp4": r.video_url, "dl-wav": r.audio_url, "dl-fap": r.fap_url,
+  const own = state.face && state.face.id && state.face.id !== "default";
+  const links = { "dl-mp4": own && r.video_url ? `${r.video_url}?face_id=${state.face.id}` : r.video_url, "dl-wav": r.audio_url, "dl-fap": r.fap_url,
                   "dl-json": r.json_url, "dl-textgrid": r.textgrid_url };
   for (const [id, url] of Object.entries(links)) {
     const a = $(id);
-    if (url) { a.href = url + "?download=true"; a.classList.remove("disabled"); }
+    if (url) {
+      a.href = url + (url.includes("?") ? "&" : "?") + "download=true";
+      a.classList.remove("disabled");
+    }
     else { a.removeAttribute("href"); a.classList.add("disabled"); }
   }
   $("dl-note").textContent = sentence >= 0 ? `(sentence ${sentence + 1})` : "";
@@ -790,6 +794,32 @@ async function speak() {
   }
 }
 
+function refreshDownloads() {
+  const ch = state.chunks[Math.max(0, state.cur)];
+  if (ch) setDownloads(ch.urls, state.chunks.length > 1 ? ch.index : -1);
+}
+
+/* A photo of the user's -> POST /faces (fitted on the server) -> the page animates that face. */
+async function uploadFace() {
+  const file = $("photo").files[0];
+  if (!file) return;
+  if (state.maxUpload && file.size > state.maxUpload) {
+    setStatus(`the photo is over ${Math.round(state.maxUpload / 1048576)} MB`, true);
+    return;
+  }
+  setStatus("fitting the face mesh to your photo…");
+  try {
+    const form = new FormData();
+    form.append("photo", file);
+    const r = await api("/faces", { method: "POST", body: form });
+    await loadFace(r.face_id);
+    refreshDownloads();
+    setStatus("your face is ready: Speak!");
+  } catch (err) {
+    setStatus(err.message, true);
+  }
+}
+
 /* ---------------------------------------------------------------------------------------- */
 /* Start                                                                                       */
 
@@ -814,6 +844,11 @@ async function init() {
   $("text").addEventListener("keydown", (e) => {
     if (e.key === "Enter" && (e.ctrlKey || e.metaKey)) speak();
   });
+  $("photo").addEventListener("change", uploadFace);
+  $("default-face").addEventListener("click", async () => {
+    await loadFace(null);
+    refreshDownloads();
+  });
   try {
     const info = await api("/info");
     const fill = (sel, names, def) => {
@@ -827,6 +862,8 @@ async function init() {
     fill($("engine"), info.engines, info.default_engine);
     fill($("interp"), info.interpolators, info.defaults.interp);
     $("text").maxLength = info.limits.max_stream_chars;
+    $("face-upload").hidden = !info.fit_available;
+    state.maxUpload = info.limits.max_upload_bytes;
     await loadFace(null);
     setStatus("ready");
   } catch (err) {
