@@ -90,8 +90,30 @@ class _Acc:
         )
 
 
-def _hats(t: np.ndarray, knots: np.ndarray) -> np.ndarray:
-    """Piecewise-linear hat weights (len(t), len(knots)); rows sum to 1."""
+def _hats(t: np.ndarray, knots: np.ndarray, kind: str = "linear") -> np.ndarray:
+    """Interpolation weights (len(t), len(knots)) of values at ``knots``; rows sum to 1, >= 0.
+
+    ``linear``: hat functions. ``round``: the same, but in the first and last interval (next to
+    the lip corners) eased with ``sin(pi u / 2)``, so a contour leaves the corner steeply and the
+    mouth opening gets rounded corners instead of a diamond; never overshoots.
+
+    Examples
+    --------
+    >>> _hats(np.array([0.0, 0.125, 0.25]), np.array([0.0, 0.25, 0.5])).tolist()
+    [[1.0, 0.0, 0.0], [0.5, 0.5, 0.0], [0.0, 1.0, 0.0]]
+    >>> _hats(np.array([0.125]), np.array([0.0, 0.25, 0.5]), "round").round(3).tolist()
+    [[0.293, 0.707, 0.0]]
+    """
+    t = np.asarray(t, dtype=np.float64)
+    if kind == "round":
+        # Warp t inside the end intervals, then interpolate linearly.
+        t = t.copy()
+        a, b = knots[0], knots[1]
+        m = (t >= a) & (t < b)
+        t[m] = a + (b - a) * np.sin(0.5 * np.pi * (t[m] - a) / (b - a))
+        a, b = knots[-2], knots[-1]
+        m = (t > a) & (t <= b)
+        t[m] = b - (b - a) * np.sin(0.5 * np.pi * (b - t[m]) / (b - a))
     eye = np.eye(len(knots))
     return np.stack([np.interp(t, knots, eye[k]) for k in range(len(knots))], axis=1)
 
@@ -109,7 +131,7 @@ def _lips(acc: _Acc, face: Face, cfg: dict[str, Any]) -> None:
             idx = np.asarray(c[f"lip_{ring}_{side}"])
             n = len(idx) - 1
             t = np.arange(n + 1) / n
-            h = _hats(t, knots)
+            h = _hats(t, knots, cfg.get("interpolation", "linear"))
             stretch_w = np.stack([np.clip(1 - 2 * t, 0, 1), np.clip(2 * t - 1, 0, 1)], axis=1)
             if ring == "skin":
                 g_in, g_out = 0.0, 1.0
