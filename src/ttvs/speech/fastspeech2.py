@@ -25,6 +25,7 @@ raises the median f0 by about 30 %, 0.5 lowers it by about 4 %).
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import importlib.util
 import json
@@ -184,6 +185,23 @@ def patched_model(src: Path, cache_dir: Path | None = None) -> bytes:
     return patched
 
 
+@contextlib.contextmanager
+def _quiet_stderr():
+    """Silence file descriptor 2 (native libraries' log lines) for the duration of the block."""
+    try:
+        saved = os.dup(2)
+    except OSError:
+        yield
+        return
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 2)
+            yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
 @dataclass(frozen=True)
 class _Token:
     """One input id and what it stands for."""
@@ -309,10 +327,15 @@ class FastSpeech2Engine:
             mapper = json.loads((asset / "baker_mapper.json").read_text(encoding="utf-8"))
             self.frontend = Frontend(mapper)
             fs2 = patched_model(asset / "fastspeech2_quan.tflite", cache_dir)
-            self._fs2 = Interpreter(model_content=fs2, num_threads=num_threads)
-            self._mel = Interpreter(
-                model_path=str(asset / "mb_melgan.tflite"), num_threads=num_threads
-            )
+            with _quiet_stderr():  # LiteRT's "INFO: Created TensorFlow Lite XNNPACK delegate"
+                self._fs2 = Interpreter(model_content=fs2, num_threads=num_threads)
+                self._mel = Interpreter(
+                    model_path=str(asset / "mb_melgan.tflite"), num_threads=num_threads
+                )
+                # the delegate (and its log line) comes with the first allocation
+                mel_in = self._mel.get_input_details()[0]["index"]
+                self._mel.resize_tensor_input(mel_in, [1, 16, 80])
+                self._mel.allocate_tensors()
         except (OSError, ValueError, RuntimeError, KeyError) as exc:
             raise EngineError(f"fastspeech2: cannot load the voice model: {exc}") from None
         self._fs2_in = {d["name"]: d["index"] for d in self._fs2.get_input_details()}
