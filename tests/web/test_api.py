@@ -645,3 +645,24 @@ def test_encode_track_round_trip():
     d = encode_track(FapTrack(30.0, vals, np.ones(68, bool)), (3, 19, 60))
     np.testing.assert_array_equal(_decode_track(d), vals[:, [2, 18, 59]])
     assert d["fps"] == 30.0 and d["n_frames"] == 5
+
+
+@pytest.mark.slow
+def test_upload_fits_a_real_photo(make_client, shared):
+    pytest.importorskip("mediapipe")
+    client = make_client()
+    data = (shared / "faces" / "man-047.jpg").read_bytes()
+    r = client.post("/api/v1/faces", files={"photo": ("man.jpg", data, "image/jpeg")})
+    assert r.status_code == 201, r.text
+    d = client.get(r.json()["face_url"]).json()
+    default = client.get("/api/v1/face").json()
+    assert len(d["vertices"]) == len(default["vertices"])  # the same template, fitted
+    assert d["vertices"] != default["vertices"]
+    r = client.post("/api/v1/video", json={**HELLO, "size": 128, "face_id": d["id"]})
+    assert r.status_code == 200 and r.content[4:8] == b"ftyp"
+    # a photo without a face: a clear 422
+    import cv2
+
+    ok, buf = cv2.imencode(".png", np.full((300, 300, 3), 128, np.uint8))
+    _assert_error(client.post("/api/v1/faces", files={"photo": ("grey.png", buf.tobytes(),
+                                                                "image/png")}), 422, "no face")
