@@ -233,3 +233,26 @@ def test_upload_a_photo_from_the_page(stub_fitter, server, page, tmp_path):
     href = page.get_attribute("#dl-mp4", "href")
     assert f"face_id={face_id}" in href and "download=true" in href
     assert not page.errors, page.errors
+
+
+def test_page_clock_falls_back_when_audio_cannot_play(server, page):
+    # as in a browser that refuses autoplay or has no audio device
+    page.add_init_script("HTMLMediaElement.prototype.play = function () {"
+                         " return Promise.reject(new DOMException('no audio', 'NotAllowedError'));"
+                         " };")
+    page.goto(server + "/")
+    page.wait_for_function("window.ttvs && window.ttvs.ready && window.ttvs.face", timeout=30000)
+    page.select_option("#engine", "fastspeech2")
+    page.select_option("#speed", "0.5")
+    page.fill("#text", "你好，世界。")
+    page.click("#speak")
+    page.wait_for_function("window.ttvs.playing", timeout=60000)
+    obs = page.evaluate(_WATCH)
+    assert obs["error"] is None
+    assert set(obs["clock"]) == {"timer"}
+    assert page.evaluate("document.getElementById('audio').playbackRate") == 0.5
+    assert "timed by the page" in page.text_content("#clock-note")
+    seen = [i for i in obs["syl"] if i >= 0]
+    assert len(set(seen)) >= 3 and seen == sorted(seen), obs["syl"]
+    assert len({round(s, 1) for s in obs["sums"]}) >= 3
+    assert not page.errors, page.errors
