@@ -142,8 +142,13 @@ class SpanBuilder:
             self._lens[-1] += int(n)
 
     def _fix_empty(self) -> None:
-        """Give every zero-length initial/final a share of its longer neighbour (models may
-        predict 0 frames for a phone at fast rates; the timeline must still show it)."""
+        """Give every zero-length initial/final a third of a neighbour (models may predict 0
+        frames for a phone at fast rates; the timeline must still show it).
+
+        >>> b = SpanBuilder(1000); b.pause(300); b.add("initial", 0, 0); b.add("final", 0, 90)
+        >>> b._fix_empty(); b._lens
+        [300, 30, 60]
+        """
         lens = self._lens
         for i, (kind, n) in enumerate(zip(self._kinds, lens, strict=True)):
             if kind == "pause" or n > 0:
@@ -151,7 +156,12 @@ class SpanBuilder:
             cands = [j for j in (i - 1, i + 1) if 0 <= j < len(lens)]
             if not cands:
                 continue
-            j = max(cands, key=lambda k: lens[k])
+            # prefer a phone of the same syllable, then any phone, then a pause
+            syl = self._sylls[i]
+            j = max(
+                cands,
+                key=lambda k: (self._sylls[k] == syl, self._kinds[k] != "pause", lens[k]),
+            )
             share = lens[j] // 3
             lens[j] -= share
             lens[i] += share
