@@ -9,7 +9,6 @@ from speech_helpers import PARAGRAPH
 from ttvs import pipeline, timebase
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("engine", ["fastspeech2", "espeak"])
 def test_open_jaw_follows_audio_envelope(engine):
     sp = pipeline.speak(PARAGRAPH, engine=engine)

@@ -63,7 +63,6 @@ def test_every_mandarin_syllable_has_espeak_phonemes():
                 assert fin and "'" in fin, s
 
 
-@pytest.mark.slow
 def test_every_final_is_spoken():
     """Each final of the table makes one eSpeak word with audible phonemes."""
     finals = sorted({s.final for py in text.SYLLABLES for s in text.parse_pinyin(f"{py}1")})

@@ -136,7 +136,6 @@ def test_pause_after_sentence_longer_than_after_comma(fs2_paragraph):
     assert 0.1 < comma < stop
 
 
-@pytest.mark.slow
 def test_rate_faster_pitch_changes_sound(fs2, sylls):
     sy = sylls("我们一起去公园散步吧。")
     base = speech.synthesize(sy, engine="fastspeech2")
@@ -166,7 +165,6 @@ def test_rate_faster_pitch_changes_sound(fs2, sylls):
     assert f0(low) < f0(base)
 
 
-@pytest.mark.slow
 def test_long_text_in_pieces(fs2, sylls, monkeypatch):
     sy = sylls(PARAGRAPH * 3)
     pieces = fs.split_pieces(sy)

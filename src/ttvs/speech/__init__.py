@@ -77,6 +77,7 @@ def synthesize(
     EngineError
         The engine is unavailable (model package missing) or failed.
     """
+    options = options if options is not None else SpeechOptions()
     check_options(options)
     eng = get_engine(engine)
     if not syllables and engine != "aligned":
