@@ -36,8 +36,9 @@ Limits (defaults; every one is a keyword of :func:`create_app`)
 - ``max_jobs`` = 2 pipeline jobs at once (the machine's cores), ``max_queue`` = 16 more waiting
   for a slot; beyond that 503 with ``Retry-After``. Identical requests in flight are computed
   once.
-- ``timeout_s`` = 30 s per request (``video_timeout_s`` = 120 s for video): 504 after it (the
-  job finishes in the background and is cached; its slot stays taken until then).
+- ``timeout_s`` = 60 s per request (``video_timeout_s`` = 120 s for video): 504 after it (the
+  job finishes in the background and is cached; its slot stays taken until then). 2,000
+  characters take about 23 s with fastspeech2 here (412 s of speech), 3 s with silent.
 - ``max_video_s`` = 60 s of speech for a video (422 above).
 - ``cache_entries`` = 64 results in memory (LRU), ``cache_bytes`` = 256 MiB of result files in a
   temporary folder (oldest deleted first), ``max_faces`` = 16 uploaded faces.
@@ -138,7 +139,7 @@ class Limits:
     max_upload_pixels: int = 40_000_000
     max_jobs: int = 2
     max_queue: int = 16
-    timeout_s: float = 30.0
+    timeout_s: float = 60.0
     video_timeout_s: float = 120.0
     max_video_s: float = 60.0
     cache_entries: int = 64
