@@ -45,9 +45,14 @@ Limits (defaults; every one is a keyword of :func:`create_app`)
 - ``fps`` 1-60, ``rate`` 0.5-2, ``size`` 64-1024 (even), ``beta0*`` in (0, 1), ``alpha`` in
   [0, 0.5): schema constraints (422).
 
+- engines: every registered one except ``aligned`` (it reads the user's files by path): 422.
+
 Errors are always JSON ``{"error": "one line"}`` (validation errors add ``"details"``):
-malformed JSON 400, usage/input/profile/face errors 422, unknown route 404, engine errors 503,
-anything unexpected 500 (logged, no traceback to the client).
+malformed JSON 400, unknown route or result 404, wrong method 405, body too large 413, wrong
+content type 415, usage/input/profile/face errors 422 (an unknown engine, non-Chinese text, a
+photo without a face), fitting without the extra 501, engine errors and a full queue 503, time
+limit 504, anything unexpected 500 (logged, no traceback to the client). The server keeps
+serving after each of them (tested).
 """
 
 from __future__ import annotations
