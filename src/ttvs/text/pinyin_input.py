@@ -2,9 +2,9 @@
 
 Accepted, case-insensitively: a syllable of :data:`~ttvs.text.syllable.SYLLABLES` (or an alias
 such as ``lue``) followed by an optional tone digit 1-5 (none or 5 = neutral); ``ü`` may be typed
-``ü``, ``v`` or ``u:``; tone marks (``nǐ hǎo``) are accepted too, one syllable per token. Syllables with tone
-digits may run together (``ni3hao3``). Punctuation between syllables is a pause of the strength it has in text mode;
-whitespace is a word boundary.
+``ü``, ``v`` or ``u:``; tone marks (``nǐ hǎo``) are accepted too, one syllable per token.
+Syllables with tone digits may run together (``ni3hao3``). Punctuation between syllables is a
+pause of the strength it has in text mode; whitespace is a word boundary.
 """
 
 from __future__ import annotations
