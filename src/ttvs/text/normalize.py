@@ -31,8 +31,6 @@ import re
 import unicodedata
 from functools import cache
 
-import cn2an
-
 from ttvs.errors import DataFileError
 from ttvs.resources import read_csv
 
@@ -63,6 +61,8 @@ def integer(s: str) -> str:
     s = s.replace(",", "")
     if len(s) > 1 and s[0] == "0" or len(s) > 16:
         return digits(s)
+    import cn2an  # lazy: 0.1 s to import
+
     out = cn2an.an2cn(s, "low")
     # a leading 2 of thousands and up is spoken 两: 两千, 两万, 两亿 (not in 十二万)
     return "两" + out[1:] if out[:2] in ("二千", "二万", "二亿") else out
