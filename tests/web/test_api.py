@@ -82,8 +82,10 @@ def test_speak_returns_the_timeline_json_and_the_track(client):
     assert d["audio_url"] is None  # the silent engine has no audio
     values = _decode_track(d["track"])
     n = timebase.n_frames(anim.speech.timeline.duration_s, 25.0)
-    assert values.shape == (n, len(d["track"]["faps"])) == (anim.track.n_frames, 32)
+    n_cols = len(set(VISEME_FAPS) | {19, 20, 21, 22} | set(np.flatnonzero(anim.track.mask) + 1))
+    assert values.shape == (n, len(d["track"]["faps"])) == (anim.track.n_frames, n_cols)
     assert set(VISEME_FAPS) <= set(d["track"]["faps"])
+    assert set(np.flatnonzero(anim.track.mask) + 1) <= set(d["track"]["faps"])
     cols = np.array(d["track"]["faps"]) - 1
     np.testing.assert_array_equal(values, anim.track.values[:, cols].astype("<f4"))
     disp = d["display"]

@@ -475,8 +475,9 @@ def encode_track(track: Any, faps: tuple[int, ...] | None = None) -> dict:
     >>> d["shape"], d["faps"], len(base64.b64decode(d["data"]))
     ([3, 2], [3, 5], 24)
     """
-    if faps is None:
-        faps = tuple(sorted(set(VISEME_FAPS) | set(EYELID_FAPS)))
+    if faps is None:  # the 28 viseme FAPs, the eyelids, and whatever else the track animates
+        animated = (int(j) + 1 for j in np.flatnonzero(np.asarray(track.mask, dtype=bool)))
+        faps = tuple(sorted(set(VISEME_FAPS) | set(EYELID_FAPS) | set(animated)))
     cols = np.asarray(faps, dtype=np.intp) - 1
     vals = np.ascontiguousarray(np.asarray(track.values, dtype=np.float64)[:, cols],
                                 dtype="<f4")
