@@ -42,6 +42,17 @@ def _png(w: int, h: int, *, body: bool = True) -> bytes:
         + chunk(b"IEND", b"")
 
 
+def _jpeg_bomb(side: int) -> bytes:
+    """A valid small JPEG whose frame header claims ``side`` x ``side`` pixels."""
+    import cv2
+
+    ok, buf = cv2.imencode(".jpg", np.full((8, 8, 3), 100, np.uint8))
+    data = bytearray(buf.tobytes())
+    i = data.index(b"\xff\xc0")  # SOF0: marker, length(2), precision(1), height(2), width(2)
+    data[i + 5:i + 9] = struct.pack(">HH", side, side)
+    return bytes(data)
+
+
 def _real_png(w: int = 32, h: int = 24) -> bytes:
     import cv2
 
@@ -364,6 +375,9 @@ def test_upload_errors(fit_client):
     assert len(bomb) < 200
     _assert_error(post("/api/v1/faces", files={"photo": ("b.png", bomb, "image/png")}), 413,
                   "pixels")
+    # the same as a JPEG: the SOF header of a tiny image patched to 60,000 x 60,000
+    _assert_error(post("/api/v1/faces", files={"photo": ("b.jpg", _jpeg_bomb(60_000),
+                                                         "image/jpeg")}), 413, "pixels")
     # over the (lowered) pixel limit but under Pillow's own bomb guard
     _assert_error(post("/api/v1/faces", files={"photo": ("c.png", _png(2000, 1000),
                                                          "image/png")}), 413, "pixels")
@@ -378,6 +392,7 @@ def test_upload_errors(fit_client):
 
 def test_sniff_image_reads_only_the_header():
     assert sniff_image(_png(123, 45, body=False)) == ("png", 123, 45)
+    assert sniff_image(_jpeg_bomb(9_000)) == ("jpg", 9_000, 9_000)  # measured, not decoded
     import cv2
 
     ok, buf = cv2.imencode(".jpg", np.zeros((10, 20, 3), np.uint8))
