@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 from speech_helpers import assert_timeline_ok, span_rms
 
 from ttvs import speech, text

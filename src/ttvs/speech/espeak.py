@@ -37,7 +37,10 @@ _EVENT_LIST_TERMINATED = 0
 _EVENT_WORD = 1
 _EVENT_PHONEME = 7
 _RATE, _VOLUME, _PITCH = 1, 2, 3
-_DEFAULT_WPM = 175
+#: eSpeak's rate (words per minute; one word per syllable here) at SpeechOptions.rate 1: eSpeak's
+#: default 175 gave 3.4 syllables/s on bench_speech's paragraph; 225 matches the fastspeech2 voice
+#: there (41.7 s vs 41.4 s).
+_DEFAULT_WPM = 225
 
 #: One eSpeak process state per interpreter: a global lock guards it.
 _LOCK = threading.Lock()
@@ -224,6 +227,7 @@ class EspeakEngine:
         words: list[list[tuple[int, str]]] = []
         tail: list[tuple[int, str]] = []  # pause phonemes after the last word
         for kind, sample, what in events:
+            sample = min(max(sample, 0), n_audio)  # events may point past the last buffer
             if kind == _EVENT_WORD:
                 words.append([])
             elif words:
@@ -235,7 +239,7 @@ class EspeakEngine:
         while last and last[-1][1].startswith("_") and len(last) > 1:
             tail.append(last.pop())
         end = min([s for s, _ in tail] or [n_audio])
-        starts = [w[0][0] if w else None for w in words]
+        starts = [min(w[0][0], end) if w else None for w in words]
         first = starts[0] if starts[0] is not None else 0
         spans.pause(first)
         for k, (i, w) in enumerate(zip(phrase, words, strict=True)):
