@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import logging
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from functools import cache, lru_cache
 
 from ttvs.errors import DataFileError
@@ -257,11 +257,9 @@ def _phrase_hint(
     return found.pop() if len(found) == 1 else None
 
 
-def _windows(n: int) -> Iterable[tuple[int, int, int, int]]:
-    """Cut ``range(n)`` into model windows: ``(ctx_start, start, end, ctx_end)``."""
-    for start in range(0, n, _WINDOW):
-        end = min(n, start + _WINDOW)
-        yield max(0, start - _CONTEXT), start, end, min(n, end + _CONTEXT)
+def _window(k: int, n: int) -> tuple[int, int]:
+    """Span ``(start, end)`` of model window ``k`` over ``n`` characters, with its context."""
+    return max(0, k * _WINDOW - _CONTEXT), min(n, (k + 1) * _WINDOW + _CONTEXT)
 
 
 def sentences_pinyin(sentences: Sequence[str]) -> list[list[str | None]]:
@@ -345,10 +343,12 @@ def sentences_pinyin_words(
                     out[i] = r if r is not None and ch not in _CITATION else char_reading(ch)
             pos += len(word)
             word_end[pos - 1] = True
-        for c0, s, e, c1 in _windows(len(text)):
-            tg = [i - c0 for i in poly if s <= i < e]
-            if tg:
-                jobs.append((text[c0:c1], tg, si, c0))
+        by_window: dict[int, list[int]] = {}
+        for i in poly:
+            by_window.setdefault(i // _WINDOW, []).append(i)
+        for w, targets in by_window.items():  # linear in the sentence length
+            c0, c1 = _window(w, len(text))
+            jobs.append((text[c0:c1], [i - c0 for i in targets], si, c0))
     probs: dict[tuple[int, int], dict[str, float]] = {}
     jobs.sort(key=lambda j: len(j[0]))  # similar lengths share a batch: less padding
     for b in range(0, len(jobs), 64):
