@@ -147,3 +147,36 @@ def test_draw_mesh_preview(face, tmp_path):
         ).mean()
         > 5
     )
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("variant", ["rot-12", "rot12", "mirrored", "tight", "small"])
+def test_fit_survives_tilt_mirror_and_framing(man, face, tmp_path, variant):
+    """Tilted heads, mirrored photos, faces filling the photo: a valid mesh, no fold on F_a + blink."""
+    pytest.importorskip("mediapipe")
+    import cv2
+    from PIL import Image
+
+    from ttvs.face import save_face
+
+    im = np.asarray(Image.open(man).convert("RGB"))
+    h, w = im.shape[:2]
+    if variant.startswith("rot"):
+        m = cv2.getRotationMatrix2D((w / 2, h / 2), float(variant[3:]), 1.0)
+        im = cv2.warpAffine(im, m, (w, h), borderMode=cv2.BORDER_REPLICATE)
+    elif variant == "mirrored":
+        im = im[:, ::-1]
+    elif variant == "tight":  # the face fills the photo: the crop box reaches past its edges
+        im = im[150:850, 180:720]
+    else:
+        im = cv2.resize(im, (320, 320), interpolation=cv2.INTER_AREA)
+    p = tmp_path / "v.png"
+    Image.fromarray(np.ascontiguousarray(im)).save(p)
+    f = fit(p)
+    check_valid_face(f, face)
+    x0, y0, side = f.crop
+    v = f.vertices
+    assert v[:, 0].min() == pytest.approx(x0) and v[:, 1].max() == pytest.approx(y0 + side - 1)
+    if variant == "tight":
+        assert x0 < 0 and side > im.shape[1]
+    assert np.allclose(load_face(save_face(f, tmp_path / "v.json")).vertices, v, atol=1e-3)

@@ -13,6 +13,7 @@ import numpy as np
 from ttvs.face.mesh import (
     LIP_FDP_T,
     REGIONS,
+    align_lid_columns,
     block_polygons,
     close_slit,
     evaluate_recipes,
@@ -253,4 +254,5 @@ def realize(
         - lm[int(template()["fdp"]["9.15"]), 1]
     )
     close_slit(verts, design_["contours"], tol_px=0.03 * mouth_mns)
+    align_lid_columns(verts, design_["contours"])
     return verts, crop

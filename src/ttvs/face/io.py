@@ -253,13 +253,22 @@ def face_from_json(
     else:
         photo_str = None
     h, w = image.shape[:2]
-    if (
-        verts[:, 0].min() < -1
-        or verts[:, 1].min() < -1
-        or verts[:, 0].max() > w
-        or verts[:, 1].max() > h
-    ):
-        raise FaceError(f"face file {file}: vertices fall outside the {w}x{h} photo")
+    crop_raw = d.get("crop") or [0, 0, min(w, h)]
+    try:
+        crop = tuple(int(c) for c in crop_raw)
+    except (TypeError, ValueError):
+        raise FaceError(f"face file {file}: 'crop' must be [x, y, side]") from None
+    if len(crop) != 3 or not 0 < crop[2] <= 3 * max(w, h):
+        raise FaceError(
+            f"face file {file}: 'crop' must be [x, y, side] with 0 < side <= 3 x photo size"
+        )
+    # The mesh lies on the photo, or on the crop box where it reaches past the photo's edges.
+    lo = np.minimum([0.0, 0.0], crop[:2]) - 1.0
+    hi = np.maximum([w, h], np.add(crop[:2], crop[2])) + 1.0
+    if (verts < lo).any() or (verts > hi).any():
+        raise FaceError(
+            f"face file {file}: vertices fall outside the {w}x{h} photo and its crop box"
+        )
     from ttvs.face.mesh import measure_fapu
 
     fapu_raw = d.get("fapu")
@@ -277,13 +286,6 @@ def face_from_json(
             lms[str(k)] = np.asarray(v, dtype=np.float64).reshape(-1, 2)
         except (TypeError, ValueError):
             raise FaceError(f"face file {file}: landmark {k!r} is not a list of [x, y]") from None
-    crop_raw = d.get("crop") or [0, 0, min(w, h)]
-    try:
-        crop = tuple(int(c) for c in crop_raw)
-    except (TypeError, ValueError):
-        raise FaceError(f"face file {file}: 'crop' must be [x, y, side]") from None
-    if len(crop) != 3 or crop[2] <= 0:
-        raise FaceError(f"face file {file}: 'crop' must be [x, y, side] with side > 0")
     return Face(
         image=image,
         vertices=verts,

@@ -217,17 +217,28 @@ def lid_point(lid: np.ndarray, f: float) -> np.ndarray:
 
 
 def crop_box(oval: np.ndarray, image_size: tuple[int, int]) -> tuple[int, int, int]:
-    """The square head-and-shoulders crop ``(x, y, side)`` around a face outline, in pixels."""
+    """The square head-and-shoulders crop ``(x, y, side)`` around a face outline, in pixels.
+
+    ``side`` is ``crop_scale`` x the outline's height, at most the photo's shorter side, but never
+    less than ``crop_min`` x the outline's larger extent: when the face fills the photo the box
+    reaches past the photo's edges (renderers repeat the border pixels there), so that the mesh
+    keeps a margin of static vertices around the moving face.
+    """
     m = template()["margin"]
     w, h = image_size
     x_min, y_min = oval.min(axis=0)
     x_max, y_max = oval.max(axis=0)
-    side = int(min(m["crop_scale"] * (y_max - y_min), w, h))
+    extent = max(x_max - x_min, y_max - y_min)
+    side = int(max(min(m["crop_scale"] * (y_max - y_min), w, h), m["crop_min"] * extent))
     cx = 0.5 * (x_min + x_max)
     cy = 0.5 * (y_min + y_max) + m["crop_shift_down"] * side
-    x0 = int(round(min(max(cx - side / 2, 0), w - side)))
-    y0 = int(round(min(max(cy - side / 2, 0), h - side)))
-    return x0, y0, side
+
+    def place(c: float, size: int) -> int:
+        if side <= size:
+            return int(round(min(max(c - side / 2, 0), size - side)))
+        return int(round(c - side / 2))  # overflows the photo: centred on the face
+
+    return place(cx, w), place(cy, h), side
 
 
 def evaluate_recipes(
@@ -302,16 +313,26 @@ def close_slit(vertices: np.ndarray, contours: Mapping[str, Sequence[int]], tol_
 
 
 def align_lid_columns(vertices: np.ndarray, contours: Mapping[str, Sequence[int]]) -> None:
-    """Put each eye's upper and lower lid vertices on shared, evenly spaced columns (in place).
+    """Put each eye's upper and lower lid vertices on shared columns through the pupil (in place).
 
-    The lids keep their shape (each is re-sampled along its own polyline); vertex ``k`` of the upper
-    lid then lies straight above vertex ``k`` of the lower lid, so a blink never folds the eye.
+    The middle column passes through the pupil, the others are evenly spaced between it and the
+    corners; each lid keeps its shape (re-sampled along its own polyline). Vertex ``k`` of the
+    upper lid then lies straight above vertex ``k`` of the lower lid and the pupil between the
+    middle pair, so a blink (lids moving vertically) never folds a triangle of the eye.
     """
     for side in ("r", "l"):
         up = np.asarray(contours[f"eye_{side}_upper"])
         lo = np.asarray(contours[f"eye_{side}_lower"])
+        pupil = contours[f"eye_{side}_pupil"][0]
         x0, x1 = vertices[up[0], 0], vertices[up[-1], 0]
-        xs = x0 + (x1 - x0) * np.arange(len(up)) / (len(up) - 1)
+        half = (len(up) - 1) // 2
+        # (a pupil implausibly near a corner is held 20 % of the eye width inside it)
+        lo_x, hi_x = sorted((x0 + 0.2 * (x1 - x0), x1 - 0.2 * (x1 - x0)))
+        xp = float(np.clip(vertices[pupil, 0], lo_x, hi_x))
+        xs = np.concatenate(
+            [np.linspace(x0, xp, half + 1), np.linspace(xp, x1, len(up) - half)[1:]]
+        )
+        vertices[pupil, 0] = xp
         for chain in (up, lo):
             pts = vertices[chain]
             order = np.argsort(pts[:, 0])
@@ -376,19 +397,29 @@ def _strip(a: Sequence[int], b: Sequence[int], v: np.ndarray) -> list[tuple[int,
 def _eye_block(
     contours: Mapping[str, Sequence[int]], side: str, v: np.ndarray
 ) -> list[tuple[int, int, int]]:
-    """The eye opening: quads between the lid columns, the one holding the pupil fanned from it."""
+    """The eye opening: quads between the lid columns (see :func:`align_lid_columns`).
+
+    The pupil sits on the middle column, between the middle upper and lower lid vertices; the two
+    quads beside that column are fanned from it.
+    """
     up, lo = list(contours[f"eye_{side}_upper"]), list(contours[f"eye_{side}_lower"])
     pupil = contours[f"eye_{side}_pupil"][0]
-    px = v[pupil, 0]
+    m = (len(up) - 1) // 2
     tris: list[tuple[int, int, int]] = []
-    for k in range(len(up) - 1):
-        cell = [up[k], up[k + 1], lo[k + 1], lo[k]]
-        cell = [c for n, c in enumerate(cell) if c not in cell[:n]]  # corners are shared
-        xs = sorted((v[up[k], 0], v[up[k + 1], 0]))
-        if xs[0] < px <= xs[1]:
-            tris += [(pupil, cell[n], cell[(n + 1) % len(cell)]) for n in range(len(cell))]
+    for q in range(len(up) - 1):
+        if q == m - 1:
+            ring = [up[q], up[q + 1], pupil, lo[q + 1], lo[q]]
+        elif q == m:
+            ring = [up[q], up[q + 1], lo[q + 1], lo[q], pupil]
         else:
-            tris += _strip([up[k], up[k + 1]], [lo[k], lo[k + 1]], v)
+            tris += _strip([up[q], up[q + 1]], [lo[q], lo[q + 1]], v)
+            continue
+        ring = [c for n, c in enumerate(ring) if c not in ring[:n]]  # corners are shared
+        tris += [
+            (pupil, ring[n], ring[(n + 1) % len(ring)])
+            for n in range(len(ring))
+            if pupil not in (ring[n], ring[(n + 1) % len(ring)])
+        ]
     return tris
 
 
