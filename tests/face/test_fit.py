@@ -152,7 +152,7 @@ def test_draw_mesh_preview(face, tmp_path):
 @pytest.mark.slow
 @pytest.mark.parametrize("variant", ["rot-12", "rot12", "mirrored", "tight", "small"])
 def test_fit_survives_tilt_mirror_and_framing(man, face, tmp_path, variant):
-    """Tilted heads, mirrored photos, faces filling the photo: a valid mesh, no fold on F_a + blink."""
+    """Tilted, mirrored, tight or small photos: a valid mesh, no fold on F_a + blink."""
     pytest.importorskip("mediapipe")
     import cv2
     from PIL import Image
