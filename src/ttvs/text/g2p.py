@@ -220,17 +220,26 @@ def _cuts_word(span: list[tuple[int, int, bool]], s: int, e: int) -> bool:
     return (first[2] and first[0] < s and first[1] < e) or (last[2] and last[1] > e and last[0] > s)
 
 
+def _inside_phrase(text: str, span: list[tuple[int, int, bool]], s: int, e: int) -> bool:
+    """Whether ``[s, e)`` lies inside a longer word that pypinyin's phrase dictionary reads
+    (在劫难逃 is read as a whole, not through 劫难)."""
+    ws, we, _ = span[s]
+    return ws <= s and e <= we and we - ws > e - s and _phrase_reading(text[ws:we]) is not None
+
+
 def _own_reading(text: str, i: int, span: list[tuple[int, int, bool]]) -> str | None:
     """The reading of ``text[i]`` from the longest own phrase covering it.
 
     A phrase may not cut through a dictionary word of the segmentation (``span[k]``: start, end
     and "is a multi-character word of jieba's dictionary" of the word holding character ``k``),
-    so 调节 is not read inside 强调|节拍; words jieba only guessed (its HMM) do not block.
+    so 调节 is not read inside 强调|节拍; words jieba only guessed (its HMM) do not block. Nor
+    may it lie inside a longer word of pypinyin's phrase dictionary.
     """
     hits = [
         (w, off)
         for w, off in _covering(text, i, own_phrases(), _own_max_len())
         if not _cuts_word(span, i - off, i - off + len(w))
+        and not _inside_phrase(text, span, i - off, i - off + len(w))
     ]
     if not hits:
         return None
