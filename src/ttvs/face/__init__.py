@@ -52,6 +52,8 @@ def default_face() -> Face:
     with as_file(path) as real:
         image = read_photo(real)
         face = face_from_json(d, Path(real).parent, "faces/default/mesh.json", image=image)
+    for arr in (face.image, face.vertices, face.triangles, face.regions):
+        arr.setflags(write=False)  # shared by every caller: never modified in place
     return Face(
         image=face.image,
         vertices=face.vertices,
