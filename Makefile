@@ -23,11 +23,13 @@ demo: venv
 		--textgrid out/demo.TextGrid --plot out/demo-faps.png
 	@echo "wrote out/demo.mp4 (and .fap, .json, .TextGrid, -faps.png)"
 
-# Debian's Chromium for the browser test (never a browser downloaded by a test tool)
+# Debian's Chromium and a CJK font for the browser test (never a browser downloaded by a test tool)
 browser:
-	@command -v chromium >/dev/null 2>&1 || { \
-		if [ "$$(id -u)" = 0 ]; then apt-get update -qq && apt-get install -y -qq chromium >/dev/null; \
-		else echo "chromium missing: sudo apt-get install chromium (browser test will be skipped)"; fi; }
+	@if ! command -v chromium >/dev/null 2>&1 || ! fc-list 2>/dev/null | grep -qi wqy; then \
+		if [ "$$(id -u)" = 0 ]; then \
+			apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium fonts-wqy-microhei >/dev/null; \
+		else echo "chromium missing: sudo apt-get install chromium fonts-wqy-microhei (browser tests will be skipped)"; fi; \
+	fi
 
 test: venv browser
 	$(PY) -m pytest -n 2 -q
