@@ -36,3 +36,19 @@ def test_own_phrase_table_is_words_not_sentences() -> None:
     assert len(table) > 100
     assert max(len(w) for w in table) <= 5  # words and short names, no memorized sentences
     assert table["自传"] == ("zi4", "zhuan4")
+
+
+def test_own_phrase_readings_are_dictionary_readings() -> None:
+    """Every reading the table gives a polyphonic character is one of its CC-CEDICT readings
+    (so no neutralized tone slips in), except 参差 cēncī, which CC-CEDICT's per-character list
+    lacks."""
+    from ttvs.text.bilstm import model
+
+    m = model()
+    odd = [
+        (w, ch, r)
+        for w, rs in own_phrases().items()
+        for ch, r in zip(w, rs, strict=True)
+        if m.readings(ch) and r not in m.readings(ch) and w != "参差"
+    ]
+    assert odd == []
