@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ttvs import __version__, export, pipeline
-from ttvs.errors import TtvsError, UsageError
+from ttvs.errors import InputError, TtvsError, UsageError
 from ttvs.types import SpeechOptions
 
 _LOGGER = logging.getLogger("ttvs")
@@ -316,6 +316,8 @@ def _side_paths(args: argparse.Namespace) -> list[str | None]:
 
 
 def cmd_pinyin(args: argparse.Namespace) -> int:
+    if args.text != "-" and not args.text.strip():
+        raise InputError("the text is empty; give Chinese text, or '-' to read standard input")
     lines = sys.stdin.read().splitlines() if args.text == "-" else [args.text]
     out = sys.stdout
     for line in lines:
