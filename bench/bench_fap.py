@@ -27,14 +27,16 @@ def text_of(n_chars: int) -> str:
 
 
 def run(n_chars: int, out_dir: Path) -> tuple[float, float]:
-    text = text_of(n_chars)
-    tracemalloc.start()
+    """(seconds, peak MiB of Python allocations); timed and traced in separate runs, since
+    tracemalloc slows Python several times over."""
+    argv = ["fap", text_of(n_chars), "-o", str(out_dir / f"long{n_chars}.fap"), "--engine", "silent"]
     t0 = time.perf_counter()
-    code = main(["fap", text, "-o", str(out_dir / f"long{n_chars}.fap"), "--engine", "silent"])
+    assert main(argv) == 0
     elapsed = time.perf_counter() - t0
+    tracemalloc.start()
+    assert main(argv) == 0
     peak = tracemalloc.get_traced_memory()[1] / 2**20
     tracemalloc.stop()
-    assert code == 0
     return elapsed, peak
 
 
