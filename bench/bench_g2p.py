@@ -47,6 +47,34 @@ def accuracy(texts, idx, gold, show_errors=False) -> float:
     return ok / len(gold)
 
 
+def leave_one_out_estimate(texts, idx, gold) -> float:
+    """Dev accuracy without the own-phrase entries that cover the target of one dev sentence only.
+
+    Entries were partly chosen by error analysis on this split; one that helps a single sentence
+    would not have been written without it, so this approximates the accuracy on unseen text.
+    """
+    from ttvs.text import g2p
+
+    table = dict(g2p.own_phrases())
+    longest = max(map(len, table))
+    covers: dict[str, set[int]] = {}
+    for n, (t, i) in enumerate(zip(texts, idx, strict=True)):
+        t = "".join(t.split())  # idx counts non-space characters
+        for size in range(2, longest + 1):
+            for s in range(max(0, i - size + 1), i + 1):
+                if t[s : s + size] in table:
+                    covers.setdefault(t[s : s + size], set()).add(n)
+    pruned = {w: r for w, r in table.items() if len(covers.get(w, ())) != 1}
+    original = g2p.own_phrases
+    g2p.own_phrases = lambda: pruned
+    g2p._own_max_len.cache_clear()
+    try:
+        return accuracy(texts, idx, gold)
+    finally:
+        g2p.own_phrases = original
+        g2p._own_max_len.cache_clear()
+
+
 def main() -> None:
     here = Path(__file__).resolve().parent
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -66,6 +94,9 @@ def main() -> None:
     dt = time.perf_counter() - t0
     print(f"CPP dev polyphone accuracy: {100 * acc:.2f} % ({len(gold)} sentences, {dt:.1f} s)")
     print("  baselines on this split: pypinyin 87.5 %, g2pM 97.4 %")
+    loo = leave_one_out_estimate(texts, idx, gold)
+    print(f"  leave-one-out estimate (own phrase entries that fix a single dev sentence removed): "
+          f"{100 * loo:.2f} %")
 
     corpus = "".join(texts)
     for n in (5_000, 20_000):
