@@ -29,7 +29,14 @@ def text_of(n_chars: int) -> str:
 def run(n_chars: int, out_dir: Path) -> tuple[float, float]:
     """(seconds, peak MiB of Python allocations); timed and traced in separate runs, since
     tracemalloc slows Python several times over."""
-    argv = ["fap", text_of(n_chars), "-o", str(out_dir / f"long{n_chars}.fap"), "--engine", "silent"]
+    argv = [
+        "fap",
+        text_of(n_chars),
+        "-o",
+        str(out_dir / f"long{n_chars}.fap"),
+        "--engine",
+        "silent",
+    ]
     t0 = time.perf_counter()
     assert main(argv) == 0
     elapsed = time.perf_counter() - t0

@@ -95,8 +95,10 @@ def main() -> None:
     print(f"CPP dev polyphone accuracy: {100 * acc:.2f} % ({len(gold)} sentences, {dt:.1f} s)")
     print("  baselines on this split: pypinyin 87.5 %, g2pM 97.4 %")
     loo = leave_one_out_estimate(texts, idx, gold)
-    print(f"  leave-one-out estimate (own phrase entries that fix a single dev sentence removed): "
-          f"{100 * loo:.2f} %")
+    print(
+        f"  leave-one-out estimate (own phrase entries that fix a single dev sentence removed): "
+        f"{100 * loo:.2f} %"
+    )
 
     corpus = "".join(texts)
     for n in (5_000, 20_000):

@@ -27,8 +27,10 @@ def main() -> None:
             anim = ttvs.say(TEXT, out, face=face)
             dt = time.perf_counter() - t0
             dur = anim.speech.timeline.duration_s
-            print(f"ttvs say ({label}, fastspeech2, 512x512, 25 fps): {dt:.2f} s for {dur:.2f} s "
-                  f"of speech, RTF {dt / dur:.3f}")
+            print(
+                f"ttvs say ({label}, fastspeech2, 512x512, 25 fps): {dt:.2f} s for {dur:.2f} s "
+                f"of speech, RTF {dt / dur:.3f}"
+            )
 
 
 if __name__ == "__main__":

@@ -29,12 +29,19 @@ import httpx
 ROOT = Path(__file__).resolve().parents[1]
 HOST = "127.0.0.1"
 # A pool of common characters for distinct (uncached) sentences.
-POOL = ("我你他她们的是在有不了人这中大为上个国和地到以说时要就出会可也你对生能而子那得于着"
-        "下自之年过发后作里用道行所然家种事成方多经么去法学如都同现当没动面起看定天分还进好小"
-        "部其些主样理心她本前开但因只从想实日军者意无力它与长把机十民第公此已工使情明性知全三又"
-        "关点正业外将两高间由问很最重并物手应战向头文体政美相见被利什二等产或新己制身果加西斯月")
-SENTENCES = ["你好，欢迎学习普通话。", "今天天气很好。", "我们一起去公园吧！", "谢谢你的帮助。",
-             "这是一个测试。"]
+POOL = (
+    "我你他她们的是在有不了人这中大为上个国和地到以说时要就出会可也你对生能而子那得于着"
+    "下自之年过发后作里用道行所然家种事成方多经么去法学如都同现当没动面起看定天分还进好小"
+    "部其些主样理心她本前开但因只从想实日军者意无力它与长把机十民第公此已工使情明性知全三又"
+    "关点正业外将两高间由问很最重并物手应战向头文体政美相见被利什二等产或新己制身果加西斯月"
+)
+SENTENCES = [
+    "你好，欢迎学习普通话。",
+    "今天天气很好。",
+    "我们一起去公园吧！",
+    "谢谢你的帮助。",
+    "这是一个测试。",
+]
 
 
 def _free_port() -> int:
@@ -54,8 +61,13 @@ def rss_mb(pid: int) -> float:
 def start_server(port: int) -> subprocess.Popen:
     code = f"from ttvs.web.server import serve; serve({HOST!r}, {port})"
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    proc = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code],
+        cwd=ROOT,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     url = f"http://{HOST}:{port}/api/v1/info"
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
@@ -104,8 +116,15 @@ def run_scenario(base: str, bodies: list[dict], clients: int) -> dict:
     wall = time.perf_counter() - t0
     lat.sort()
     q = statistics.quantiles(lat, n=100) if len(lat) > 1 else lat * 99
-    return {"n": len(lat), "errors": errors, "p50_ms": 1000 * q[49], "p95_ms": 1000 * q[94],
-            "max_ms": 1000 * lat[-1], "rps": len(lat) / wall, "wall_s": wall}
+    return {
+        "n": len(lat),
+        "errors": errors,
+        "p50_ms": 1000 * q[49],
+        "p95_ms": 1000 * q[94],
+        "max_ms": 1000 * lat[-1],
+        "rps": len(lat) / wall,
+        "wall_s": wall,
+    }
 
 
 def first_chunk_s(base: str, text: str, engine: str) -> tuple[float, float, int]:
@@ -113,8 +132,9 @@ def first_chunk_s(base: str, text: str, engine: str) -> tuple[float, float, int]
     t0 = time.perf_counter()
     first = None
     n = 0
-    with httpx.stream("POST", base + "/api/v1/speak/stream", json={"text": text, "engine": engine},
-                      timeout=120) as r:
+    with httpx.stream(
+        "POST", base + "/api/v1/speak/stream", json={"text": text, "engine": engine}, timeout=120
+    ) as r:
         for line in r.iter_lines():
             if not line.strip():
                 continue
@@ -147,22 +167,31 @@ def main(argv: list[str] | None = None) -> int:
     base = f"http://{HOST}:{port}"
     try:
         rss0 = rss_mb(proc.pid)
-        print(f"server pid {proc.pid} on {base}; RSS at start {rss0:.0f} MiB; "
-              f"{n} requests x {clients} clients per scenario")
+        print(
+            f"server pid {proc.pid} on {base}; RSS at start {rss0:.0f} MiB; "
+            f"{n} requests x {clients} clients per scenario"
+        )
         scenarios = [
-            ("silent, cached (5 texts)", [{"text": SENTENCES[i % 5], "engine": "silent"}
-                                          for i in range(n)]),
+            (
+                "silent, cached (5 texts)",
+                [{"text": SENTENCES[i % 5], "engine": "silent"} for i in range(n)],
+            ),
             ("silent, uncached", [{"text": t, "engine": "silent"} for t in distinct_texts(n, 1)]),
             ("fastspeech2, cached (5 texts)", [{"text": SENTENCES[i % 5]} for i in range(n)]),
         ]
         if not args.quick:
-            scenarios.append(("fastspeech2, uncached", [{"text": t}
-                                                        for t in distinct_texts(n, 2)]))
-        scenarios.append(("silent, uncached (again)",
-                          [{"text": t, "engine": "silent"} for t in distinct_texts(n, 3)]))
+            scenarios.append(("fastspeech2, uncached", [{"text": t} for t in distinct_texts(n, 2)]))
+        scenarios.append(
+            (
+                "silent, uncached (again)",
+                [{"text": t, "engine": "silent"} for t in distinct_texts(n, 3)],
+            )
+        )
         scenarios.append(("silent, cached (again)", scenarios[0][1]))
-        print(f"{'scenario':32s} {'n':>4s} {'errors':>7s} {'p50 ms':>8s} {'p95 ms':>8s} "
-              f"{'max ms':>8s} {'req/s':>7s} {'RSS MiB before->after':>22s}")
+        print(
+            f"{'scenario':32s} {'n':>4s} {'errors':>7s} {'p50 ms':>8s} {'p95 ms':>8s} "
+            f"{'max ms':>8s} {'req/s':>7s} {'RSS MiB before->after':>22s}"
+        )
         total_errors = 0
         for name, bodies in scenarios:
             before = rss_mb(proc.pid)
@@ -171,12 +200,16 @@ def main(argv: list[str] | None = None) -> int:
             errs = sum(res["errors"].values())
             total_errors += errs
             detail = "" if not errs else " " + json.dumps(res["errors"])
-            print(f"{name:32s} {res['n']:4d} {errs:7d} {res['p50_ms']:8.1f} {res['p95_ms']:8.1f} "
-                  f"{res['max_ms']:8.1f} {res['rps']:7.1f} {before:10.0f} -> {after:6.0f}{detail}")
+            print(
+                f"{name:32s} {res['n']:4d} {errs:7d} {res['p50_ms']:8.1f} {res['p95_ms']:8.1f} "
+                f"{res['max_ms']:8.1f} {res['rps']:7.1f} {before:10.0f} -> {after:6.0f}{detail}"
+            )
         long_text = "".join(distinct_texts(16, 4))  # ~16 sentences, none cached
         first, last, chunks = first_chunk_s(base, long_text, "fastspeech2")
-        print(f"stream, fastspeech2, {len(long_text)} chars: first chunk after {first:.2f} s, "
-              f"all {chunks} chunks after {last:.2f} s")
+        print(
+            f"stream, fastspeech2, {len(long_text)} chars: first chunk after {first:.2f} s, "
+            f"all {chunks} chunks after {last:.2f} s"
+        )
         rss1 = rss_mb(proc.pid)
         print(f"RSS at end {rss1:.0f} MiB (start {rss0:.0f}); errors in all: {total_errors}")
         return 1 if total_errors else 0

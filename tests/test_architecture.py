@@ -1,4 +1,4 @@
-"""The layering rules of the architecture, checked by import-linter (contracts in pyproject.toml)."""
+"""The layering rules of the architecture, checked by import-linter (contracts: pyproject)."""
 
 from __future__ import annotations
 

@@ -40,9 +40,9 @@ def test_mouth_pixels_follow_the_audio_envelope(face, tmp_path):
     with av.open(str(out)) as c:
         frames = np.stack([f.to_ndarray(format="rgb24") for f in c.decode(video=0)])
     with av.open(str(out)) as c:
-        audio = np.concatenate(
-            [f.to_ndarray().mean(axis=0) for f in c.decode(audio=0)]
-        ).astype(np.float64)
+        audio = np.concatenate([f.to_ndarray().mean(axis=0) for f in c.decode(audio=0)]).astype(
+            np.float64
+        )
         sr = c.streams.audio[0].rate
     fps = anim.track.fps
     n = len(frames)

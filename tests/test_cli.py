@@ -114,9 +114,21 @@ def test_profile_changes_the_result(tmp_path, capsys):
 def test_fap_writes_all_outputs(tmp_path):
     out = {k: tmp_path / f"x.{k}" for k in ("fap", "json", "TextGrid", "csv", "png")}
     code = main(
-        ["fap", "你好，世界。", "-o", str(out["fap"]), "--visemes", str(out["json"]),
-         "--textgrid", str(out["TextGrid"]), "--csv", str(out["csv"]), "--plot", str(out["png"]),
-         *SILENT]
+        [
+            "fap",
+            "你好，世界。",
+            "-o",
+            str(out["fap"]),
+            "--visemes",
+            str(out["json"]),
+            "--textgrid",
+            str(out["TextGrid"]),
+            "--csv",
+            str(out["csv"]),
+            "--plot",
+            str(out["png"]),
+            *SILENT,
+        ]
     )
     assert code == 0
     for path in out.values():
@@ -144,10 +156,15 @@ def test_pinyin_stdin_one_line_per_line(monkeypatch, capsys):
 def test_subprocess_exit_codes_and_no_traceback(tmp_path):
     env = dict(os.environ, PYTHONIOENCODING="utf-8")
     exe = [sys.executable, "-m", "ttvs.cli"]
-    p = subprocess.run(exe + ["fap", "", "-o", str(tmp_path / "x.fap")], capture_output=True,
-                       text=True, env=env)
+    p = subprocess.run(
+        exe + ["fap", "", "-o", str(tmp_path / "x.fap")], capture_output=True, text=True, env=env
+    )
     assert p.returncode == 1 and "Traceback" not in p.stderr and p.stderr.count("\n") == 1
-    p = subprocess.run(exe + ["fap", "你好", "-o", str(tmp_path / "x.fap"), "--fps", "0"],
-                       capture_output=True, text=True, env=env)
+    p = subprocess.run(
+        exe + ["fap", "你好", "-o", str(tmp_path / "x.fap"), "--fps", "0"],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
     assert p.returncode == 2 and "Traceback" not in p.stderr and p.stderr.count("\n") == 1
     assert not Path(tmp_path / "x.fap").exists()

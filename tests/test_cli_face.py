@@ -45,8 +45,9 @@ def bad_photos(tmp_path):
 def test_say_with_a_bad_face(kind, tmp_path, capsys):
     photo = bad_photos(tmp_path)[kind]
     out = tmp_path / "out.mp4"
-    code, lines = run(["say", "你好", "-o", str(out), "--face", str(photo), "--engine", "silent"],
-                      capsys)
+    code, lines = run(
+        ["say", "你好", "-o", str(out), "--face", str(photo), "--engine", "silent"], capsys
+    )
     assert code == 1
     assert len(lines) == 1 and "Traceback" not in lines[0], lines
     assert not out.exists()
@@ -73,10 +74,36 @@ def test_fit_a_photo_without_a_face(tmp_path, capsys):
 def test_fit_then_say_with_the_fitted_face(shared, tmp_path, capsys):
     pytest.importorskip("mediapipe")
     face_json, preview = tmp_path / "man.json", tmp_path / "man.png"
-    assert main(["fit", str(shared / "faces" / "man-047.jpg"), "-o", str(face_json),
-                 "--preview", str(preview)]) == 0
+    assert (
+        main(
+            [
+                "fit",
+                str(shared / "faces" / "man-047.jpg"),
+                "-o",
+                str(face_json),
+                "--preview",
+                str(preview),
+            ]
+        )
+        == 0
+    )
     assert preview.stat().st_size > 0
     out = tmp_path / "man.gif"
-    assert main(["say", "你好", "-o", str(out), "--face", str(face_json), "--engine", "silent",
-                 "--size", "128"]) == 0
+    assert (
+        main(
+            [
+                "say",
+                "你好",
+                "-o",
+                str(out),
+                "--face",
+                str(face_json),
+                "--engine",
+                "silent",
+                "--size",
+                "128",
+            ]
+        )
+        == 0
+    )
     assert out.stat().st_size > 0

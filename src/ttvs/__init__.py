@@ -38,10 +38,27 @@ _PIPELINE = {
     "viseme_table",
     "engine_names",
 }
-_TYPES = {"Syllable", "Break", "Phone", "Timeline", "Speech", "SpeechOptions", "Keyframe",
-          "FapTrack", "Face", "VISEME_FAPS"}
-_ERRORS = {"TtvsError", "UsageError", "InputError", "DataFileError", "FaceError", "EngineError",
-           "OutputError"}
+_TYPES = {
+    "Syllable",
+    "Break",
+    "Phone",
+    "Timeline",
+    "Speech",
+    "SpeechOptions",
+    "Keyframe",
+    "FapTrack",
+    "Face",
+    "VISEME_FAPS",
+}
+_ERRORS = {
+    "TtvsError",
+    "UsageError",
+    "InputError",
+    "DataFileError",
+    "FaceError",
+    "EngineError",
+    "OutputError",
+}
 
 __all__ = sorted(_PIPELINE | _TYPES | _ERRORS | {"__version__"})
 

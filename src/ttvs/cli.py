@@ -12,7 +12,6 @@ import logging
 import os
 import sys
 from collections.abc import Sequence
-from pathlib import Path
 
 from ttvs import __version__, export, pipeline
 from ttvs.errors import InputError, TtvsError, UsageError
@@ -62,7 +61,9 @@ def _speech_args(p: argparse.ArgumentParser, *, default_engine: str) -> None:
         help=f"speech engine giving audio and timing (default: {default_engine}); 'silent' "
         "gives timing only; 'aligned' takes --audio and --alignment",
     )
-    g.add_argument("--rate", type=float, default=1.0, help="speaking rate, >1 is faster (default 1)")
+    g.add_argument(
+        "--rate", type=float, default=1.0, help="speaking rate, >1 is faster (default 1)"
+    )
     g.add_argument("--pitch", type=float, default=1.0, help="pitch scale (default 1)")
     g.add_argument("--energy", type=float, default=1.0, help="energy (loudness) scale (default 1)")
     g.add_argument(
@@ -110,7 +111,9 @@ def _anim_args(p: argparse.ArgumentParser) -> None:
         default=d.alpha,
         help=f"coarticulation strength in [0, 0.5) (default {d.alpha:g})",
     )
-    g.add_argument("--profile", metavar="FILE", help="TOML viseme profile overriding the 26 vectors")
+    g.add_argument(
+        "--profile", metavar="FILE", help="TOML viseme profile overriding the 26 vectors"
+    )
     g.add_argument("--no-blink", action="store_true", help="no eye blinks")
 
 
@@ -119,7 +122,9 @@ def _side_outputs(p: argparse.ArgumentParser, *, fap: bool) -> None:
     if fap:
         g.add_argument("--fap", metavar="OUT.fap", help="also write the MPEG-4 FAP stream")
     g.add_argument("--visemes", metavar="OUT.json", help="viseme timeline JSON")
-    g.add_argument("--textgrid", metavar="OUT.TextGrid", help="Praat TextGrid (syllables, phones, visemes)")
+    g.add_argument(
+        "--textgrid", metavar="OUT.TextGrid", help="Praat TextGrid (syllables, phones, visemes)"
+    )
     g.add_argument("--csv", metavar="OUT.csv", help="the FAP track, one row per frame")
     g.add_argument("--plot", metavar="OUT.png", help="plot of the main FAP curves")
 
@@ -138,7 +143,10 @@ def _face_args(
 
 
 def get_parser() -> argparse.ArgumentParser:
-    """The ``ttvs`` argument parser (subcommands: pinyin, fap, speak, say, render, visemes, fit, serve)."""
+    """The ``ttvs`` argument parser.
+
+    Subcommands: pinyin, fap, speak, say, render, visemes, fit, serve.
+    """
     parser = _Parser(
         prog="ttvs",
         description="Chinese text to audiovisual speech: a talking face, Mandarin speech and the "
@@ -152,8 +160,11 @@ def get_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
 
-    p = sub.add_parser("pinyin", help="print the pinyin of Chinese text",
-                       description="Print the pinyin (tone digits 1-5, ü as v) of Chinese text.")
+    p = sub.add_parser(
+        "pinyin",
+        help="print the pinyin of Chinese text",
+        description="Print the pinyin (tone digits 1-5, ü as v) of Chinese text.",
+    )
     p.add_argument("text", metavar="TEXT", help="Chinese text, or '-' to read stdin line by line")
     p.add_argument(
         "--per-char",
@@ -163,19 +174,27 @@ def get_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=cmd_pinyin)
 
-    p = sub.add_parser("fap", help="write the MPEG-4 FAP stream (and timeline, plots) of a text",
-                       description="Text -> visemes -> coarticulated FAP track, written as an "
-                       "MPEG-4 .fap file and optional timeline/TextGrid/CSV/plot.")
+    p = sub.add_parser(
+        "fap",
+        help="write the MPEG-4 FAP stream (and timeline, plots) of a text",
+        description="Text -> visemes -> coarticulated FAP track, written as an "
+        "MPEG-4 .fap file and optional timeline/TextGrid/CSV/plot.",
+    )
     _text_args(p)
-    p.add_argument("-o", "--output", required=True, metavar="OUT.fap", help="the .fap file to write")
+    p.add_argument(
+        "-o", "--output", required=True, metavar="OUT.fap", help="the .fap file to write"
+    )
     _side_outputs(p, fap=False)
     _anim_args(p)
     _speech_args(p, default_engine=pipeline.DEFAULT_ENGINE)
     p.set_defaults(func=cmd_fap)
 
-    p = sub.add_parser("speak", help="synthesize speech to a WAV file",
-                       description="Synthesize Mandarin speech; --visemes writes the timeline "
-                       "describing this very audio.")
+    p = sub.add_parser(
+        "speak",
+        help="synthesize speech to a WAV file",
+        description="Synthesize Mandarin speech; --visemes writes the timeline "
+        "describing this very audio.",
+    )
     _text_args(p)
     p.add_argument("-o", "--output", required=True, metavar="OUT.wav", help="the WAV file to write")
     p.add_argument("--visemes", metavar="OUT.json", help="viseme timeline JSON of this audio")
@@ -183,21 +202,32 @@ def get_parser() -> argparse.ArgumentParser:
     _speech_args(p, default_engine=pipeline.DEFAULT_ENGINE)
     p.set_defaults(func=cmd_speak)
 
-    p = sub.add_parser("say", help="render the talking face video of a text",
-                       description="Text -> speech + talking face video (MP4 H.264+AAC; .webm, "
-                       ".gif or a folder of PNG frames by extension).")
+    p = sub.add_parser(
+        "say",
+        help="render the talking face video of a text",
+        description="Text -> speech + talking face video (MP4 H.264+AAC; .webm, "
+        ".gif or a folder of PNG frames by extension).",
+    )
     _text_args(p)
-    p.add_argument("-o", "--output", required=True, metavar="OUT.mp4",
-                   help="video to write: .mp4, .webm, .gif, or a folder/ of PNG frames")
+    p.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        metavar="OUT.mp4",
+        help="video to write: .mp4, .webm, .gif, or a folder/ of PNG frames",
+    )
     _face_args(p)
     _side_outputs(p, fap=True)
     _anim_args(p)
     _speech_args(p, default_engine=pipeline.DEFAULT_ENGINE)
     p.set_defaults(func=cmd_say)
 
-    p = sub.add_parser("render", help="drive the face from an existing FAP stream",
-                       description="Render a timeline JSON (from ttvs fap/speak) or an MPEG-4 "
-                       ".fap file (ours or another tool's) on the face.")
+    p = sub.add_parser(
+        "render",
+        help="drive the face from an existing FAP stream",
+        description="Render a timeline JSON (from ttvs fap/speak) or an MPEG-4 "
+        ".fap file (ours or another tool's) on the face.",
+    )
     p.add_argument("input", metavar="TIMELINE.json|TRACK.fap", help="the animation to render")
     p.add_argument("-o", "--output", required=True, metavar="OUT.mp4", help="video to write")
     p.add_argument("--audio", metavar="A.wav", help="audio to mux into the video")
@@ -209,27 +239,40 @@ def get_parser() -> argparse.ArgumentParser:
     g.add_argument("--no-blink", action="store_true", help="no eye blinks")
     p.set_defaults(func=cmd_render)
 
-    p = sub.add_parser("visemes", help="list the 26 visemes or render their contact sheet",
-                       description="List the 26 Mandarin visemes with their 28 FAP values, or "
-                       "render them on the face as a labelled contact sheet.")
+    p = sub.add_parser(
+        "visemes",
+        help="list the 26 visemes or render their contact sheet",
+        description="List the 26 Mandarin visemes with their 28 FAP values, or "
+        "render them on the face as a labelled contact sheet.",
+    )
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.add_argument("--profile", metavar="FILE", help="TOML viseme profile overriding the vectors")
-    p.add_argument("--sheet", metavar="OUT.png", help="write a contact sheet of the visemes on the face")
+    p.add_argument(
+        "--sheet", metavar="OUT.png", help="write a contact sheet of the visemes on the face"
+    )
     _face_args(p, size=256, size_help="size of one sheet cell in px")
     p.set_defaults(func=cmd_visemes)
 
-    p = sub.add_parser("fit", help="fit the face mesh to a new frontal photo",
-                       description="Place the face mesh on a frontal, neutral photo (automatic "
-                       "with the [fit] extra, or from hand-placed key points).")
+    p = sub.add_parser(
+        "fit",
+        help="fit the face mesh to a new frontal photo",
+        description="Place the face mesh on a frontal, neutral photo (automatic "
+        "with the [fit] extra, or from hand-placed key points).",
+    )
     p.add_argument("photo", metavar="PHOTO", help="frontal photo, lips closed")
     p.add_argument("-o", "--output", required=True, metavar="FACE.json", help="face file to write")
-    p.add_argument("--points", metavar="POINTS.json", help="hand-placed key points instead of the detector")
+    p.add_argument(
+        "--points", metavar="POINTS.json", help="hand-placed key points instead of the detector"
+    )
     p.add_argument("--preview", metavar="OUT.png", help="also draw the fitted mesh over the photo")
     p.set_defaults(func=cmd_fit)
 
-    p = sub.add_parser("serve", help="serve the web page and HTTP API",
-                       description="Serve the web page (type Chinese, watch the face speak) and "
-                       "the HTTP API (OpenAPI docs at /docs).")
+    p = sub.add_parser(
+        "serve",
+        help="serve the web page and HTTP API",
+        description="Serve the web page (type Chinese, watch the face speak) and "
+        "the HTTP API (OpenAPI docs at /docs).",
+    )
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=8000, help="port (default 8000)")
     p.set_defaults(func=cmd_serve)
@@ -376,11 +419,16 @@ def cmd_visemes(args: argparse.Namespace) -> int:
     table = pipeline.viseme_table(args.profile)
     if args.sheet:
         export.check_writable(args.sheet)
-        pipeline.write_viseme_sheet(args.sheet, table, pipeline.load_face(args.face), size=args.size)
+        pipeline.write_viseme_sheet(
+            args.sheet, table, pipeline.load_face(args.face), size=args.size
+        )
         return 0
     faps = pipeline.VISEME_FAPS
     if args.json:
-        doc = {vid: {str(f): float(v) for f, v in zip(faps, vec, strict=True)} for vid, vec in table.items()}
+        doc = {
+            vid: {str(f): float(v) for f, v in zip(faps, vec, strict=True)}
+            for vid, vec in table.items()
+        }
         sys.stdout.write(json.dumps(doc, ensure_ascii=False, indent=1) + "\n")
         return 0
     sys.stdout.write("viseme       " + " ".join(f"{f:>5d}" for f in faps) + "\n")

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ttvs import export, fap, face, render, speech, text, viseme
+from ttvs import export, face, fap, render, speech, text, viseme
 from ttvs.errors import InputError, UsageError
 from ttvs.types import (
     VISEME_COLUMNS,

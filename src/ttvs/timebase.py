@@ -24,7 +24,7 @@ _EPS = 1e-9
 
 
 def n_frames(duration_s: float, fps: float) -> int:
-    """Number of frames of a track covering ``duration_s`` seconds: ``floor(duration_s * fps) + 1``."""
+    """Frames of a track covering ``duration_s`` seconds: ``floor(duration_s * fps) + 1``."""
     return int(math.floor(duration_s * fps + _EPS)) + 1
 
 

@@ -33,13 +33,21 @@ def _png(w: int, h: int, *, body: bool = True) -> bytes:
     """A PNG whose header says ``w`` x ``h`` (IDAT with one tiny row when ``body``)."""
 
     def chunk(kind: bytes, data: bytes) -> bytes:
-        return struct.pack(">I", len(data)) + kind + data + struct.pack(
-            ">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+        return (
+            struct.pack(">I", len(data))
+            + kind
+            + data
+            + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+        )
 
     ihdr = struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)
     raw = zlib.compress(b"\x00" + b"\x80" * (3 * min(w, 4)))
-    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + (chunk(b"IDAT", raw) if body else b"") \
+    return (
+        b"\x89PNG\r\n\x1a\n"
+        + chunk(b"IHDR", ihdr)
+        + (chunk(b"IDAT", raw) if body else b"")
         + chunk(b"IEND", b"")
+    )
 
 
 def _jpeg_bomb(side: int) -> bytes:
@@ -49,7 +57,7 @@ def _jpeg_bomb(side: int) -> bytes:
     ok, buf = cv2.imencode(".jpg", np.full((8, 8, 3), 100, np.uint8))
     data = bytearray(buf.tobytes())
     i = data.index(b"\xff\xc0")  # SOF0: marker, length(2), precision(1), height(2), width(2)
-    data[i + 5:i + 9] = struct.pack(">HH", side, side)
+    data[i + 5 : i + 9] = struct.pack(">HH", side, side)
     return bytes(data)
 
 
@@ -81,14 +89,19 @@ def test_speak_returns_the_timeline_json_and_the_track(client):
     assert r.status_code == 200, r.text
     d = r.json()
     # the exact timeline JSON of `ttvs fap`, plus the URLs and the track
-    anim = pipeline.animate(pipeline.speak(HELLO["text"], engine="silent"),
-                            pipeline.AnimationParams())
+    anim = pipeline.animate(
+        pipeline.speak(HELLO["text"], engine="silent"), pipeline.AnimationParams()
+    )
     expected = pipeline.timeline_dict(anim)
     for key in export.timeline_json.TOP_KEYS:
         assert d[key] == expected[key], key
     assert re.fullmatch(r"[0-9a-f]{24}", d["id"])
-    for key, ext in (("video_url", "mp4"), ("fap_url", "fap"), ("textgrid_url", "TextGrid"),
-                     ("json_url", "json")):
+    for key, ext in (
+        ("video_url", "mp4"),
+        ("fap_url", "fap"),
+        ("textgrid_url", "TextGrid"),
+        ("json_url", "json"),
+    ):
         assert d[key] == f"/api/v1/results/{d['id']}.{ext}"
     assert d["audio_url"] is None  # the silent engine has no audio
     values = _decode_track(d["track"])
@@ -105,18 +118,37 @@ def test_speak_returns_the_timeline_json_and_the_track(client):
 
 
 def test_speak_parameters_reach_the_pipeline(client):
-    body = {**HELLO, "fps": 50, "interp": "linear", "alpha": 0.1, "beta0": 0.4,
-            "beta0_if": 0.3, "beta0_fi": 0.7, "rate": 1.5, "blink": False, "seed": 3}
+    body = {
+        **HELLO,
+        "fps": 50,
+        "interp": "linear",
+        "alpha": 0.1,
+        "beta0": 0.4,
+        "beta0_if": 0.3,
+        "beta0_fi": 0.7,
+        "rate": 1.5,
+        "blink": False,
+        "seed": 3,
+    }
     d = client.post("/api/v1/speak", json=body).json()
     sp = pipeline.speak(HELLO["text"], engine="silent", options=SpeechOptions(rate=1.5))
-    params = pipeline.AnimationParams(fps=50, interp="linear", alpha=0.1, beta0=0.4,
-                                      beta0_if=0.3, beta0_fi=0.7, blink=False, seed=3)
+    params = pipeline.AnimationParams(
+        fps=50,
+        interp="linear",
+        alpha=0.1,
+        beta0=0.4,
+        beta0_if=0.3,
+        beta0_fi=0.7,
+        blink=False,
+        seed=3,
+    )
     anim = pipeline.animate(sp, params)
     assert d["fps"] == 50 and d["params"]["interp"] == "linear" and d["params"]["alpha"] == 0.1
     assert d["duration_s"] == pytest.approx(sp.timeline.duration_s, abs=1e-6)
     cols = np.array(d["track"]["faps"]) - 1
-    np.testing.assert_array_equal(_decode_track(d["track"]),
-                                  anim.track.values[:, cols].astype("<f4"))
+    np.testing.assert_array_equal(
+        _decode_track(d["track"]), anim.track.values[:, cols].astype("<f4")
+    )
 
 
 def test_speak_pinyin(client):
@@ -148,8 +180,10 @@ def test_identical_requests_in_flight_are_computed_once(make_client, monkeypatch
 
     monkeypatch.setattr(pipeline, "speak", slow)
     out = []
-    ths = [threading.Thread(target=lambda: out.append(client.post("/api/v1/speak", json=HELLO)))
-           for _ in range(3)]
+    ths = [
+        threading.Thread(target=lambda: out.append(client.post("/api/v1/speak", json=HELLO)))
+        for _ in range(3)
+    ]
     for t in ths:
         t.start()
     for t in ths:
@@ -165,8 +199,9 @@ def test_profile_inline_toml_and_dict(client):
     assert fa, base["keyframes"]
     toml_text = '[F_a]\n"3" = 300\n'
     a = client.post("/api/v1/speak", json={**HELLO, "text": "啊", "profile": toml_text}).json()
-    b = client.post("/api/v1/speak", json={**HELLO, "text": "啊",
-                                           "profile": {"F_a": {"3": 300}}}).json()
+    b = client.post(
+        "/api/v1/speak", json={**HELLO, "text": "啊", "profile": {"F_a": {"3": 300}}}
+    ).json()
     assert a["id"] != base["id"] and a["id"] != b["id"]  # different bodies, same effect
     ka = [k for k in a["keyframes"] if k["viseme"] == "F_a"]
     kb = [k for k in b["keyframes"] if k["viseme"] == "F_a"]
@@ -179,8 +214,7 @@ def test_profile_errors(client):
     bad = {**HELLO, "profile": {"F_zz": {"3": 1}}}
     body = _assert_error(client.post("/api/v1/speak", json=bad), 422)
     assert "profile" in body["error"] and "/tmp" not in body["error"]
-    _assert_error(client.post("/api/v1/speak", json={**HELLO, "profile": {"F_a": {"3": 1e9}}}),
-                  422)
+    _assert_error(client.post("/api/v1/speak", json={**HELLO, "profile": {"F_a": {"3": 1e9}}}), 422)
 
 
 # --------------------------------------------------------------------------------------------
@@ -209,8 +243,9 @@ def test_result_files(client):
         p = Path(tmp) / "t.fap"
         p.write_bytes(r.content)
         back = export.read_fap(p)
-    np.testing.assert_allclose(back.values[:, anim.track.mask],
-                               anim.track.values[:, anim.track.mask], atol=0.51)
+    np.testing.assert_allclose(
+        back.values[:, anim.track.mask], anim.track.values[:, anim.track.mask], atol=0.51
+    )
     _assert_error(client.get(f"/api/v1/results/{d['id']}.wav"), 404, "no audio")
 
 
@@ -227,12 +262,17 @@ def test_wav_of_a_voiced_engine(client):
     assert len(audio) / sr == pytest.approx(d["duration_s"], abs=0.05)
 
 
-@pytest.mark.parametrize("name", [
-    "0123456789abcdef01234567.wav",  # well-formed but unknown
-    "0123456789ABCDEF01234567.fap",  # upper-case hex is not an id
-    "0123.wav", "..%2F..%2Fetc%2Fpasswd", "0123456789abcdef01234567.exe",
-    "0123456789abcdef01234567.wav.txt",
-])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "0123456789abcdef01234567.wav",  # well-formed but unknown
+        "0123456789ABCDEF01234567.fap",  # upper-case hex is not an id
+        "0123.wav",
+        "..%2F..%2Fetc%2Fpasswd",
+        "0123456789abcdef01234567.exe",
+        "0123456789abcdef01234567.wav.txt",
+    ],
+)
 def test_result_ids_are_validated(client, name):
     _assert_error(client.get(f"/api/v1/results/{name}"), 404)
 
@@ -290,8 +330,36 @@ def test_visemes(client):
     d = client.get("/api/v1/visemes").json()
     assert d["faps"] == list(VISEME_FAPS)
     assert len(d["visemes"]) == 26 and all(len(v) == 28 for v in d["visemes"].values())
-    table4 = [510, -100, -690, -30, -30, -90, -90, -620, -620, -160, -160, 0, -30, 0,
-              -400, -100, -300, 0, -100, -510, -45, -45, -40, -40, -520, -520, -260, -260]
+    table4 = [
+        510,
+        -100,
+        -690,
+        -30,
+        -30,
+        -90,
+        -90,
+        -620,
+        -620,
+        -160,
+        -160,
+        0,
+        -30,
+        0,
+        -400,
+        -100,
+        -300,
+        0,
+        -100,
+        -510,
+        -45,
+        -45,
+        -40,
+        -40,
+        -520,
+        -520,
+        -260,
+        -260,
+    ]
     assert d["visemes"]["F_a"] == table4
 
 
@@ -318,8 +386,11 @@ def test_face_and_photo(client):
 
 def test_upload_needs_the_fit_extra(make_client):
     client = make_client(fit_available=False)
-    _assert_error(client.post("/api/v1/faces", files={"photo": ("a.png", _real_png(),
-                                                                 "image/png")}), 501, "[fit]")
+    _assert_error(
+        client.post("/api/v1/faces", files={"photo": ("a.png", _real_png(), "image/png")}),
+        501,
+        "[fit]",
+    )
 
 
 @pytest.fixture
@@ -341,8 +412,9 @@ def fit_client(make_client, monkeypatch):
 
 
 def test_upload_a_face(fit_client):
-    r = fit_client.post("/api/v1/faces",
-                        files={"photo": ("../../evil name.png", _real_png(), "image/png")})
+    r = fit_client.post(
+        "/api/v1/faces", files={"photo": ("../../evil name.png", _real_png(), "image/png")}
+    )
     assert r.status_code == 201, r.text
     d = r.json()
     assert re.fullmatch(r"[0-9a-f]{24}", d["face_id"]) and (d["width"], d["height"]) == (32, 24)
@@ -366,28 +438,42 @@ def test_upload_errors(fit_client):
     _assert_error(post("/api/v1/faces", files={"photo": ("a.png", big, "image/png")}), 413)
     # wrong file content type, non-image bytes, a truncated image
     _assert_error(post("/api/v1/faces", files={"photo": ("a.txt", b"hello", "text/plain")}), 415)
-    _assert_error(post("/api/v1/faces", files={"photo": ("a.jpg", b"not a jpeg", "image/jpeg")}),
-                  415, "not a JPEG or PNG")
-    _assert_error(post("/api/v1/faces", files={"photo": ("a.png", _real_png()[:20],
-                                                         "image/png")}), 415)
+    _assert_error(
+        post("/api/v1/faces", files={"photo": ("a.jpg", b"not a jpeg", "image/jpeg")}),
+        415,
+        "not a JPEG or PNG",
+    )
+    _assert_error(
+        post("/api/v1/faces", files={"photo": ("a.png", _real_png()[:20], "image/png")}), 415
+    )
     # an image bomb: a header of 50,000 x 50,000 pixels in a few bytes -> 413, not decoded
     bomb = _png(50_000, 50_000)
     assert len(bomb) < 200
-    _assert_error(post("/api/v1/faces", files={"photo": ("b.png", bomb, "image/png")}), 413,
-                  "pixels")
+    _assert_error(
+        post("/api/v1/faces", files={"photo": ("b.png", bomb, "image/png")}), 413, "pixels"
+    )
     # the same as a JPEG: the SOF header of a tiny image patched to 60,000 x 60,000
-    _assert_error(post("/api/v1/faces", files={"photo": ("b.jpg", _jpeg_bomb(60_000),
-                                                         "image/jpeg")}), 413, "pixels")
+    _assert_error(
+        post("/api/v1/faces", files={"photo": ("b.jpg", _jpeg_bomb(60_000), "image/jpeg")}),
+        413,
+        "pixels",
+    )
     # over the (lowered) pixel limit but under Pillow's own bomb guard
-    _assert_error(post("/api/v1/faces", files={"photo": ("c.png", _png(2000, 1000),
-                                                         "image/png")}), 413, "pixels")
+    _assert_error(
+        post("/api/v1/faces", files={"photo": ("c.png", _png(2000, 1000), "image/png")}),
+        413,
+        "pixels",
+    )
     # not multipart at all, and no file field
     _assert_error(post("/api/v1/faces", json={"photo": "x"}), 415, "multipart")
-    _assert_error(post("/api/v1/faces", files={"other": ("a.png", _real_png(), "image/png")}),
-                  422, "photo")
+    _assert_error(
+        post("/api/v1/faces", files={"other": ("a.png", _real_png(), "image/png")}), 422, "photo"
+    )
     assert fit_client.seen == []  # nothing reached the fitter
-    assert post("/api/v1/faces", files={"photo": ("a.png", _real_png(),
-                                                  "image/png")}).status_code == 201
+    assert (
+        post("/api/v1/faces", files={"photo": ("a.png", _real_png(), "image/png")}).status_code
+        == 201
+    )
 
 
 def test_sniff_image_reads_only_the_header():
@@ -403,22 +489,25 @@ def test_sniff_image_reads_only_the_header():
 # errors and limits
 
 
-@pytest.mark.parametrize("body,status,needle", [
-    ({"text": "你好", "engine": "nope"}, 422, "nope"),
-    ({"text": "你好", "engine": "aligned"}, 422, "not offered over HTTP"),
-    ({"text": "你好", "interp": "cubic"}, 422, "cubic"),
-    ({"text": "你好", "fps": 0}, 422, "fps"),
-    ({"text": "你好", "fps": 1000}, 422, "fps"),
-    ({"text": "你好", "alpha": 0.5}, 422, "alpha"),
-    ({"text": "你好", "beta0_if": 1.0}, 422, "beta0_if"),
-    ({"text": "你好", "rate": 10}, 422, "rate"),
-    ({"text": "你好", "pinyin": "ni3"}, 422, "exactly one"),
-    ({"engine": "silent"}, 422, "exactly one"),
-    ({"text": "   "}, 422, "empty"),
-    ({"text": "你好", "path": "/etc/passwd"}, 422, "path"),
-    ({"text": "hello world", "engine": "silent"}, 422, None),
-    ({"text": 12}, 422, "text"),
-])
+@pytest.mark.parametrize(
+    "body,status,needle",
+    [
+        ({"text": "你好", "engine": "nope"}, 422, "nope"),
+        ({"text": "你好", "engine": "aligned"}, 422, "not offered over HTTP"),
+        ({"text": "你好", "interp": "cubic"}, 422, "cubic"),
+        ({"text": "你好", "fps": 0}, 422, "fps"),
+        ({"text": "你好", "fps": 1000}, 422, "fps"),
+        ({"text": "你好", "alpha": 0.5}, 422, "alpha"),
+        ({"text": "你好", "beta0_if": 1.0}, 422, "beta0_if"),
+        ({"text": "你好", "rate": 10}, 422, "rate"),
+        ({"text": "你好", "pinyin": "ni3"}, 422, "exactly one"),
+        ({"engine": "silent"}, 422, "exactly one"),
+        ({"text": "   "}, 422, "empty"),
+        ({"text": "你好", "path": "/etc/passwd"}, 422, "path"),
+        ({"text": "hello world", "engine": "silent"}, 422, None),
+        ({"text": 12}, 422, "text"),
+    ],
+)
 def test_bad_requests(client, body, status, needle):
     _assert_error(client.post("/api/v1/speak", json=body), status, needle)
     assert client.get("/api/v1/info").status_code == 200  # still serving
@@ -430,17 +519,39 @@ def test_validation_errors_have_details(client):
 
 
 def test_malformed_json_and_content_types(client):
-    _assert_error(client.post("/api/v1/speak", content=b'{"text": "\xe4\xbd', headers={
-        "content-type": "application/json"}), 400, "malformed JSON")
-    _assert_error(client.post("/api/v1/speak", content=b"{", headers={
-        "content-type": "application/json"}), 400, "malformed JSON")
-    _assert_error(client.post("/api/v1/speak", content=b"text=hi", headers={
-        "content-type": "application/x-www-form-urlencoded"}), 415, "application/json")
+    _assert_error(
+        client.post(
+            "/api/v1/speak",
+            content=b'{"text": "\xe4\xbd',
+            headers={"content-type": "application/json"},
+        ),
+        400,
+        "malformed JSON",
+    )
+    _assert_error(
+        client.post("/api/v1/speak", content=b"{", headers={"content-type": "application/json"}),
+        400,
+        "malformed JSON",
+    )
+    _assert_error(
+        client.post(
+            "/api/v1/speak",
+            content=b"text=hi",
+            headers={"content-type": "application/x-www-form-urlencoded"},
+        ),
+        415,
+        "application/json",
+    )
     _assert_error(client.post("/api/v1/speak", content=b'{"text":"hi"}'), 415)
-    _assert_error(client.post("/api/v1/video", content=b"x", headers={
-        "content-type": "text/plain"}), 415)
-    _assert_error(client.post("/api/v1/speak", content=b"[1, 2]", headers={
-        "content-type": "application/json"}), 422)
+    _assert_error(
+        client.post("/api/v1/video", content=b"x", headers={"content-type": "text/plain"}), 415
+    )
+    _assert_error(
+        client.post(
+            "/api/v1/speak", content=b"[1, 2]", headers={"content-type": "application/json"}
+        ),
+        422,
+    )
 
 
 def test_text_length_limit(make_client):
@@ -458,6 +569,7 @@ def test_text_length_limit(make_client):
 def test_body_size_limit(make_client):
     client = make_client(max_json_bytes=1000)
     _assert_error(client.post("/api/v1/speak", json={**HELLO, "profile": "#" + "x" * 2000}), 413)
+
     # a body without Content-Length (chunked) is counted while it is read
     def gen():
         yield b'{"text": "'
@@ -465,8 +577,10 @@ def test_body_size_limit(make_client):
             yield "你".encode() * 30
         yield b'"}'
 
-    _assert_error(client.post("/api/v1/speak", content=gen(),
-                              headers={"content-type": "application/json"}), 413)
+    _assert_error(
+        client.post("/api/v1/speak", content=gen(), headers={"content-type": "application/json"}),
+        413,
+    )
     assert client.post("/api/v1/speak", json=HELLO).status_code == 200
 
 
@@ -556,8 +670,11 @@ def test_stream_emits_one_chunk_per_sentence(client):
     lines = _lines(r)
     chunks, done = lines[:-1], lines[-1]
     assert [c["text"] for c in chunks] == split_sentences(text)
-    assert done == {"done": True, "n_chunks": 3, "duration_s": pytest.approx(
-        sum(c["duration_s"] for c in chunks))}
+    assert done == {
+        "done": True,
+        "n_chunks": 3,
+        "duration_s": pytest.approx(sum(c["duration_s"] for c in chunks)),
+    }
     offset = 0.0
     for i, c in enumerate(chunks):
         assert c["index"] == i and c["offset_s"] == pytest.approx(offset)
@@ -581,8 +698,9 @@ def test_stream_with_audio(client):
 
 
 def test_stream_errors(client):
-    _assert_error(client.post("/api/v1/speak/stream", json={"text": "hello.", "engine": "silent"}),
-                  422)
+    _assert_error(
+        client.post("/api/v1/speak/stream", json={"text": "hello.", "engine": "silent"}), 422
+    )
     # a later chunk that fails ends the stream with an error line
     r = client.post("/api/v1/speak/stream", json={"text": "你好。hello!", "engine": "silent"})
     lines = _lines(r)
@@ -608,9 +726,17 @@ def test_page_is_self_contained(client):
 def test_openapi_documents_every_endpoint_and_limit(client):
     spec = client.get("/openapi.json").json()
     paths = set(spec["paths"])
-    assert {"/api/v1/speak", "/api/v1/speak/stream", "/api/v1/video", "/api/v1/visemes",
-            "/api/v1/face", "/api/v1/face/photo", "/api/v1/faces", "/api/v1/results/{name}",
-            "/api/v1/info"} <= paths
+    assert {
+        "/api/v1/speak",
+        "/api/v1/speak/stream",
+        "/api/v1/video",
+        "/api/v1/visemes",
+        "/api/v1/face",
+        "/api/v1/face/photo",
+        "/api/v1/faces",
+        "/api/v1/results/{name}",
+        "/api/v1/info",
+    } <= paths
     props = spec["components"]["schemas"]["SpeakRequest"]["properties"]
     assert props["fps"]["maximum"] == 60 and props["alpha"]["exclusiveMaximum"] == 0.5
     assert "max_upload_pixels=40000000" in spec["info"]["description"]
@@ -681,5 +807,8 @@ def test_upload_fits_a_real_photo(make_client, shared):
     import cv2
 
     ok, buf = cv2.imencode(".png", np.full((300, 300, 3), 128, np.uint8))
-    _assert_error(client.post("/api/v1/faces", files={"photo": ("grey.png", buf.tobytes(),
-                                                                "image/png")}), 422, "no face")
+    _assert_error(
+        client.post("/api/v1/faces", files={"photo": ("grey.png", buf.tobytes(), "image/png")}),
+        422,
+        "no face",
+    )

@@ -17,8 +17,13 @@ import pytest
 CHROMIUM = Path("/usr/bin/chromium")
 ROOT = Path(__file__).resolve().parents[2]
 FLAGS = [
-    "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-    "--disable-component-update", "--disable-sync", "--disable-quic", "--no-first-run",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--disable-quic",
+    "--no-first-run",
     "--autoplay-policy=no-user-gesture-required",
 ]
 SENTENCE = "你好，欢迎学习普通话。"
@@ -44,8 +49,7 @@ def server(tmp_path, request):
 
     port = _free_port()
     app = create_app(cache_dir=tmp_path / "cache", **getattr(request, "param", {}))
-    config = uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning",
-                            lifespan="on")
+    config = uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning", lifespan="on")
     srv = uvicorn.Server(config)
     th = threading.Thread(target=srv.run, daemon=True)
     th.start()
@@ -64,7 +68,10 @@ def page(tmp_path):
     sync_api = pytest.importorskip("playwright.sync_api")
     with sync_api.sync_playwright() as pw:
         ctx = pw.chromium.launch_persistent_context(
-            str(tmp_path / "profile"), executable_path=str(CHROMIUM), headless=True, args=FLAGS,
+            str(tmp_path / "profile"),
+            executable_path=str(CHROMIUM),
+            headless=True,
+            args=FLAGS,
             viewport={"width": 1100, "height": 1300},
         )
         try:
@@ -149,16 +156,18 @@ def test_page_reports_errors_and_keeps_working(server, page):
     assert "Chinese" in page.text_content("#status") or "chinese" in page.text_content("#status")
     page.fill("#text", "你好")
     page.click("#speak")
-    page.wait_for_function("window.ttvs.result && window.ttvs.syllables.length === 2",
-                           timeout=30000)
+    page.wait_for_function(
+        "window.ttvs.result && window.ttvs.syllables.length === 2", timeout=30000
+    )
     assert not page.errors, page.errors
 
 
-
-LONG = ("今天天气很好，我们一起去公园散步吧。公园里有很多花，红的黄的白的都有。"
-        "小朋友们在草地上玩游戏，老人们在树下下棋。我们走累了就坐在湖边休息一会儿，"
-        "看看水里的小鱼游来游去。傍晚的时候，太阳慢慢落山了，我们高高兴兴地回家了。"
-        "第二天早上，我们又去图书馆看书。")
+LONG = (
+    "今天天气很好，我们一起去公园散步吧。公园里有很多花，红的黄的白的都有。"
+    "小朋友们在草地上玩游戏，老人们在树下下棋。我们走累了就坐在湖边休息一会儿，"
+    "看看水里的小鱼游来游去。傍晚的时候，太阳慢慢落山了，我们高高兴兴地回家了。"
+    "第二天早上，我们又去图书馆看书。"
+)
 
 
 def test_long_text_streams_sentence_by_sentence(server, page):
@@ -221,8 +230,9 @@ def test_upload_a_photo_from_the_page(stub_fitter, server, page, tmp_path):
     page.wait_for_function("window.ttvs && window.ttvs.ready && window.ttvs.face", timeout=30000)
     assert page.is_visible("#photo")
     page.set_input_files("#photo", str(photo))
-    page.wait_for_function("window.ttvs.face && window.ttvs.face.id !== 'default'"
-                           " || window.ttvs.error", timeout=30000)
+    page.wait_for_function(
+        "window.ttvs.face && window.ttvs.face.id !== 'default' || window.ttvs.error", timeout=30000
+    )
     assert page.evaluate("window.ttvs.error") is None
     face_id = page.evaluate("window.ttvs.face.id")
     assert len(face_id) == 24
@@ -237,9 +247,11 @@ def test_upload_a_photo_from_the_page(stub_fitter, server, page, tmp_path):
 
 def test_page_clock_falls_back_when_audio_cannot_play(server, page):
     # as in a browser that refuses autoplay or has no audio device
-    page.add_init_script("HTMLMediaElement.prototype.play = function () {"
-                         " return Promise.reject(new DOMException('no audio', 'NotAllowedError'));"
-                         " };")
+    page.add_init_script(
+        "HTMLMediaElement.prototype.play = function () {"
+        " return Promise.reject(new DOMException('no audio', 'NotAllowedError'));"
+        " };"
+    )
     page.goto(server + "/")
     page.wait_for_function("window.ttvs && window.ttvs.ready && window.ttvs.face", timeout=30000)
     page.select_option("#engine", "fastspeech2")

@@ -221,8 +221,9 @@ class SpeakRequest(BaseModel):
 class VideoRequest(SpeakRequest):
     """A :class:`SpeakRequest` plus the video's container, size and face."""
 
-    format: Literal["mp4", "webm"] = Field("mp4", description="Container: MP4 (H.264 + AAC) or "
-                                           "WebM (VP9 + Opus).")
+    format: Literal["mp4", "webm"] = Field(
+        "mp4", description="Container: MP4 (H.264 + AAC) or WebM (VP9 + Opus)."
+    )
     size: int = Field(512, ge=64, le=1024, multiple_of=2, description="Frame side in pixels.")
     face_id: str | None = Field(
         None, pattern=ID_RE.pattern, description="A face id from POST /api/v1/faces."
@@ -308,8 +309,9 @@ class JobLimiter:
             if self._waiting >= self.max_queue and (
                 self._running >= self.max_jobs or self._waiting > 0
             ):
-                raise ApiError(503, "server busy: too many jobs; retry shortly",
-                               {"Retry-After": "2"})
+                raise ApiError(
+                    503, "server busy: too many jobs; retry shortly", {"Retry-After": "2"}
+                )
             self._waiting += 1
             ticket = object()
             self._queue.append(ticket)
@@ -479,8 +481,7 @@ def encode_track(track: Any, faps: tuple[int, ...] | None = None) -> dict:
         animated = (int(j) + 1 for j in np.flatnonzero(np.asarray(track.mask, dtype=bool)))
         faps = tuple(sorted(set(VISEME_FAPS) | set(EYELID_FAPS) | set(animated)))
     cols = np.asarray(faps, dtype=np.intp) - 1
-    vals = np.ascontiguousarray(np.asarray(track.values, dtype=np.float64)[:, cols],
-                                dtype="<f4")
+    vals = np.ascontiguousarray(np.asarray(track.values, dtype=np.float64)[:, cols], dtype="<f4")
     return {
         "fps": float(track.fps),
         "n_frames": int(vals.shape[0]),
@@ -501,23 +502,40 @@ def display_dict(anim: Any) -> dict:
         except IndexError:
             continue
         visemes = [k.viseme for k in anim.keyframes if k.syllable == i]
-        sylls.append({
-            "index": i, "text": s.text, "pinyin": s.pinyin, "initial": s.initial,
-            "final": s.final, "tone": int(s.tone), "start_s": round(float(start_s), 4),
-            "end_s": round(float(end_s), 4), "visemes": visemes,
-        })
+        sylls.append(
+            {
+                "index": i,
+                "text": s.text,
+                "pinyin": s.pinyin,
+                "initial": s.initial,
+                "final": s.final,
+                "tone": int(s.tone),
+                "start_s": round(float(start_s), 4),
+                "end_s": round(float(end_s), 4),
+                "visemes": visemes,
+            }
+        )
     phones = [
-        {"kind": p.kind, "label": p.label, "start_s": round(float(p.start_s), 4),
-         "end_s": round(float(p.end_s), 4), "syllable": p.syllable}
+        {
+            "kind": p.kind,
+            "label": p.label,
+            "start_s": round(float(p.start_s), 4),
+            "end_s": round(float(p.end_s), 4),
+            "syllable": p.syllable,
+        }
         for p in tl.phones
     ]
     kfs = [
-        {"t_s": round(float(k.t_s), 4), "viseme": k.viseme, "part": k.part,
-         "syllable": k.syllable}
+        {"t_s": round(float(k.t_s), 4), "viseme": k.viseme, "part": k.part, "syllable": k.syllable}
         for k in anim.keyframes
     ]
-    return {"duration_s": float(tl.duration_s), "engine": tl.engine, "syllables": sylls,
-            "phones": phones, "keyframes": kfs}
+    return {
+        "duration_s": float(tl.duration_s),
+        "engine": tl.engine,
+        "syllables": sylls,
+        "phones": phones,
+        "keyframes": kfs,
+    }
 
 
 def split_sentences(src: str, max_chars: int = 120) -> list[str]:
@@ -550,8 +568,9 @@ def split_sentences(src: str, max_chars: int = 120) -> list[str]:
 class Service:
     """Caches, job limiter, faces; the endpoints are thin wrappers over its methods."""
 
-    def __init__(self, limits: Limits, *, cache_dir: Path | None = None,
-                 fit_available: bool | None = None) -> None:
+    def __init__(
+        self, limits: Limits, *, cache_dir: Path | None = None, fit_available: bool | None = None
+    ) -> None:
         self.limits = limits
         self.jobs = JobLimiter(limits.max_jobs, limits.max_queue)
         self.results = LRU(limits.cache_entries)
@@ -562,8 +581,9 @@ class Service:
         self.profiles = self.dir / "profiles"
         self.uploads = self.dir / "uploads"
         # uploads (photo + fitted face JSON) and inline profiles are capped on disk as well
-        self.upload_files = FileCache(self.uploads, limits.max_faces * (limits.max_upload_bytes
-                                                                       + (1 << 20)))
+        self.upload_files = FileCache(
+            self.uploads, limits.max_faces * (limits.max_upload_bytes + (1 << 20))
+        )
         self.profile_files = FileCache(self.profiles, 16 << 20)
         self._photos = LRU(4)
         self.faces = LRU(limits.max_faces)
@@ -573,7 +593,8 @@ class Service:
         self._lock = threading.RLock()
         self.fit_available = (
             importlib.util.find_spec("mediapipe") is not None
-            if fit_available is None else fit_available
+            if fit_available is None
+            else fit_available
         )
         self.started = time.time()
         if self._own_dir:
@@ -581,8 +602,9 @@ class Service:
 
     def message(self, exc: Exception) -> str:
         """A one-line error message; a profile's error names the upload, not our temp file."""
-        msg = re.sub(re.escape(str(self.profiles)) + r"/[0-9a-f]{24}\.toml", "profile",
-                     _one_line(exc))
+        msg = re.sub(
+            re.escape(str(self.profiles)) + r"/[0-9a-f]{24}\.toml", "profile", _one_line(exc)
+        )
         return msg.replace(str(self.dir), "<server>") or type(exc).__name__
 
     def close(self) -> None:
@@ -611,8 +633,11 @@ class Service:
         try:
             return await asyncio.wait_for(asyncio.shield(asyncio.wrap_future(fut)), remaining)
         except TimeoutError:
-            raise ApiError(504, f"the request took longer than {timeout_s:g} s; "
-                           "try a shorter text (it may be cached when you retry)") from None
+            raise ApiError(
+                504,
+                f"the request took longer than {timeout_s:g} s; "
+                "try a shorter text (it may be cached when you retry)",
+            ) from None
 
     def _forget(self, key: str) -> None:
         with self._lock:
@@ -625,8 +650,10 @@ class Service:
             return None
         src = profile if isinstance(profile, str) else dict_to_toml(profile)
         if len(src) > self.limits.max_profile_chars:
-            raise ApiError(413, f"profile has {len(src)} characters; the limit is "
-                           f"{self.limits.max_profile_chars}")
+            raise ApiError(
+                413,
+                f"profile has {len(src)} characters; the limit is {self.limits.max_profile_chars}",
+            )
         try:
             tomllib.loads(src)
         except tomllib.TOMLDecodeError as exc:
@@ -642,24 +669,38 @@ class Service:
     def check_length(self, req: SpeakRequest, limit: int) -> None:
         """Per-app checks beyond the schema: text length, engines not offered over HTTP."""
         if req.engine in NOT_OVER_HTTP:
-            raise ApiError(422, f"engine {req.engine!r} reads files by path and is not offered "
-                           "over HTTP; choose one of: " + ", ".join(web_engines()))
+            raise ApiError(
+                422,
+                f"engine {req.engine!r} reads files by path and is not offered "
+                "over HTTP; choose one of: " + ", ".join(web_engines()),
+            )
         src = req.text if req.text is not None else req.pinyin
         if len(src) > limit:
-            raise ApiError(422, f"the text has {len(src)} characters; the limit is {limit} per "
-                           "request (use /api/v1/speak/stream for longer texts)")
+            raise ApiError(
+                422,
+                f"the text has {len(src)} characters; the limit is {limit} per "
+                "request (use /api/v1/speak/stream for longer texts)",
+            )
 
     def compute(self, rid: str, body: dict) -> Result:
         """Speech + animation + payload for one normalized body (runs in a worker)."""
         profile = self._profile_path(body.get("profile"))
         sp = pipeline.speak(
-            body["text"], pinyin=body["pinyin"], engine=body["engine"],
+            body["text"],
+            pinyin=body["pinyin"],
+            engine=body["engine"],
             options=SpeechOptions(rate=body["rate"]),
         )
         params = pipeline.AnimationParams(
-            fps=body["fps"], interp=body["interp"], beta0=body["beta0"],
-            beta0_if=body["beta0_if"], beta0_fi=body["beta0_fi"], alpha=body["alpha"],
-            profile=profile, blink=body["blink"], seed=body["seed"],
+            fps=body["fps"],
+            interp=body["interp"],
+            beta0=body["beta0"],
+            beta0_if=body["beta0_if"],
+            beta0_fi=body["beta0_fi"],
+            alpha=body["alpha"],
+            profile=profile,
+            blink=body["blink"],
+            seed=body["seed"],
         )
         anim = pipeline.animate(sp, params)
         doc = pipeline.timeline_dict(anim)
@@ -691,8 +732,9 @@ class Service:
         hit = self.results.get(rid)
         if hit is not None:
             return hit
-        return await self.run(rid, lambda: self.compute(rid, body),
-                              timeout_s or self.limits.timeout_s)
+        return await self.run(
+            rid, lambda: self.compute(rid, body), timeout_s or self.limits.timeout_s
+        )
 
     async def result_by_id(self, rid: str) -> Result:
         hit = self.results.get(rid)
@@ -705,11 +747,15 @@ class Service:
 
     # -- files -------------------------------------------------------------------------------
 
-    def _write_file(self, res: Result, ext: str, face_id: str | None = None,
-                    size: int = 512) -> Path:
+    def _write_file(
+        self, res: Result, ext: str, face_id: str | None = None, size: int = 512
+    ) -> Path:
         """Write one result file (runs in a worker for video)."""
-        name = f"{res.id}.{ext}" if face_id is None and size == 512 else \
-            f"{_cache_key('video', {'id': res.id, 'face': face_id, 'size': size})}.{ext}"
+        name = (
+            f"{res.id}.{ext}"
+            if face_id is None and size == 512
+            else f"{_cache_key('video', {'id': res.id, 'face': face_id, 'size': size})}.{ext}"
+        )
         final = self.files.path(name)
         if final.exists():
             return final
@@ -719,21 +765,30 @@ class Service:
             if ext == "wav":
                 sp = anim.speech
                 if sp.audio is None:
-                    raise ApiError(404, f"result {res.id} has no audio (engine "
-                                   f"{res.body['engine']!r})")
+                    raise ApiError(
+                        404, f"result {res.id} has no audio (engine {res.body['engine']!r})"
+                    )
                 export.write_wav(tmp, sp.audio, sp.sample_rate)
             elif ext == "fap":
                 export.write_fap(anim.track, tmp, name="ttvs")
             elif ext == "json":
-                tmp.write_text(json.dumps({k: v for k, v in res.payload.items()
-                                           if k not in ("track", "display")},
-                                          ensure_ascii=False, indent=1), encoding="utf-8")
+                tmp.write_text(
+                    json.dumps(
+                        {k: v for k, v in res.payload.items() if k not in ("track", "display")},
+                        ensure_ascii=False,
+                        indent=1,
+                    ),
+                    encoding="utf-8",
+                )
             elif ext == "TextGrid":
                 export.write_textgrid(tmp, anim.speech.timeline, anim.keyframes)
             elif ext in ("mp4", "webm"):
                 if anim.speech.timeline.duration_s > self.limits.max_video_s:
-                    raise ApiError(422, f"the speech lasts {anim.speech.timeline.duration_s:.1f}"
-                                   f" s; videos are limited to {self.limits.max_video_s:g} s")
+                    raise ApiError(
+                        422,
+                        f"the speech lasts {anim.speech.timeline.duration_s:.1f}"
+                        f" s; videos are limited to {self.limits.max_video_s:g} s",
+                    )
                 pipeline.write_video(anim, self.face(face_id), tmp, size=size, progress=False)
             else:  # pragma: no cover - RESULT_RE admits only the above
                 raise ApiError(404, f"unknown result type {ext!r}")
@@ -741,15 +796,20 @@ class Service:
         finally:
             tmp.unlink(missing_ok=True)
 
-    async def result_file(self, res: Result, ext: str, face_id: str | None = None,
-                          size: int = 512) -> Path:
+    async def result_file(
+        self, res: Result, ext: str, face_id: str | None = None, size: int = 512
+    ) -> Path:
         if ext in ("mp4", "webm"):
             if res.anim.speech.timeline.duration_s > self.limits.max_video_s:
-                raise ApiError(422, f"the speech lasts {res.anim.speech.timeline.duration_s:.1f} "
-                               f"s; videos are limited to {self.limits.max_video_s:g} s")
+                raise ApiError(
+                    422,
+                    f"the speech lasts {res.anim.speech.timeline.duration_s:.1f} "
+                    f"s; videos are limited to {self.limits.max_video_s:g} s",
+                )
             key = f"file:{res.id}:{ext}:{face_id}:{size}"
-            return await self.run(key, lambda: self._write_file(res, ext, face_id, size),
-                                  self.limits.video_timeout_s)
+            return await self.run(
+                key, lambda: self._write_file(res, ext, face_id, size), self.limits.video_timeout_s
+            )
         return await asyncio.to_thread(self._write_file, res, ext)
 
     # -- faces -------------------------------------------------------------------------------
@@ -800,8 +860,9 @@ class Service:
         if hit is not None:
             return hit
         f = self.face(face_id)
-        ok, buf = cv2.imencode(".jpg", np.ascontiguousarray(f.image[:, :, ::-1]),
-                               [cv2.IMWRITE_JPEG_QUALITY, 92])
+        ok, buf = cv2.imencode(
+            ".jpg", np.ascontiguousarray(f.image[:, :, ::-1]), [cv2.IMWRITE_JPEG_QUALITY, 92]
+        )
         if not ok:  # pragma: no cover
             raise ApiError(500, "could not encode the face photo")
         self._photos.put(key, buf.tobytes())
@@ -845,8 +906,9 @@ def sniff_image(data: bytes) -> tuple[str, int, int]:
     except Image.DecompressionBombError:
         raise ApiError(413, "the image has too many pixels (decompression bomb)") from None
     except Exception as exc:  # noqa: BLE001 - any header Pillow cannot read is a bad upload
-        raise ApiError(415, f"the upload is not a readable JPEG or PNG image: {_one_line(exc)}") \
-            from None
+        raise ApiError(
+            415, f"the upload is not a readable JPEG or PNG image: {_one_line(exc)}"
+        ) from None
     return ext, int(w), int(h)
 
 
@@ -877,20 +939,25 @@ class BodyGuard:
             await self.app(scope, receive, send)
             return
         path = scope["path"]
-        headers = {k.decode("latin-1").lower(): v.decode("latin-1")
-                   for k, v in scope.get("headers", [])}
+        headers = {
+            k.decode("latin-1").lower(): v.decode("latin-1") for k, v in scope.get("headers", [])
+        }
         ctype = headers.get("content-type", "").split(";")[0].strip().lower()
         if path in _JSON_POSTS:
             limit = self.limits.max_json_bytes
             if ctype != "application/json":
-                await _error(415, f"content type {ctype or 'none'!r} is not accepted; send "
-                             "application/json")(scope, receive, send)
+                await _error(
+                    415, f"content type {ctype or 'none'!r} is not accepted; send application/json"
+                )(scope, receive, send)
                 return
         elif path in _UPLOAD_POSTS:
             limit = self.limits.max_upload_bytes + 64 * 1024  # multipart framing
             if ctype != "multipart/form-data":
-                await _error(415, f"content type {ctype or 'none'!r} is not accepted; send "
-                             "multipart/form-data with a 'photo' file")(scope, receive, send)
+                await _error(
+                    415,
+                    f"content type {ctype or 'none'!r} is not accepted; send "
+                    "multipart/form-data with a 'photo' file",
+                )(scope, receive, send)
                 return
         else:
             limit = self.limits.max_json_bytes
@@ -900,7 +967,8 @@ class BodyGuard:
             declared = 0
         if declared > limit:
             await _error(413, f"the request body has {declared} bytes; the limit is {limit}")(
-                scope, receive, send)
+                scope, receive, send
+            )
             return
         seen = 0
         started = False
@@ -925,15 +993,17 @@ class BodyGuard:
         except _TooLarge:
             if not started:
                 await _error(413, f"the request body is over the limit of {limit} bytes")(
-                    scope, receive, send)
+                    scope, receive, send
+                )
 
 
 # --------------------------------------------------------------------------------------------
 # The app
 
 
-def create_app(*, cache_dir: str | Path | None = None, fit_available: bool | None = None,
-               **limits: Any) -> FastAPI:
+def create_app(
+    *, cache_dir: str | Path | None = None, fit_available: bool | None = None, **limits: Any
+) -> FastAPI:
     """The FastAPI app; ``limits`` override fields of :class:`Limits` (e.g. ``max_jobs=1``).
 
     >>> app = create_app(max_text_chars=100)
@@ -944,8 +1014,9 @@ def create_app(*, cache_dir: str | Path | None = None, fit_available: bool | Non
     if unknown:
         raise UsageError(f"unknown server limit(s): {', '.join(sorted(unknown))}")
     lim = replace(Limits(), **limits)
-    svc = Service(lim, cache_dir=Path(cache_dir) if cache_dir else None,
-                  fit_available=fit_available)
+    svc = Service(
+        lim, cache_dir=Path(cache_dir) if cache_dir else None, fit_available=fit_available
+    )
 
     @contextlib.asynccontextmanager
     async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
@@ -960,7 +1031,8 @@ def create_app(*, cache_dir: str | Path | None = None, fit_available: bool | Non
         version="1",
         summary="Chinese text to a talking face: speech, MPEG-4 FAP track, video.",
         description=__doc__.split("Limits (defaults")[0].split("\n", 2)[-1]
-        + "\nLimits: " + ", ".join(f"{k}={v}" for k, v in asdict(lim).items()),
+        + "\nLimits: "
+        + ", ".join(f"{k}={v}" for k, v in asdict(lim).items()),
     )
     app.state.service = svc
     app.add_middleware(BodyGuard, limits=lim)
@@ -984,8 +1056,11 @@ def create_app(*, cache_dir: str | Path | None = None, fit_available: bool | Non
         if exc.status_code == 404 and msg == "Not Found":
             msg = "not found"
         elif exc.status_code == 400 and msg == "There was an error parsing the body":
-            msg = ("malformed JSON: the body cannot be parsed (is it UTF-8?)"
-                   if req.url.path in _JSON_POSTS else "malformed request body")
+            msg = (
+                "malformed JSON: the body cannot be parsed (is it UTF-8?)"
+                if req.url.path in _JSON_POSTS
+                else "malformed request body"
+            )
         return _error(exc.status_code, msg, getattr(exc, "headers", None))
 
     @app.exception_handler(RequestValidationError)
@@ -998,8 +1073,9 @@ def create_app(*, cache_dir: str | Path | None = None, fit_available: bool | Non
         for e in errs:
             loc = ".".join(str(p) for p in e.get("loc", ()) if p not in ("body", "query"))
             details.append({"field": loc, "message": _one_line(e.get("msg", ""))})
-        msg = "; ".join(f"{d['field']}: {d['message']}" if d["field"] else d["message"]
-                        for d in details)
+        msg = "; ".join(
+            f"{d['field']}: {d['message']}" if d["field"] else d["message"] for d in details
+        )
         return _error(422, msg or "invalid request", details=details)
 
     @app.exception_handler(Exception)
@@ -1035,15 +1111,20 @@ def create_app(*, cache_dir: str | Path | None = None, fit_available: bool | Non
             "viseme_faps": list(VISEME_FAPS),
         }
 
-    @app.post(f"{API}/speak", summary="Text -> timeline JSON, FAP track and result URLs",
-              responses=err)
+    @app.post(
+        f"{API}/speak", summary="Text -> timeline JSON, FAP track and result URLs", responses=err
+    )
     async def speak(req: SpeakRequest) -> JSONResponse:
         svc.check_length(req, lim.max_text_chars)
         res = await svc.result(req.key_body())
         return JSONResponse(res.payload)
 
-    @app.post(f"{API}/speak/stream", summary="Long text -> NDJSON, one line per sentence chunk",
-              responses=err, response_class=StreamingResponse)
+    @app.post(
+        f"{API}/speak/stream",
+        summary="Long text -> NDJSON, one line per sentence chunk",
+        responses=err,
+        response_class=StreamingResponse,
+    )
     async def speak_stream(req: SpeakRequest) -> StreamingResponse:
         svc.check_length(req, lim.max_stream_chars)
         body = req.key_body()
@@ -1063,14 +1144,16 @@ def create_app(*, cache_dir: str | Path | None = None, fit_available: bool | Non
                     yield _ndjson({"index": i, "error": exc.message, "status": exc.status})
                     return
                 except TtvsError as exc:
-                    yield _ndjson({"index": i, "error": svc.message(exc),
-                                   "status": _ttvs_status(exc)})
+                    yield _ndjson(
+                        {"index": i, "error": svc.message(exc), "status": _ttvs_status(exc)}
+                    )
                     return
                 offset += float(res.anim.speech.timeline.duration_s)
             yield _ndjson({"done": True, "n_chunks": len(chunks), "duration_s": offset})
 
-        return StreamingResponse(lines(), media_type="application/x-ndjson",
-                                 headers={"Cache-Control": "no-store"})
+        return StreamingResponse(
+            lines(), media_type="application/x-ndjson", headers={"Cache-Control": "no-store"}
+        )
 
     async def _chunk(body: dict, src_key: str, piece: str) -> Result:
         return await svc.result({**body, src_key: piece})
@@ -1081,45 +1164,64 @@ def create_app(*, cache_dir: str | Path | None = None, fit_available: bool | Non
             wav = await svc.result_file(res, "wav")
             audio_b64 = base64.b64encode(wav.read_bytes()).decode("ascii")
         return {
-            "index": i, "text": piece, "offset_s": offset, "id": res.id,
+            "index": i,
+            "text": piece,
+            "offset_s": offset,
+            "id": res.id,
             "duration_s": float(res.anim.speech.timeline.duration_s),
             "timeline": {k: v for k, v in res.payload.items() if k not in ("track", "display")},
-            "display": res.payload["display"], "track": res.payload["track"],
-            "audio_wav_base64": audio_b64, "sample_rate": res.payload.get("sample_rate"),
+            "display": res.payload["display"],
+            "track": res.payload["track"],
+            "audio_wav_base64": audio_b64,
+            "sample_rate": res.payload.get("sample_rate"),
         }
 
-    @app.post(f"{API}/video", summary="Text -> MP4 (or WebM) bytes", responses={
-        **err, 200: {"content": {"video/mp4": {}, "video/webm": {}}}},
-        response_class=FileResponse)
+    @app.post(
+        f"{API}/video",
+        summary="Text -> MP4 (or WebM) bytes",
+        responses={**err, 200: {"content": {"video/mp4": {}, "video/webm": {}}}},
+        response_class=FileResponse,
+    )
     async def video(req: VideoRequest) -> FileResponse:
         svc.check_length(req, lim.max_text_chars)
         if req.face_id is not None:
             svc.face(req.face_id)  # 404 now rather than after synthesis
         res = await svc.result(req.key_body())
         path = await svc.result_file(res, req.format, req.face_id, req.size)
-        return FileResponse(path, media_type=_MEDIA_TYPES[req.format],
-                            filename=f"ttvs-{res.id}.{req.format}")
+        return FileResponse(
+            path, media_type=_MEDIA_TYPES[req.format], filename=f"ttvs-{res.id}.{req.format}"
+        )
 
-    @app.get(f"{API}/results/{{name}}", summary="A result file under its generated id",
-             responses={404: {"model": ErrorBody}})
+    @app.get(
+        f"{API}/results/{{name}}",
+        summary="A result file under its generated id",
+        responses={404: {"model": ErrorBody}},
+    )
     async def result_file(
         name: str,
         download: bool = False,
-        face_id: str | None = Query(None, pattern=ID_RE.pattern,
-                                    description="videos: an uploaded face instead of the default"),
+        face_id: str | None = Query(
+            None,
+            pattern=ID_RE.pattern,
+            description="videos: an uploaded face instead of the default",
+        ),
     ) -> FileResponse:
         m = RESULT_RE.fullmatch(name)
         if m is None:
-            raise ApiError(404, "no such result (expected <24 hex digits>.<wav|fap|json|"
-                           "TextGrid|mp4|webm>)")
+            raise ApiError(
+                404, "no such result (expected <24 hex digits>.<wav|fap|json|TextGrid|mp4|webm>)"
+            )
         video = m["ext"] in ("mp4", "webm")
         if video and face_id is not None:
             await asyncio.to_thread(svc.face, face_id)  # 404 before any rendering
         res = await svc.result_by_id(m["id"])
         path = await svc.result_file(res, m["ext"], face_id if video else None)
-        return FileResponse(path, media_type=_MEDIA_TYPES[m["ext"]],
-                            filename=f"ttvs-{m['id']}.{m['ext']}" if download else None,
-                            headers={"Cache-Control": "max-age=3600"})
+        return FileResponse(
+            path,
+            media_type=_MEDIA_TYPES[m["ext"]],
+            filename=f"ttvs-{m['id']}.{m['ext']}" if download else None,
+            headers={"Cache-Control": "max-age=3600"},
+        )
 
     @app.get(f"{API}/visemes", summary="The 26 viseme vectors (28 FAPs each)")
     async def visemes() -> dict:
@@ -1133,36 +1235,55 @@ def create_app(*, cache_dir: str | Path | None = None, fit_available: bool | Non
     async def face_doc(face_id: str | None = Query(None, pattern=ID_RE.pattern)) -> JSONResponse:
         return JSONResponse(await asyncio.to_thread(svc.face_json, face_id))
 
-    @app.get(f"{API}/face/photo", summary="The face's photo (JPEG)",
-             response_class=Response, responses={200: {"content": {"image/jpeg": {}}}})
+    @app.get(
+        f"{API}/face/photo",
+        summary="The face's photo (JPEG)",
+        response_class=Response,
+        responses={200: {"content": {"image/jpeg": {}}}},
+    )
     async def face_photo(face_id: str | None = Query(None, pattern=ID_RE.pattern)) -> Response:
         data = await asyncio.to_thread(svc.face_photo, face_id)
-        return Response(data, media_type="image/jpeg",
-                        headers={"Cache-Control": "max-age=3600"})
+        return Response(data, media_type="image/jpeg", headers={"Cache-Control": "max-age=3600"})
 
-    @app.post(f"{API}/faces", summary="Upload a frontal photo -> fitted face id ([fit] extra)",
-              responses={**err, 501: {"model": ErrorBody}}, status_code=201)
+    @app.post(
+        f"{API}/faces",
+        summary="Upload a frontal photo -> fitted face id ([fit] extra)",
+        responses={**err, 501: {"model": ErrorBody}},
+        status_code=201,
+    )
     async def upload_face(photo: _Photo) -> JSONResponse:
         if not svc.fit_available:
-            raise ApiError(501, "fitting a new face needs the [fit] extra (mediapipe); "
-                           "install ttvs[fit]")
+            raise ApiError(
+                501, "fitting a new face needs the [fit] extra (mediapipe); install ttvs[fit]"
+            )
         ctype = (photo.content_type or "").lower()
         if ctype not in ("image/jpeg", "image/png", "image/jpg"):
-            raise ApiError(415, f"file content type {ctype or 'none'!r} is not accepted; "
-                           "upload image/jpeg or image/png")
+            raise ApiError(
+                415,
+                f"file content type {ctype or 'none'!r} is not accepted; "
+                "upload image/jpeg or image/png",
+            )
         data = await photo.read(lim.max_upload_bytes + 1)
         if len(data) > lim.max_upload_bytes:
             raise ApiError(413, f"the photo is over the limit of {lim.max_upload_bytes} bytes")
         ext, w, h = sniff_image(data)
         if w * h > lim.max_upload_pixels:
-            raise ApiError(413, f"the photo has {w}x{h} = {w * h} pixels; the limit is "
-                           f"{lim.max_upload_pixels}")
-        face_id = await svc.run("face:" + hashlib.sha256(data).hexdigest(),
-                                lambda: svc.fit(data, ext), lim.timeout_s)
-        return JSONResponse({
-            "face_id": face_id, "face_url": f"{API}/face?face_id={face_id}",
-            "photo_url": f"{API}/face/photo?face_id={face_id}", "width": w, "height": h,
-        }, status_code=201)
+            raise ApiError(
+                413, f"the photo has {w}x{h} = {w * h} pixels; the limit is {lim.max_upload_pixels}"
+            )
+        face_id = await svc.run(
+            "face:" + hashlib.sha256(data).hexdigest(), lambda: svc.fit(data, ext), lim.timeout_s
+        )
+        return JSONResponse(
+            {
+                "face_id": face_id,
+                "face_url": f"{API}/face?face_id={face_id}",
+                "photo_url": f"{API}/face/photo?face_id={face_id}",
+                "width": w,
+                "height": h,
+            },
+            status_code=201,
+        )
 
     app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
 
