@@ -107,3 +107,13 @@ def test_fit_then_say_with_the_fitted_face(shared, tmp_path, capsys):
         == 0
     )
     assert out.stat().st_size > 0
+
+
+def test_text_sheet_one_cell_per_keyframe(tmp_path, capsys):
+    out = tmp_path / "nihao.png"
+    assert main(["visemes", "--sheet", str(out), "--pinyin", "ni3 hao3", "--size", "96"]) == 0
+    sheet = np.asarray(Image.open(out))
+    # ni3 hao3 -> I_dtn F_i I_gkh F_ao: 4 cells of 96 px in one row (+ 5 margins of 6 px)
+    assert sheet.shape[1] == 4 * 96 + 5 * 6
+    code, lines = run(["visemes", "--text", "你好"], capsys)
+    assert code == 2 and len(lines) == 1

@@ -26,6 +26,7 @@ examples:
   ttvs speak 你好世界 -o hello.wav
   ttvs say 你好世界 -o hello.mp4
   ttvs visemes --sheet visemes.png
+  ttvs visemes --sheet nihao.png --text 你好
   ttvs serve
 """
 
@@ -250,6 +251,13 @@ def get_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--sheet", metavar="OUT.png", help="write a contact sheet of the visemes on the face"
     )
+    p.add_argument(
+        "--text",
+        metavar="TEXT",
+        help="with --sheet: the mouth shapes of this text instead, one cell per keyframe "
+        "(a learner's view of every syllable)",
+    )
+    p.add_argument("--pinyin", metavar="PINYIN", help="with --sheet: like --text, from pinyin")
     _face_args(p, size=256, size_help="size of one sheet cell in px")
     p.set_defaults(func=cmd_visemes)
 
@@ -416,6 +424,14 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 
 def cmd_visemes(args: argparse.Namespace) -> int:
+    if (args.text or args.pinyin) and not args.sheet:
+        raise UsageError("--text and --pinyin go with --sheet OUT.png")
+    if args.sheet and (args.text or args.pinyin):
+        export.check_writable(args.sheet)
+        speech = pipeline.speak(args.text, pinyin=args.pinyin, engine="silent")
+        anim = pipeline.animate(speech, pipeline.AnimationParams(profile=args.profile, blink=False))
+        pipeline.write_text_sheet(args.sheet, anim, pipeline.load_face(args.face), size=args.size)
+        return 0
     table = pipeline.viseme_table(args.profile)
     if args.sheet:
         export.check_writable(args.sheet)

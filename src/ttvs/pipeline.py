@@ -293,9 +293,9 @@ def say(
 
 
 def viseme_images(
-    table: Mapping[str, np.ndarray], face_model: Face, *, size: int = 256
+    vectors: list[np.ndarray], face_model: Face, *, size: int = 256
 ) -> list[np.ndarray]:
-    """Each viseme of ``table`` rendered on the face, cropped to the lower face."""
+    """Each 28-FAP viseme vector rendered on the face, cropped to the lower face."""
     deformer = face.deformer(face_model)
     fp, fapu = face_model.feature_points, face_model.fapu
     mouth = (face_model.vertices[fp["2.2"]] + face_model.vertices[fp["2.3"]]) / 2
@@ -303,7 +303,7 @@ def viseme_images(
     crop = (int(mouth[0] - side / 2), int(mouth[1] - side * 0.42), side)
     renderer = render.Renderer(face_model, size=size, crop=crop)
     images = []
-    for vec in table.values():
+    for vec in vectors:
         values = np.zeros(68)
         values[VISEME_COLUMNS] = vec
         images.append(renderer.frame(deformer(values), values))
@@ -314,8 +314,29 @@ def write_viseme_sheet(
     path: str | Path, table: Mapping[str, np.ndarray], face_model: Face, *, size: int = 256
 ) -> None:
     """A labelled contact sheet of the visemes rendered on the face."""
-    images = viseme_images(table, face_model, size=size)
+    images = viseme_images(list(table.values()), face_model, size=size)
     export.write_sheet(path, images, list(table), title="ttvs: the 26 Mandarin visemes")
+
+
+def write_text_sheet(
+    path: str | Path, anim: Animation, face_model: Face, *, size: int = 256, columns: int = 8
+) -> None:
+    """The mouth shapes of an utterance, one labelled cell per keyframe (rests left out).
+
+    Each cell shows the keyframe's coarticulated target, labelled ``pinyin viseme``: what a
+    learner should see for every syllable.
+    """
+    kfs = [k for k in anim.keyframes if k.part != "rest"]
+    if not kfs:
+        raise InputError("the text has no visible mouth shapes")
+    sylls = anim.speech.timeline.syllables
+    labels = [
+        f"{sylls[k.syllable].pinyin} {k.viseme}" if k.syllable is not None else k.viseme
+        for k in kfs
+    ]
+    images = viseme_images([k.faps for k in kfs], face_model, size=size)
+    pinyin = " ".join(s.pinyin for s in sylls)
+    export.write_sheet(path, images, labels, columns=columns, title=f"ttvs: {pinyin}")
 
 
 def animation_from_file(
