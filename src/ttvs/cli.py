@@ -409,7 +409,7 @@ def cmd_say(args: argparse.Namespace) -> int:
     face_model = pipeline.load_face(args.face)
     anim = _animation(args)
     _write_side_outputs(args, anim)
-    pipeline.write_video(anim, face_model, args.output, size=args.size, progress=not args.verbose)
+    pipeline.write_video(anim, face_model, args.output, size=args.size, progress=True)
     return 0
 
 

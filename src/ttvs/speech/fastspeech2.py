@@ -31,6 +31,7 @@ import importlib.util
 import json
 import logging
 import os
+import sys
 import tempfile
 import threading
 from collections import deque
@@ -39,6 +40,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 from ttvs import timebase
 from ttvs.errors import EngineError
@@ -401,7 +403,15 @@ class FastSpeech2Engine:
         max_len = max(8, min(MAX_SYLLABLES, int(MAX_SYLLABLES * rate)))
         todo = deque(split_pieces(syllables, max_len))
         n = -1
-        with self._lock:
+        # a progress bar on long texts at an interactive terminal only
+        bar = tqdm(
+            total=len(syllables),
+            unit="syl",
+            desc="speech",
+            leave=False,
+            disable=len(syllables) < 300 or not sys.stderr.isatty(),
+        )
+        with self._lock, bar:
             while todo:
                 piece = todo.popleft()
                 n += 1
@@ -441,6 +451,7 @@ class FastSpeech2Engine:
                 out.append(audio)
                 prev_trail = self._spans(spans, toks, dur, audio)
                 del audio
+                bar.update(len(piece))
         audio = out.result()
         return Speech(spans.timeline(syllables, self.name), audio, SAMPLE_RATE)
 
