@@ -141,6 +141,16 @@ def test_long_text_20000_chars() -> None:
         ("刨子", "刨", "bao4"),
         ("挥棒来强调节拍", "调", "diao4"),  # own phrase 调节 may not cut the word 强调
         ("空调坏了", "调", "tiao2"),  # own phrase table
+        ("把羽毛弄干", "弄", "nong4"),  # the verb 弄 before a result complement
+        ("弄不清楚", "弄", "nong4"),
+        ("住在弄堂里", "弄", "long4"),  # ... the noun "lane" keeps lòng
+        ("好可爱哦！", "哦", "o5"),  # the clause-final particle is toneless
+        ("吟哦。", "哦", "e2"),
+        ("利润率下降", "率", "lv4"),  # 率 as the suffix "rate"
+        ("校长率团出访", "率", "shuai4"),  # ... 率 before the group it leads
+        ("利率部分上调", "率", "lv4"),
+        ("他为人敦朴", "朴", "pu3"),  # pypinyin's phrases read X朴 as the surname piáo
+        ("他去了都柏林", "都", "du1"),  # ... and Dublin as dōu
     ],
 )
 def test_polyphone_rules(text: str, char: str, reading: str) -> None:
