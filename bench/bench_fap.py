@@ -1,4 +1,6 @@
-"""Long input: time per 1,000 characters of ``ttvs fap`` (text -> .fap) with the silent engine.
+"""Long input: time per 1,000 characters of ``ttvs fap`` with the silent engine.
+
+Text -> .fap plus the timeline JSON, TextGrid and CSV (the plot draws at most 30 s).
 
 Prints the seconds per 1,000 characters at several lengths (flat = linear time) and the peak
 Python memory. Run: ``.venv/bin/python bench/bench_fap.py``.
@@ -29,14 +31,9 @@ def text_of(n_chars: int) -> str:
 def run(n_chars: int, out_dir: Path) -> tuple[float, float]:
     """(seconds, peak MiB of Python allocations); timed and traced in separate runs, since
     tracemalloc slows Python several times over."""
-    argv = [
-        "fap",
-        text_of(n_chars),
-        "-o",
-        str(out_dir / f"long{n_chars}.fap"),
-        "--engine",
-        "silent",
-    ]
+    stem = out_dir / f"long{n_chars}"
+    argv = ["fap", text_of(n_chars), "-o", f"{stem}.fap", "--engine", "silent"]
+    argv += ["--visemes", f"{stem}.json", "--textgrid", f"{stem}.TextGrid", "--csv", f"{stem}.csv"]
     t0 = time.perf_counter()
     assert main(argv) == 0
     elapsed = time.perf_counter() - t0

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 from enum import IntEnum
 from typing import Literal
 
@@ -103,10 +104,28 @@ class Timeline:
     duration_s: float
     engine: str
 
+    @cached_property
+    def _spans(self) -> np.ndarray:
+        # one pass over the phones; per-syllable scans would make long texts quadratic
+        spans = np.full((len(self.syllables), 2), np.nan)
+        for p in self.phones:
+            if p.syllable is not None:
+                if np.isnan(spans[p.syllable, 0]):
+                    spans[p.syllable, 0] = p.start_s
+                spans[p.syllable, 1] = p.end_s
+        spans.flags.writeable = False
+        return spans
+
+    def syllable_spans(self) -> np.ndarray:
+        """``(start_s, end_s)`` of every syllable, float64 shape ``(n_syllables, 2)`` (read-only)."""
+        return self._spans
+
     def syllable_span(self, index: int) -> tuple[float, float]:
         """``(start_s, end_s)`` of syllable ``index`` (its initial's start to its final's end)."""
-        spans = [p for p in self.phones if p.syllable == index]
-        return spans[0].start_s, spans[-1].end_s
+        start, end = self._spans[index]
+        if np.isnan(start):
+            raise IndexError(f"syllable {index} has no phones in the timeline")
+        return float(start), float(end)
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""A Praat TextGrid of the timeline (via praatio): syllables, phones and visemes.
+"""A Praat TextGrid of the timeline: syllables, phones and visemes.
 
 Three interval tiers covering ``[0, duration_s]``:
 
@@ -9,12 +9,16 @@ Three interval tiers covering ``[0, duration_s]``:
 - ``visemes``: one interval per keyframe, from its time to the next keyframe's time, labelled with
   the viseme id; the first one starts at 0 and the last one ends at ``duration_s`` (the track holds
   its first and last keyframes there). Keyframes at the same instant keep only the last one.
+
+Written in Praat's long text format by this module (praatio's writer is quadratic in the number
+of intervals, minutes for a long text); the tests read the files back with praatio.
 """
 
 from __future__ import annotations
 
 import os
 from collections.abc import Iterable, Sequence
+from pathlib import Path
 
 from ttvs.types import Keyframe, Timeline
 
@@ -51,6 +55,58 @@ def _viseme_intervals(keyframes: Sequence[Keyframe], duration_s: float) -> list:
     return _intervals(raw, duration_s)
 
 
+def _fill(entries: list, duration_s: float) -> list:
+    """Cover ``[0, duration_s]``: empty intervals in the gaps (Praat's interval tiers have none)."""
+    out, t = [], 0.0
+    for start, end, label in entries:
+        if start - t >= _MIN_INTERVAL_S:
+            out.append((t, start, ""))
+        out.append((start, end, label))
+        t = end
+    if duration_s - t >= _MIN_INTERVAL_S or not out:
+        out.append((t, duration_s, ""))
+    return out
+
+
+def _num(x: float) -> str:
+    return repr(float(x)) if x != int(x) else str(int(x))
+
+
+def _quote(text: str) -> str:
+    return '"' + text.replace('"', '""') + '"'
+
+
+def _long_form(tiers: Sequence[tuple[str, list]], duration_s: float) -> str:
+    xmax = _num(duration_s)
+    lines = [
+        'File type = "ooTextFile"',
+        'Object class = "TextGrid"',
+        "",
+        "xmin = 0 ",
+        f"xmax = {xmax} ",
+        "tiers? <exists> ",
+        f"size = {len(tiers)} ",
+        "item []: ",
+    ]
+    for n, (name, entries) in enumerate(tiers, 1):
+        lines += [
+            f"    item [{n}]:",
+            '        class = "IntervalTier" ',
+            f"        name = {_quote(name)} ",
+            "        xmin = 0 ",
+            f"        xmax = {xmax} ",
+            f"        intervals: size = {len(entries)} ",
+        ]
+        for k, (start, end, label) in enumerate(entries, 1):
+            lines += [
+                f"        intervals [{k}]:",
+                f"            xmin = {_num(start)} ",
+                f"            xmax = {_num(end)} ",
+                f"            text = {_quote(label)} ",
+            ]
+    return "\n".join(lines) + "\n"
+
+
 def write_textgrid(
     path: str | os.PathLike[str], timeline: Timeline, keyframes: Sequence[Keyframe]
 ) -> None:
@@ -65,8 +121,6 @@ def write_textgrid(
     keyframes : sequence of Keyframe
         The keyframes (any order; sorted by time here).
     """
-    from praatio import textgrid  # imported here: only this writer needs it
-
     duration_s = float(timeline.duration_s)
     syl = _intervals(
         ((*timeline.syllable_span(i), s.pinyin) for i, s in enumerate(timeline.syllables)),
@@ -80,15 +134,8 @@ def write_textgrid(
         duration_s,
     )
     vis = _viseme_intervals(keyframes, duration_s)
-
-    tg = textgrid.Textgrid(minTimestamp=0.0, maxTimestamp=duration_s)
-    for name, entries in zip(TIERS, (syl, phones, vis), strict=True):
-        tg.addTier(textgrid.IntervalTier(name, entries, 0.0, duration_s))
+    tiers = [
+        (name, _fill(e, duration_s)) for name, e in zip(TIERS, (syl, phones, vis), strict=True)
+    ]
     with atomic_output(path) as tmp:
-        tg.save(
-            str(tmp),
-            format="long_textgrid",
-            includeBlankSpaces=True,
-            minimumIntervalLength=None,
-            reportingMode="error",
-        )
+        Path(tmp).write_text(_long_form(tiers, duration_s), encoding="utf-8")

@@ -495,13 +495,17 @@ def encode_track(track: Any, faps: tuple[int, ...] | None = None) -> dict:
 def display_dict(anim: Any) -> dict:
     """Syllables, phones and keyframes with their times, as the page draws them."""
     tl = anim.speech.timeline
+    by_syllable: dict[int, list[str]] = {}
+    for k in anim.keyframes:  # one pass: per-syllable scans are quadratic on long texts
+        if k.syllable is not None:
+            by_syllable.setdefault(k.syllable, []).append(k.viseme)
     sylls = []
     for i, s in enumerate(tl.syllables):
         try:
             start_s, end_s = tl.syllable_span(i)
         except IndexError:
             continue
-        visemes = [k.viseme for k in anim.keyframes if k.syllable == i]
+        visemes = by_syllable.get(i, [])
         sylls.append(
             {
                 "index": i,
