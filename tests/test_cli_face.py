@@ -117,3 +117,70 @@ def test_text_sheet_one_cell_per_keyframe(tmp_path, capsys):
     assert sheet.shape[1] == 4 * 96 + 5 * 6
     code, lines = run(["visemes", "--text", "你好"], capsys)
     assert code == 2 and len(lines) == 1
+
+
+def test_exif_orientation_is_applied(shared, tmp_path):
+    from ttvs.face.io import read_photo
+
+    upright = Image.open(shared / "faces" / "woman-001.jpg")
+    sideways = upright.transpose(Image.Transpose.ROTATE_90)  # stored as a phone would
+    exif = sideways.getexif()
+    exif[0x0112] = 6  # orientation: rotate 90 degrees clockwise to display
+    path = tmp_path / "sideways.jpg"
+    sideways.save(path, exif=exif, quality=95)
+    got = read_photo(path).astype(np.int16)
+    assert got.shape == (1000, 1000, 3)
+    assert np.abs(got - np.asarray(upright.convert("RGB"))).mean() < 4  # JPEG noise only
+
+
+def test_say_refuses_before_synthesis(tmp_path, capsys):
+    side = tmp_path / "v.json"
+    for argv in (
+        ["say", "你好", "-o", str(tmp_path / "x.gif"), "--fps", "120"],
+        ["say", "你好", "-o", str(tmp_path / "x.mp4"), "--size", "10"],
+    ):
+        code, lines = run([*argv, "--engine", "silent", "--visemes", str(side)], capsys)
+        assert code == 2 and len(lines) == 1, lines
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_render_checks_its_input(tmp_path, capsys):
+    fap = tmp_path / "fast.fap"
+    mask = " ".join(["0", "0", "1"] + ["0"] * 65)
+    fap.write_text(f"2.1 fast 100000 2\n{mask}\n0 0\n{mask}\n1 100\n", encoding="utf-8")
+    out = tmp_path / "x.mp4"
+    code, lines = run(["render", str(fap), "-o", str(out)], capsys)
+    assert code == 2 and len(lines) == 1 and "fps" in lines[0]
+    doc = tmp_path / "t.json"
+    assert main(["fap", "你好", "-o", str(tmp_path / "t.fap"), "--visemes", str(doc),
+                 "--engine", "silent"]) == 0  # fmt: skip
+    import json
+
+    d = json.loads(doc.read_text(encoding="utf-8"))
+    d["keyframes"][2]["t_s"] = d["keyframes"][1]["t_s"]
+    bad = tmp_path / "dup.json"
+    bad.write_text(json.dumps(d), encoding="utf-8")
+    code, lines = run(["render", str(bad), "-o", str(out)], capsys)
+    assert code == 1 and len(lines) == 1 and "keyframes[2]" in lines[0]
+    d["keyframes"][2]["t_s"] += 0.01
+    d["duration_s"] = 1e7
+    bad.write_text(json.dumps(d), encoding="utf-8")
+    code, lines = run(["render", str(bad), "-o", str(out)], capsys)
+    assert code == 1 and len(lines) == 1 and "duration_s" in lines[0]
+    code, lines = run(["render", str(doc), "-o", str(out), "--fps", "0"], capsys)
+    assert code == 2 and len(lines) == 1
+    assert not out.exists()
+
+
+def test_pinyin_stdin_keeps_one_line_per_line(monkeypatch, capsys):
+    import io
+    import sys
+
+    monkeypatch.setattr(sys, "stdin", io.StringIO("你好\nhello\n世界\n"))
+    assert main(["pinyin", "-"]) == 0
+    assert capsys.readouterr().out.splitlines() == ["ni3 hao3", "", "shi4 jie4"]
+
+
+def test_visemes_sheet_size_is_checked(tmp_path, capsys):
+    code, lines = run(["visemes", "--sheet", str(tmp_path / "s.png"), "--size", "10"], capsys)
+    assert code == 2 and len(lines) == 1

@@ -19,6 +19,9 @@ from ttvs.types import SpeechOptions
 
 _LOGGER = logging.getLogger("ttvs")
 
+#: Contact-sheet cell size limits (px).
+MIN_CELL, MAX_CELL = 64, 1024
+
 _EPILOG = """\
 examples:
   ttvs pinyin 银行行长
@@ -234,9 +237,13 @@ def get_parser() -> argparse.ArgumentParser:
     p.add_argument("--audio", metavar="A.wav", help="audio to mux into the video")
     _face_args(p)
     g = p.add_argument_group("animation (timeline JSON input only)")
-    d = pipeline.AnimationParams()
     g.add_argument("--fps", type=float, default=None, help="frame rate (default: the file's)")
-    g.add_argument("--interp", default=d.interp, choices=pipeline.interpolator_names())
+    g.add_argument(
+        "--interp",
+        default=None,
+        choices=pipeline.interpolator_names(),
+        help="interpolation (default: the file's)",
+    )
     g.add_argument("--no-blink", action="store_true", help="no eye blinks")
     p.set_defaults(func=cmd_render)
 
@@ -371,13 +378,19 @@ def cmd_pinyin(args: argparse.Namespace) -> int:
         raise InputError("the text is empty; give Chinese text, or '-' to read standard input")
     lines = sys.stdin.read().splitlines() if args.text == "-" else [args.text]
     out = sys.stdout
-    for line in lines:
+    for n, line in enumerate(lines, 1):
         if args.per_char:
             out.write(" ".join(pipeline.per_char_pinyin(line)) + "\n")
-        elif line.strip():
-            out.write(pipeline.pinyin_line(line) + "\n")
-        else:
+        elif not line.strip():
             out.write("\n")
+        elif args.text == "-":  # one answer line per input line, even for a line with no Chinese
+            try:
+                out.write(pipeline.pinyin_line(line) + "\n")
+            except InputError as exc:
+                _LOGGER.warning("line %d: %s", n, exc)
+                out.write("\n")
+        else:
+            out.write(pipeline.pinyin_line(line) + "\n")
     return 0
 
 
@@ -404,26 +417,30 @@ def cmd_speak(args: argparse.Namespace) -> int:
 
 
 def cmd_say(args: argparse.Namespace) -> int:
-    pipeline.check_video_output(args.output)
+    # everything that can be refused is refused before synthesis
+    pipeline.check_video_output(args.output, fps=args.fps, size=args.size)
     _check_outputs(*_side_paths(args))
     face_model = pipeline.load_face(args.face)
     anim = _animation(args)
-    _write_side_outputs(args, anim)
     pipeline.write_video(anim, face_model, args.output, size=args.size, progress=True)
+    _write_side_outputs(args, anim)  # after the video: a failed run leaves no side files
     return 0
 
 
 def cmd_render(args: argparse.Namespace) -> int:
-    pipeline.check_video_output(args.output)
+    pipeline.check_video_output(args.output, fps=args.fps, size=args.size)
     face_model = pipeline.load_face(args.face)
     anim = pipeline.animation_from_file(
         args.input, fps=args.fps, interp=args.interp, blink=not args.no_blink, audio=args.audio
     )
+    pipeline.check_video_output(args.output, fps=anim.track.fps, size=args.size)
     pipeline.write_video(anim, face_model, args.output, size=args.size, progress=True)
     return 0
 
 
 def cmd_visemes(args: argparse.Namespace) -> int:
+    if not (MIN_CELL <= args.size <= MAX_CELL):
+        raise UsageError(f"--size={args.size} must be between {MIN_CELL} and {MAX_CELL}")
     if (args.text or args.pinyin) and not args.sheet:
         raise UsageError("--text and --pinyin go with --sheet OUT.png")
     if args.sheet and (args.text or args.pinyin):

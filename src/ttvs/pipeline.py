@@ -242,9 +242,23 @@ def frames(track: FapTrack, face_model: Face, *, size: int = 512) -> Iterator[np
         yield renderer.frame(deformer(values), values)
 
 
-def check_video_output(path: str | Path) -> None:
-    """Fail early (before any synthesis) on an unsupported or unwritable video path."""
-    if export.video_format(path) == "png":
+#: GIF frame delays are whole centiseconds: above this rate players slow the animation down.
+MAX_GIF_FPS = 50.0
+
+
+def check_video_output(
+    path: str | Path, *, fps: float | None = None, size: int | None = None
+) -> None:
+    """Fail early (before any synthesis) on an unsupported or unwritable video path.
+
+    ``fps`` and ``size``, when given, are checked against the format's and ttvs's limits.
+    """
+    if size is not None:
+        _check_size(size)
+    fmt = export.video_format(path)
+    if fmt == "gif" and fps is not None and fps > MAX_GIF_FPS:
+        raise UsageError(f"fps={fps:g} is too high for a GIF (at most {MAX_GIF_FPS:g}); use .mp4")
+    if fmt == "png":
         folder = Path(path)
         if not folder.is_dir():
             export.check_writable(folder.parent / ".ttvs-frames-probe")
@@ -343,7 +357,7 @@ def animation_from_file(
     path: str | Path,
     *,
     fps: float | None = None,
-    interp: str = "quadratic",
+    interp: str | None = None,
     blink: bool = True,
     audio: str | Path | None = None,
 ) -> Animation:
@@ -355,15 +369,15 @@ def animation_from_file(
         if fps is not None and abs(fps - track.fps) > 1e-9:
             _LOGGER.warning("%s is at %g fps; --fps is ignored for .fap input", path, track.fps)
         duration_s = track.duration_s
-        params = AnimationParams(fps=track.fps, blink=False)
+        params = AnimationParams(fps=track.fps, blink=False).validate()
         kfs: tuple[Keyframe, ...] = ()
     else:
         doc = export.read_timeline_json(path)
         kfs = tuple(export.keyframes_from_dict(doc))
         p = doc.get("params") or {}
         params = AnimationParams(
-            fps=fps or float(doc["fps"]),
-            interp=interp,
+            fps=fps if fps is not None else float(doc["fps"]),
+            interp=interp or str(p.get("interp", "quadratic")),
             beta0=float(p.get("beta0", 0.5)),
             beta0_if=float(p.get("beta0_if", 0.2)),
             beta0_fi=float(p.get("beta0_fi", 0.8)),

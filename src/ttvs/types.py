@@ -12,8 +12,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from functools import cached_property
 from enum import IntEnum
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
@@ -117,7 +117,7 @@ class Timeline:
         return spans
 
     def syllable_spans(self) -> np.ndarray:
-        """``(start_s, end_s)`` of every syllable, float64 shape ``(n_syllables, 2)`` (read-only)."""
+        """``(start_s, end_s)`` of each syllable: float64, shape ``(n_syllables, 2)``, read-only."""
         return self._spans
 
     def syllable_span(self, index: int) -> tuple[float, float]:

@@ -701,10 +701,15 @@ def test_stream_errors(client):
     _assert_error(
         client.post("/api/v1/speak/stream", json={"text": "hello.", "engine": "silent"}), 422
     )
-    # a later chunk that fails ends the stream with an error line
-    r = client.post("/api/v1/speak/stream", json={"text": "你好。hello!", "engine": "silent"})
+    # sentences with nothing to read are skipped (as /speak skips Latin), the rest streams
+    r = client.post(
+        "/api/v1/speak/stream", json={"text": "hello。你好。，，。world!世界。", "engine": "silent"}
+    )
     lines = _lines(r)
-    assert lines[0]["index"] == 0 and "error" in lines[-1] and lines[-1]["status"] == 422
+    spoken = [x for x in lines if "timeline" in x]
+    assert [x["text"] for x in spoken] == ["你好。", "世界。"]
+    assert [x["index"] for x in lines if "skipped" in x] == [0, 2, 3]
+    assert lines[-1]["done"] is True and "error" not in lines[-1]
 
 
 # --------------------------------------------------------------------------------------------
@@ -807,8 +812,12 @@ def test_upload_fits_a_real_photo(make_client, shared):
     import cv2
 
     ok, buf = cv2.imencode(".png", np.full((300, 300, 3), 128, np.uint8))
-    _assert_error(
-        client.post("/api/v1/faces", files={"photo": ("grey.png", buf.tobytes(), "image/png")}),
-        422,
-        "no face",
-    )
+    uploads = client.app.state.service.uploads
+    before = sorted(p.name for p in uploads.iterdir())
+    for _ in range(3):
+        _assert_error(
+            client.post("/api/v1/faces", files={"photo": ("grey.png", buf.tobytes(), "image/png")}),
+            422,
+            "no face",
+        )
+    assert sorted(p.name for p in uploads.iterdir()) == before  # failed uploads are not kept

@@ -237,6 +237,10 @@ class _Checker:
         return x
 
 
+#: Longest timeline accepted (s): 10 hours, more than the longest text ttvs reads can take.
+MAX_DURATION_S = 36_000.0
+
+
 def validate_timeline_dict(d: Any, path: str = "<timeline>") -> dict[str, Any]:
     """Check that ``d`` has the timeline JSON layout; returns it unchanged.
 
@@ -251,6 +255,8 @@ def validate_timeline_dict(d: Any, path: str = "<timeline>") -> dict[str, Any]:
     if d["fps"] <= 0:
         raise c.fail("fps", f"{d['fps']!r} must be positive")
     c.number(d["duration_s"], "duration_s", minimum=0.0)
+    if d["duration_s"] > MAX_DURATION_S:
+        raise c.fail("duration_s", f"{d['duration_s']!r} s is over the {MAX_DURATION_S:g} s limit")
     c.string(d["engine"], "engine")
     if not isinstance(d["params"], dict):
         raise c.fail("params", "must be an object")
@@ -276,8 +282,10 @@ def validate_timeline_dict(d: Any, path: str = "<timeline>") -> dict[str, Any]:
         w = f"keyframes[{i}]"
         c.obj(k, KEYFRAME_KEYS, w)
         c.number(k["t_s"], f"{w}.t_s")
-        if k["t_s"] < last_t:
-            raise c.fail(f"{w}.t_s", f"{k['t_s']!r} is before the previous keyframe ({last_t!r})")
+        if k["t_s"] <= last_t:
+            raise c.fail(
+                f"{w}.t_s", f"{k['t_s']!r} is not after the previous keyframe ({last_t!r})"
+            )
         last_t = k["t_s"]
         c.string(k["viseme"], f"{w}.viseme")
         c.choice(k["part"], KEYFRAME_PARTS, f"{w}.part")

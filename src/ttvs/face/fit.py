@@ -40,6 +40,7 @@ from ttvs.face.mesh import (
     renderer_landmarks,
     triangulate,
 )
+from ttvs.native import quiet_stderr
 from ttvs.types import Face
 
 log = logging.getLogger(__name__)
@@ -82,8 +83,11 @@ def detect_landmarks(image: np.ndarray) -> np.ndarray:
     except ImportError:
         raise FaceError(f"fitting a photo needs the landmark detector: {_INSTALL_HINT}") from None
     h, w = image.shape[:2]
-    with face_mesh.FaceMesh(static_image_mode=True, refine_landmarks=True, max_num_faces=1) as fm:
-        res = fm.process(np.ascontiguousarray(image))
+    with quiet_stderr():  # MediaPipe/absl and LiteRT log lines
+        with face_mesh.FaceMesh(
+            static_image_mode=True, refine_landmarks=True, max_num_faces=1
+        ) as fm:
+            res = fm.process(np.ascontiguousarray(image))
     if not res.multi_face_landmarks:
         raise FaceError(
             "no face found in the photo: give a frontal photo of one face, eyes open, mouth closed"

@@ -54,7 +54,7 @@ def read_photo(path: str | Path) -> np.ndarray:
     FaceError
         Missing file, not an image, corrupt/truncated data, too large, or too small.
     """
-    from PIL import Image, UnidentifiedImageError
+    from PIL import Image, ImageOps, UnidentifiedImageError
 
     p = Path(path)
     if not p.is_file():
@@ -69,10 +69,14 @@ def read_photo(path: str | Path) -> np.ndarray:
                     f"{MAX_PIXELS / 1e6:.0f}; scale it down first"
                 )
             if min(w, h) < 64:
-                raise FaceError(f"photo {p.name!r} is only {w}x{h} pixels; give at least 256x256")
+                raise FaceError(
+                    f"photo {p.name!r} is only {w}x{h} pixels; give at least 64x64 "
+                    "(256x256 or more works best)"
+                )
             # PIL's own bomb guard would only warn below 2x its limit; ours is stricter.
             im.draft("RGB", (w, h))
-            rgb = im.convert("RGB")
+            # phone photos are often stored sideways with an EXIF orientation tag
+            rgb = ImageOps.exif_transpose(im).convert("RGB")
             arr = np.asarray(rgb, dtype=np.uint8)
     except FaceError:
         raise

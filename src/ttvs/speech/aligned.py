@@ -143,8 +143,10 @@ def read_json(path: Path, text: str) -> list[AlignedSyllable]:
             (float(p["start_s"]), float(p["end_s"])) for p in phones if p.get("kind") == "initial"
         ]
         out = []
-        for r in rows:
+        for n, r in enumerate(rows):
             s0, s1 = float(r["start_s"]), float(r["end_s"])
+            if not (math.isfinite(s0) and math.isfinite(s1)) or s0 < 0 or s1 <= s0:
+                raise DataFileError(path, f"bad times start_s={s0!r} end_s={s1!r}", f"syllable {n}")
             ini = next((e for s, e in initials if abs(s - s0) < 1e-6 and e <= s1 + 1e-9), None)
             out.append(AlignedSyllable(str(r["pinyin"]), s0, s1, ini))
     except (ValueError, KeyError, TypeError, AttributeError) as exc:

@@ -25,7 +25,6 @@ raises the median f0 by about 30 %, 0.5 lowers it by about 4 %).
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import importlib.util
 import json
@@ -44,6 +43,7 @@ from tqdm import tqdm
 
 from ttvs import timebase
 from ttvs.errors import EngineError
+from ttvs.native import quiet_stderr
 from ttvs.speech import sandhi
 from ttvs.speech.engine import ENGINES, AudioBuffer, SpanBuilder, pause_after, pause_table
 from ttvs.types import Break, Speech, SpeechOptions, Syllable
@@ -187,23 +187,6 @@ def patched_model(src: Path, cache_dir: Path | None = None) -> bytes:
     return patched
 
 
-@contextlib.contextmanager
-def _quiet_stderr():
-    """Silence file descriptor 2 (native libraries' log lines) for the duration of the block."""
-    try:
-        saved = os.dup(2)
-    except OSError:
-        yield
-        return
-    try:
-        with open(os.devnull, "wb") as null:
-            os.dup2(null.fileno(), 2)
-            yield
-    finally:
-        os.dup2(saved, 2)
-        os.close(saved)
-
-
 @dataclass(frozen=True)
 class _Token:
     """One input id and what it stands for."""
@@ -329,7 +312,7 @@ class FastSpeech2Engine:
             mapper = json.loads((asset / "baker_mapper.json").read_text(encoding="utf-8"))
             self.frontend = Frontend(mapper)
             fs2 = patched_model(asset / "fastspeech2_quan.tflite", cache_dir)
-            with _quiet_stderr():  # LiteRT's "INFO: Created TensorFlow Lite XNNPACK delegate"
+            with quiet_stderr():  # LiteRT's "INFO: Created TensorFlow Lite XNNPACK delegate"
                 self._fs2 = Interpreter(model_content=fs2, num_threads=num_threads)
                 self._mel = Interpreter(
                     model_path=str(asset / "mb_melgan.tflite"), num_threads=num_threads

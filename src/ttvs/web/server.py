@@ -880,9 +880,14 @@ class Service:
         photo = self.uploads / f"{face_id}.{ext}"
         photo.write_bytes(data)
         saved = self.uploads / f"{face_id}.json"
-        fitted = pipeline.fit_face(str(photo), str(saved))
+        try:
+            fitted = pipeline.fit_face(str(photo), str(saved))
+        except BaseException:
+            photo.unlink(missing_ok=True)  # a photo that did not fit is not kept
+            raise
+        finally:
+            self.upload_files.trim(keep=saved if saved.exists() else None)
         self.faces.put(face_id, fitted)
-        self.upload_files.trim(keep=saved)
         return face_id
 
 
@@ -1136,14 +1141,30 @@ def create_app(
         chunks = split_sentences(body[src_key])
         if not chunks:
             raise ApiError(422, "the text is empty")
-        first = await _chunk(body, src_key, chunks[0])  # errors before streaming: a JSON 4xx
+        # the first chunk that reads (errors before streaming are a JSON 4xx); sentences with
+        # nothing to read (no Chinese, only punctuation) are skipped, as /speak skips them
+        first, start, skipped = None, 0, []
+        for start, piece in enumerate(chunks):
+            try:
+                first = await _chunk(body, src_key, piece)
+                break
+            except InputError as exc:
+                skipped.append({"index": start, "skipped": svc.message(exc)})
+                if start == len(chunks) - 1:
+                    raise
 
         async def lines() -> AsyncIterator[bytes]:
             offset = 0.0
-            for i, piece in enumerate(chunks):
+            for line in skipped:
+                yield _ndjson(line)
+            for i in range(start, len(chunks)):
+                piece = chunks[i]
                 try:
-                    res = first if i == 0 else await _chunk(body, src_key, piece)
+                    res = first if i == start else await _chunk(body, src_key, piece)
                     yield _ndjson(await _stream_line(res, i, piece, offset))
+                except InputError as exc:
+                    yield _ndjson({"index": i, "skipped": svc.message(exc)})
+                    continue
                 except ApiError as exc:
                     yield _ndjson({"index": i, "error": exc.message, "status": exc.status})
                     return
