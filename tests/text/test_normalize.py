@@ -68,3 +68,25 @@ def test_units_only_after_numbers() -> None:
     assert normalize("5m") == "五米"
     assert normalize("m") == "m"
     assert normalize("5min") == "五分钟"
+
+
+@pytest.mark.parametrize(
+    "raw, spoken",
+    [
+        ("气温-5度", "气温负五度"),  # a minus right after a hanzi is a sign
+        ("温度从-5到5度", "温度从负五到五度"),
+        ("3-5%", "百分之三到百分之五"),  # a percent range, not 三负百分之五
+        ("涨了3%-5%", "涨了百分之三到百分之五"),
+        ("比去年-3%", "比去年负百分之三"),
+        ("1/2", "二分之一"),
+        ("3/4的人", "四分之三的人"),
+        ("第1-2名", "第一到二名"),  # ordinal: 二, not 两
+        ("1-2个", "一到两个"),
+    ],
+)
+def test_signs_ranges_and_fractions(raw, spoken):
+    assert normalize(raw) == spoken
+
+
+def test_impossible_dates_are_not_dates():
+    assert "月" not in normalize("2024-13-45")

@@ -6,7 +6,8 @@ half-width; full-width punctuation that NFKC maps, such as ``，`` -> ``,``, kee
 1. dates ``2024年3月5日``, ``2024-03-05``, ``2024/3/5`` (years digit by digit: 二零二四年);
 2. year ranges ``2019-2020赛季`` (二零一九到二零二零); times ``12:30`` and ``12:30:15``
    (十二点三十分十五秒; ``:05`` -> 零五分); other ``a:b`` are scores (``2:1`` -> 二比一);
-3. percentages and per-mille ``50%`` ``3.5‰`` (百分之五十, 千分之三点五);
+3. percentages and per-mille ``50%`` ``3.5‰`` (百分之五十, 千分之三点五), their ranges
+   ``3%-5%`` / ``3-5%`` (百分之三到百分之五), and fractions ``1/2`` (二分之一);
 4. phone-like digit strings -- 7 or more digits, ``010-12345678``, ``138-0013-8000`` -- read
    digit by digit with 幺 for 1 (``13800138000`` -> 幺三八...);
 5. ranges ``3-5`` / ``3~5`` (三到五) and signs ``-5`` (负五);
@@ -109,12 +110,18 @@ def _patterns() -> dict[str, re.Pattern]:
         "year": re.compile(r"(?<![\d.])(\d{2,4})(?=\s*年)"),
         "ratio": re.compile(r"(?<![\d:.])(\d+):(\d+)(?![\d:])"),
         "time": re.compile(r"(?<![\d:])(\d{1,2}):(\d{2})(?::(\d{2}))?(?![\d:])"),
-        "percent": re.compile(rf"(-?)({num})\s*([%‰])"),
+        "percent_range": re.compile(
+            rf"(?<![\d.])({num})\s*([%‰]?)\s*[-~～—至到]\s*({num})\s*([%‰])"
+        ),
+        # a minus is a sign only where no number or percent ends just before it (3%-5%)
+        "percent": re.compile(rf"(?:(?<![\d%‰.])(-))?({num})\s*([%‰])"),
+        "fraction": re.compile(r"(?<![\d/.])(\d{1,6})/(\d{1,6})(?![\d/.])"),
         "phone": re.compile(r"(?<![\d.])(?:\d{7,}|\d{3,4}-\d{7,8}|\d{3}-\d{3,4}-\d{4})(?![\d.])"),
         "range": re.compile(rf"(?<![\d.])({num})\s*[-~～—]\s*({num})(?![\d.])"),
         "currency": re.compile(rf"({_alternation(before)})\s*({num})"),
         "unit": re.compile(rf"({num})\s*({_alternation(after)})(?![A-Za-z])"),
-        "signed": re.compile(rf"(?<![\w.])-({num})"),
+        # a hanzi may stand right before the sign (气温-5度): only ASCII letters/digits may not
+        "signed": re.compile(rf"(?<![0-9A-Za-z.])-({num})"),
         "number": re.compile(num),
         "symbol": re.compile(_alternation(anywhere)),
     }
@@ -122,6 +129,8 @@ def _patterns() -> dict[str, re.Pattern]:
 
 def _date(m: re.Match) -> str:
     y, mo, d = (m.group(1), m.group(2), m.group(3)) if m.group(1) else m.group(4, 5, 6)
+    if not (1 <= int(mo) <= 12 and 1 <= int(d) <= 31):
+        return m.group(0)  # not a date (2024-13-45): the number rules read it
     tail = "" if m.group(1) else "日"
     return f"{digits(y)}年{integer(mo.lstrip('0') or '0')}月{integer(d.lstrip('0') or '0')}" + tail
 
@@ -137,6 +146,10 @@ def _time(m: re.Match) -> str:
     out = f"{integer(h.lstrip('0') or '0')}点"
     out += "整" if mi == "00" and not s else f"{two(mi)}分"
     return out + (f"{two(s)}秒" if s else "")
+
+
+def _percent(value: str, sign: str) -> str:
+    return ("百分之" if sign != "‰" else "千分之") + number(value)
 
 
 def normalize(text: str) -> str:
@@ -168,6 +181,12 @@ def normalize(text: str) -> str:
     t = p["year"].sub(lambda m: digits(m.group(1)), t)
     t = p["time"].sub(_time, t)
     t = p["ratio"].sub(lambda m: f"{m.group(1)}比{m.group(2)}", t)  # a score: 2:1 -> 二比一
+    t = p["percent_range"].sub(
+        lambda m: (
+            _percent(m.group(1), m.group(2) or m.group(4)) + "到" + _percent(m.group(3), m.group(4))
+        ),
+        t,
+    )
     t = p["percent"].sub(
         lambda m: (
             ("负" if m.group(1) else "")
@@ -177,6 +196,7 @@ def normalize(text: str) -> str:
         t,
     )
     t = p["phone"].sub(lambda m: digits(m.group(0), phone=True), t)
+    t = p["fraction"].sub(lambda m: f"{number(m.group(2))}分之{number(m.group(1))}", t)
     t = p["currency"].sub(lambda m: number(m.group(2)) + before[m.group(1)], t)
     t = p["range"].sub(lambda m: f"{m.group(1)}到{m.group(2)}", t)
     t = p["signed"].sub(lambda m: "负" + m.group(1), t)
@@ -185,7 +205,9 @@ def normalize(text: str) -> str:
     def plain(m: re.Match) -> str:
         s = m.group(0)
         nxt = t[m.end() : m.end() + 1]
-        if s == "2" and nxt in _LIANG_BEFORE and t[max(0, m.start() - 1) : m.start()] != "第":
+        before = t[max(0, m.start() - 8) : m.start()]
+        ordinal = before.endswith("第") or re.search(r"第[^\s,，。；;]*到$", before)
+        if s == "2" and nxt in _LIANG_BEFORE and not ordinal:
             return "两"
         return number(s)
 
