@@ -1,6 +1,8 @@
 """End-to-end real-time factor of ``ttvs say`` (text -> speech -> face video MP4).
 
-RTF = processing seconds / audio seconds; the aim is at most 0.5 on a 2-core machine.
+RTF = processing seconds / audio seconds; the aim is at most 0.5 on a 2-core machine. The first
+call loads the voice (its patched model is cached on disk after the very first run) and the text
+models; the face is loaded before timing.
 Run: ``.venv/bin/python bench/bench_say.py``.
 """
 
@@ -22,7 +24,7 @@ def main() -> None:
     face = ttvs.load_face()
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "say.mp4"
-        for label in ("cold", "warm"):
+        for label in ("first call in this process", "warm"):
             t0 = time.perf_counter()
             anim = ttvs.say(TEXT, out, face=face)
             dt = time.perf_counter() - t0

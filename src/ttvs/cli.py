@@ -81,9 +81,9 @@ def _speech_args(p: argparse.ArgumentParser, *, default_engine: str) -> None:
     )
 
 
-def _anim_args(p: argparse.ArgumentParser) -> None:
+def _anim_args(p: argparse.ArgumentParser, *, title: str = "animation") -> None:
     d = pipeline.AnimationParams()
-    g = p.add_argument_group("animation")
+    g = p.add_argument_group(title)
     g.add_argument("--fps", type=float, default=d.fps, help=f"frame rate (default {d.fps:g})")
     g.add_argument(
         "--interp",
@@ -202,7 +202,7 @@ def get_parser() -> argparse.ArgumentParser:
     _text_args(p)
     p.add_argument("-o", "--output", required=True, metavar="OUT.wav", help="the WAV file to write")
     p.add_argument("--visemes", metavar="OUT.json", help="viseme timeline JSON of this audio")
-    _anim_args(p)
+    _anim_args(p, title="animation (only for the --visemes timeline)")
     _speech_args(p, default_engine=pipeline.DEFAULT_ENGINE)
     p.set_defaults(func=cmd_speak)
 
@@ -329,16 +329,7 @@ def _speech_options(args: argparse.Namespace) -> tuple[str, SpeechOptions]:
 
 
 def _anim_params(args: argparse.Namespace) -> pipeline.AnimationParams:
-    return pipeline.AnimationParams(
-        fps=args.fps,
-        interp=args.interp,
-        beta0=args.beta0,
-        beta0_if=args.beta0_if,
-        beta0_fi=args.beta0_fi,
-        alpha=args.alpha,
-        profile=args.profile,
-        blink=not args.no_blink,
-    ).validate()
+    return pipeline.AnimationParams.from_mapping(vars(args), blink=not args.no_blink).validate()
 
 
 def _check_outputs(*paths: str | None) -> None:

@@ -8,7 +8,7 @@ from __future__ import annotations
 import logging
 import re
 from collections.abc import Iterator, Mapping
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -68,6 +68,22 @@ class AnimationParams:
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+    @classmethod
+    def from_mapping(cls, values: Mapping, **overrides) -> AnimationParams:
+        """Parameters from any mapping with (some of) the field names; other keys are ignored.
+
+        ``overrides`` win over ``values``; missing fields keep their defaults.
+
+        >>> AnimationParams.from_mapping({"fps": 30, "alpha": 0.2, "text": "x"}).fps
+        30.0
+        """
+        merged = {**values, **overrides}
+        kw = {f.name: merged[f.name] for f in fields(cls) if merged.get(f.name) is not None}
+        for name in ("fps", "beta0", "beta0_if", "beta0_fi", "alpha"):
+            if name in kw:
+                kw[name] = float(kw[name])
+        return cls(**kw)
 
 
 @dataclass(frozen=True, eq=False)
@@ -374,15 +390,9 @@ def animation_from_file(
     else:
         doc = export.read_timeline_json(path)
         kfs = tuple(export.keyframes_from_dict(doc))
-        p = doc.get("params") or {}
-        params = AnimationParams(
-            fps=fps if fps is not None else float(doc["fps"]),
-            interp=interp or str(p.get("interp", "quadratic")),
-            beta0=float(p.get("beta0", 0.5)),
-            beta0_if=float(p.get("beta0_if", 0.2)),
-            beta0_fi=float(p.get("beta0_fi", 0.8)),
-            alpha=float(p.get("alpha", 0.3)),
-            blink=blink,
+        file_params = {k: v for k, v in (doc.get("params") or {}).items() if k != "profile"}
+        params = AnimationParams.from_mapping(
+            file_params, fps=fps if fps is not None else doc["fps"], interp=interp, blink=blink
         ).validate()
         duration_s = float(doc["duration_s"])
         track = _track(kfs, duration_s, params)

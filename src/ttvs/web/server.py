@@ -695,17 +695,7 @@ class Service:
             engine=body["engine"],
             options=SpeechOptions(rate=body["rate"]),
         )
-        params = pipeline.AnimationParams(
-            fps=body["fps"],
-            interp=body["interp"],
-            beta0=body["beta0"],
-            beta0_if=body["beta0_if"],
-            beta0_fi=body["beta0_fi"],
-            alpha=body["alpha"],
-            profile=profile,
-            blink=body["blink"],
-            seed=body["seed"],
-        )
+        params = pipeline.AnimationParams.from_mapping(body, profile=profile)
         anim = pipeline.animate(sp, params)
         doc = pipeline.timeline_dict(anim)
         if isinstance(doc.get("params"), dict) and doc["params"].get("profile"):
