@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ttvs import export, face, fap, render, speech, text, viseme
+from ttvs import export, face, fap, render, speech, text, timebase, viseme
 from ttvs.errors import InputError, UsageError
 from ttvs.types import (
     VISEME_COLUMNS,
@@ -397,7 +397,7 @@ def animation_from_file(
         duration_s = float(doc["duration_s"])
         track = _track(kfs, duration_s, params)
     if samples is not None:
-        duration_s = max(duration_s, len(samples) / sr)
+        duration_s = max(duration_s, timebase.samples_to_seconds(len(samples), sr))
     sp = Speech(Timeline((), (), duration_s, "file"), samples, sr)
     return Animation(speech=sp, keyframes=kfs, track=track, params=params)
 

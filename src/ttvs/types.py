@@ -18,6 +18,8 @@ from typing import Literal
 
 import numpy as np
 
+from ttvs import timebase
+
 #: FAP numbers 1..68 are stored in arrays of width 68; column ``j`` holds FAP ``j + 1``.
 N_FAPS = 68
 
@@ -182,7 +184,7 @@ class FapTrack:
     @property
     def duration_s(self) -> float:
         """Time of the last frame, ``(n_frames - 1) / fps``."""
-        return (self.n_frames - 1) / float(self.fps)
+        return timebase.frame_to_seconds(self.n_frames - 1, self.fps)
 
 
 @dataclass(frozen=True, eq=False)
