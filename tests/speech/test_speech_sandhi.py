@@ -86,3 +86,16 @@ def test_voice_gets_sandhi_timeline_keeps_dictionary_tone(sylls, fs2):
 
     sp = speech.synthesize(sy, engine="fastspeech2")
     assert [s.pinyin for s in sp.timeline.syllables] == ["ni3", "hao3"]
+
+
+def test_lexical_neutral_tones_for_the_voice_only():
+    from ttvs.speech.sandhi import neutral_tone_words, surface_tones
+    from ttvs.text import analyze
+
+    sylls = analyze("我的朋友很喜欢妈妈。")
+    spoken = dict(zip((s.text for s in sylls), surface_tones(sylls), strict=False))
+    assert [s.pinyin for s in sylls][2:4] == ["peng2", "you3"]  # the timeline keeps citation
+    assert spoken["友"] == 5 and spoken["欢"] == 5
+    assert surface_tones(sylls)[-2:] == [1, 5]  # 妈妈 ma1 ma5
+    table = neutral_tone_words()
+    assert len(table) > 80 and all(5 in t for t in table.values())

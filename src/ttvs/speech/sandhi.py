@@ -5,6 +5,8 @@ feed these surface tones to the voice.
 
 Rules (Standard Mandarin, as taught, e.g. Duanmu, *The Phonology of Standard Chinese*, ch. 11):
 
+0. **Lexical neutral tones** (轻声): a word of ``data/speech/neutral_tone.txt`` (妈妈, 朋友,
+   喜欢, 时候, ...) is spoken with the tones listed there (ma1 ma5), before the rules below.
 1. **3-3.** Inside a phrase (no boundary of strength ``PHRASE`` or more), a tone 3 before another
    tone 3 becomes tone 2. Words are done first: inside a word every tone 3 followed by a tone 3
    becomes 2 (展览 zhan2 lan3, a 3-3-3 word -> 2 2 3). Then across word boundaries, left to
@@ -37,16 +39,52 @@ rules 2 and 3 is its dictionary tone: pypinyin's phrase dictionary already write
 ([2, 4], [4, 1], [4, 1])
 >>> tones("hao3 bu4 hao3", "好 不 好"), tones("bu4 shi4", "不 是"), tones("bu4 hao3", "不 好")
 ([3, 5, 3], [2, 4], [4, 3])
+>>> tones("peng2 you3", "朋 友"), tones("lao3 lao3", "姥 姥"), tones("xiao3 jie3", "小 姐")
+([2, 5], [3, 5], [2, 3])
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import cache
 
+from ttvs import resources
+from ttvs.errors import DataFileError
 from ttvs.types import Break, Syllable
 
 #: Hanzi digits: 一 next to one of these is read as a number (tone 1).
 _DIGITS = frozenset("零〇一二三四五六七八九十两")
+
+
+@cache
+def neutral_tone_words() -> dict[str, tuple[int, ...]]:
+    """``data/speech/neutral_tone.txt``: word -> the tones the voice speaks it with."""
+    name = "speech/neutral_tone.txt"
+    table: dict[str, tuple[int, ...]] = {}
+    for n, line in enumerate(resources.read_text(name).splitlines(), 1):
+        if not line.strip() or line.startswith("#"):
+            continue
+        word, _, spec = line.partition("\t")
+        try:
+            tones = tuple(int(t) for t in spec.split())
+        except ValueError:
+            tones = ()
+        if len(tones) != len(word) or not all(1 <= t <= 5 for t in tones) or word in table:
+            raise DataFileError(f"ttvs/data/{name}", f"bad or repeated entry {line!r}", n)
+        table[word] = tones
+    return table
+
+
+def _lexical_neutral(syllables: Sequence[Syllable], tones: list[int]) -> None:
+    """Rule 0, in place: the listed tones for every word (run up to a boundary) in the table."""
+    table = neutral_tone_words()
+    start = 0
+    for i, s in enumerate(syllables):
+        if s.break_after != Break.NONE or i == len(syllables) - 1:
+            word = "".join(x.text for x in syllables[start : i + 1])
+            if word in table:
+                tones[start : i + 1] = table[word]
+            start = i + 1
 
 
 def surface_tones(syllables: Sequence[Syllable]) -> list[int]:
@@ -64,6 +102,7 @@ def surface_tones(syllables: Sequence[Syllable]) -> list[int]:
     """
     tones = [s.tone for s in syllables]
     n = len(tones)
+    _lexical_neutral(syllables, tones)
     # Rules 2 and 3 first: they change 一/不, which never carry tone 3, so the order is free.
     for i, s in enumerate(syllables):
         if s.text not in ("一", "不") or s.tone == 5:
