@@ -22,7 +22,8 @@ import numpy as np
 from ttvs import face as face_mod
 from ttvs.export import write_video
 from ttvs.render import Renderer
-from ttvs.types import N_FAPS
+from ttvs.types import N_FAPS, VISEME_COLUMNS
+from ttvs.viseme import load_visemes
 
 GOAL_FPS = 300.0
 
@@ -34,11 +35,13 @@ def _faps(**kw: float) -> np.ndarray:
     return out
 
 
-F_A = _faps(
-    f3=510, f4=-100, f5=-690, f6=-30, f7=-30, f8=-90, f9=-90, f10=-620, f11=-620, f12=-160,
-    f13=-160, f16=-30, f44=-400, f45=-100, f46=-300, f51=-100, f52=-510, f53=-45, f54=-45,
-    f55=-40, f56=-40, f57=-520, f58=-520, f59=-260, f60=-260,
-)  # fmt: skip
+def _viseme(name: str) -> np.ndarray:
+    out = np.zeros(N_FAPS)
+    out[VISEME_COLUMNS] = load_visemes()[name]
+    return out
+
+
+F_A = _viseme("F_a")  # the paper's table 4
 ROUND = _faps(f3=150, f4=-60, f5=-120, f6=-250, f7=-250, f16=300, f17=300, f53=-200, f54=-200)
 SPREAD = _faps(f3=120, f4=-60, f5=-100, f6=200, f7=200, f53=200, f54=200, f46=300)
 BLINK = _faps(f19=1024, f20=1024, f21=200, f22=200)

@@ -91,30 +91,16 @@ def _anim_args(p: argparse.ArgumentParser, *, title: str = "animation") -> None:
         choices=pipeline.interpolator_names(),
         help=f"interpolation between keyframes (default {d.interp})",
     )
-    g.add_argument(
-        "--beta0",
-        type=float,
-        default=d.beta0,
-        help=f"quadratic split point for other transitions (default {d.beta0:g})",
-    )
-    g.add_argument(
-        "--beta0-if",
-        type=float,
-        default=d.beta0_if,
-        help=f"split point for initial -> final transitions (default {d.beta0_if:g})",
-    )
-    g.add_argument(
-        "--beta0-fi",
-        type=float,
-        default=d.beta0_fi,
-        help=f"split point for final -> initial transitions (default {d.beta0_fi:g})",
-    )
-    g.add_argument(
-        "--alpha",
-        type=float,
-        default=d.alpha,
-        help=f"coarticulation strength in [0, 0.5) (default {d.alpha:g})",
-    )
+    numeric = {
+        "beta0": "quadratic split point for other transitions",
+        "beta0_if": "split point for initial -> final transitions",
+        "beta0_fi": "split point for final -> initial transitions",
+        "alpha": "coarticulation strength in [0, 0.5)",
+    }
+    for name, what in numeric.items():
+        default = getattr(d, name)
+        flag = "--" + name.replace("_", "-")
+        g.add_argument(flag, type=float, default=default, help=f"{what} (default {default:g})")
     g.add_argument(
         "--profile", metavar="FILE", help="TOML viseme profile overriding the 26 vectors"
     )
