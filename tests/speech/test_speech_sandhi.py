@@ -99,3 +99,22 @@ def test_lexical_neutral_tones_for_the_voice_only():
     assert surface_tones(sylls)[-2:] == [1, 5]  # 妈妈 ma1 ma5
     table = neutral_tone_words()
     assert len(table) > 80 and all(5 in t for t in table.values())
+
+
+@pytest.mark.parametrize(
+    "text, spoken",
+    [
+        ("统一思想", [3, 1, 1, 3]),  # 一 ending a word keeps tone 1
+        ("唯一的办法", [2, 1, 5, 4, 3]),
+        ("星期一上午", [1, 1, 1, 4, 3]),
+        ("万一下雨", [4, 1, 4, 3]),
+        ("一月份", [1, 4, 4]),  # the month
+        ("一心一意", [4, 1, 2, 4]),
+        ("一个人", [2, 4, 2]),
+    ],
+)
+def test_yi_in_words_and_months(text, spoken):
+    from ttvs.speech.sandhi import surface_tones
+    from ttvs.text import analyze
+
+    assert surface_tones(analyze(text)) == spoken

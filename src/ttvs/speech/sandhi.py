@@ -13,8 +13,9 @@ Rules (Standard Mandarin, as taught, e.g. Duanmu, *The Phonology of Standard Chi
    right: a tone 3 at the end of a word becomes 2 when the next syllable *still* has tone 3 after
    its own word's sandhi. So 展览 | 馆 -> 2 2 3, 小 | 老虎 -> 3 2 3 (老 already turned 2), and
    我 | 很 | 好 -> 2 2 3.
-2. **一** (yi1): tone 1 when it is read as a number -- at the end of a phrase, after 第, or next to
-   another digit (十一, 一九四九); tone 5 between a reduplicated verb (看一看); otherwise tone 2
+2. **一** (yi1): tone 1 when it is read as a number -- at the end of a phrase, after 第, next to
+   another digit (十一, 一九四九), at the end of a word (统一, 唯一, 万一, 星期一), or in the month
+   一月; tone 5 between a reduplicated verb (看一看); otherwise tone 2
    before a tone 4 or 5 (一样, 一个) and tone 4 before tones 1, 2, 3 (一天, 一年, 一起).
 3. **不** (bu4): tone 5 between a repeated syllable (好不好, 是不是); tone 2 before a tone 4
    (不是, 不对); otherwise tone 4.
@@ -39,6 +40,8 @@ rules 2 and 3 is its dictionary tone: pypinyin's phrase dictionary already write
 ([2, 4], [4, 1], [4, 1])
 >>> tones("hao3 bu4 hao3", "好 不 好"), tones("bu4 shi4", "不 是"), tones("bu4 hao3", "不 好")
 ([3, 5, 3], [2, 4], [4, 3])
+>>> tones("tong3 yi1 si1 xiang3", "统 一 思 想", words=[1, 3])
+[3, 1, 1, 3]
 >>> tones("peng2 you3", "朋 友"), tones("lao3 lao3", "姥 姥"), tones("xiao3 jie3", "小 姐")
 ([2, 5], [3, 5], [2, 3])
 """
@@ -112,8 +115,13 @@ def surface_tones(syllables: Sequence[Syllable]) -> list[int]:
         if prev is not None and nxt is not None and prev.text == nxt.text:
             tones[i] = 5  # 看一看, 好不好
         elif s.text == "一":
+            in_word = prev is not None and prev.break_after == Break.NONE
             if nxt is None or (prev is not None and prev.text in _DIGITS | {"第"}):
                 tones[i] = 1
+            elif in_word and s.break_after >= Break.WORD:
+                tones[i] = 1  # the end of a word: 统一, 唯一, 万一, 星期一
+            elif nxt.text == "月" and s.break_after == Break.NONE:
+                tones[i] = 1  # the month: 一月, 一月份 (one month is 一个月)
             elif nxt.text in _DIGITS:
                 tones[i] = 1
             else:
