@@ -168,3 +168,20 @@ def test_subprocess_exit_codes_and_no_traceback(tmp_path):
     )
     assert p.returncode == 2 and "Traceback" not in p.stderr and p.stderr.count("\n") == 1
     assert not Path(tmp_path / "x.fap").exists()
+
+
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["fap", "你好", "-o", "OUTDIR/x.json", "--engine", "silent"], ".fap"),
+        (["speak", "你好", "-o", "OUTDIR/x.mp3", "--engine", "espeak"], ".wav"),
+        (["render", "OUTDIR/x.wav", "-o", "OUTDIR/x.mp4"], "timeline .json"),
+        (["say", "你好", "-o", "OUTDIR/x.mp4", "--fsp", "30"], "--fps"),
+    ],
+)
+def test_wrong_file_kinds_and_typos_are_usage_errors(argv, needle, tmp_path, capsys):
+    argv = [a.replace("OUTDIR", str(tmp_path)) for a in argv]
+    code, err = run_main(argv, capsys)
+    assert code == 2 and needle in err
+    assert_one_line_error(err)
+    assert list(tmp_path.iterdir()) == []

@@ -10,6 +10,7 @@ The public API (see the README for examples):
 - :func:`animate` speech -> :class:`Animation` (keyframes + :class:`FapTrack`)
 - :func:`say` text -> video file (and the animation behind it)
 - :func:`write_outputs` an animation -> ``.fap``, timeline JSON, TextGrid, CSV, plot
+- :func:`read_fap` an MPEG-4 ``.fap`` stream (ours or another tool's) -> :class:`FapTrack`
 - :func:`load_face`, :func:`frames`, :func:`write_video` the face and its rendering
 
 Attributes are loaded lazily so that ``import ttvs`` stays cheap.
@@ -31,6 +32,7 @@ _PIPELINE = {
     "animate",
     "say",
     "write_outputs",
+    "read_fap",
     "timeline_dict",
     "load_face",
     "frames",

@@ -7,11 +7,13 @@ rest); nothing half-written is left at an output path.
 from __future__ import annotations
 
 import argparse
+import difflib
 import json
 import logging
 import os
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from ttvs import __version__, export, pipeline
 from ttvs.errors import InputError, TtvsError, UsageError
@@ -371,7 +373,17 @@ def cmd_pinyin(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_suffix(path: str, suffix: str, hint: str) -> None:
+    if Path(path).suffix.lower() != suffix.lower():
+        raise UsageError(f"-o {path!r}: this command writes {suffix} files; {hint}")
+
+
 def cmd_fap(args: argparse.Namespace) -> int:
+    _check_suffix(
+        args.output,
+        ".fap",
+        "the timeline JSON, TextGrid, CSV and plot have --visemes, --textgrid, --csv and --plot",
+    )
     _check_outputs(args.output, *_side_paths(args))
     anim = _animation(args)
     pipeline.write_outputs(anim, fap=args.output)
@@ -380,6 +392,7 @@ def cmd_fap(args: argparse.Namespace) -> int:
 
 
 def cmd_speak(args: argparse.Namespace) -> int:
+    _check_suffix(args.output, ".wav", "for a video use 'ttvs say'")
     _check_outputs(args.output, args.visemes)
     params = _anim_params(args)
     engine, options = _speech_options(args)
@@ -460,10 +473,25 @@ def cmd_serve(args: argparse.Namespace) -> int:
     return 0
 
 
+def _unknown_options(parser: argparse.ArgumentParser, command: str, extra: list[str]) -> None:
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices[
+        command
+    ]
+    known = [o for a in sub._actions for o in a.option_strings]
+    hint = ""
+    flags = [e for e in extra if e.startswith("-")]
+    if flags:
+        close = difflib.get_close_matches(flags[0].split("=")[0], known, n=1)
+        hint = f"; did you mean {close[0]}?" if close else ""
+    sub.error(f"unrecognized arguments: {' '.join(extra)}{hint}")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``ttvs`` command line; returns the exit code."""
     parser = get_parser()
-    args = parser.parse_args(argv)
+    args, extra = parser.parse_known_args(argv)
+    if extra:  # report it from the subcommand, with the closest option it knows
+        _unknown_options(parser, args.command, extra)
     logging.basicConfig(
         level=logging.INFO if args.verbose else logging.WARNING,
         format="ttvs: %(levelname)s: %(message)s",

@@ -219,6 +219,11 @@ def timeline_dict(anim: Animation) -> dict:
     )
 
 
+def read_fap(path: str | Path) -> FapTrack:
+    """An MPEG-4 ``.fap`` text stream (ours, Xface's, Crystal TTVS's, Greta's) as a FapTrack."""
+    return export.read_fap(path)
+
+
 def load_face(spec: str | Path | None = None) -> Face:
     """The default face (None), a face JSON, or a photo fitted on the fly."""
     return face.load_face(spec)
@@ -379,6 +384,11 @@ def animation_from_file(
 ) -> Animation:
     """An existing animation: a timeline JSON (re-interpolated) or an MPEG-4 ``.fap`` stream."""
     path = Path(path)
+    if path.suffix.lower() not in (".fap", ".json"):
+        raise UsageError(
+            f"{str(path)!r}: expected a timeline .json (from ttvs fap/speak --visemes) or an "
+            "MPEG-4 .fap file"
+        )
     samples, sr = (None, None) if audio is None else export.read_audio(audio)
     if path.suffix.lower() == ".fap":
         track = export.read_fap(path)
