@@ -90,3 +90,19 @@ def test_signs_ranges_and_fractions(raw, spoken):
 
 def test_impossible_dates_are_not_dates():
     assert "月" not in normalize("2024-13-45")
+
+
+@pytest.mark.parametrize(
+    "raw, spoken",
+    [
+        ("¥99.5元", "九十九点五元"),  # the unit is not said twice
+        ("100元/斤", "一百元每斤"),
+        ("密码123456", "密码幺二三四五六"),  # codes digit by digit
+        ("房间302", "房间三零二"),
+        ("95后", "九五后"),  # a generation, not 九十五后
+        ("3天后", "三天后"),
+        ("他/她", "他/她"),
+    ],
+)
+def test_codes_generations_and_prices(raw, spoken):
+    assert normalize(raw) == spoken

@@ -8,7 +8,8 @@ half-width; full-width punctuation that NFKC maps, such as ``，`` -> ``,``, kee
    (十二点三十分十五秒; ``:05`` -> 零五分); other ``a:b`` are scores (``2:1`` -> 二比一);
 3. percentages and per-mille ``50%`` ``3.5‰`` (百分之五十, 千分之三点五), their ranges
    ``3%-5%`` / ``3-5%`` (百分之三到百分之五), and fractions ``1/2`` (二分之一);
-4. phone-like digit strings -- 7 or more digits, ``010-12345678``, ``138-0013-8000`` -- read
+4. codes after 密码, 编号, 房间, ... and generations ``95后`` digit by digit; phone-like digit
+   strings -- 7 or more digits, ``010-12345678``, ``138-0013-8000`` -- read
    digit by digit with 幺 for 1 (``13800138000`` -> 幺三八...);
 5. ranges ``3-5`` / ``3~5`` (三到五) and signs ``-5`` (负五);
 6. numbers with units or currency signs from ``data/text/units.csv`` (``5kg`` -> 五公斤,
@@ -116,6 +117,13 @@ def _patterns() -> dict[str, re.Pattern]:
         # a minus is a sign only where no number or percent ends just before it (3%-5%)
         "percent": re.compile(rf"(?:(?<![\d%‰.])(-))?({num})\s*([%‰])"),
         "fraction": re.compile(r"(?<![\d/.])(\d{1,6})/(\d{1,6})(?![\d/.])"),
+        # numbers that are codes, read digit by digit: 密码123456, 房间302, 95后 (a generation)
+        "code": re.compile(
+            r"(密码|验证码|编号|号码|账号|卡号|房间号?|车次|航班号?|邮编|学号|工号|型号)"
+            r"(\s*[:是为]?\s*)(\d{2,})"
+        ),
+        "generation": re.compile(r"(?<![\d.])(\d{2})(?=后(?!\d))"),
+        "per": re.compile(r"(?<=[元块角])/(?=[\u4e00-\u9fff])"),
         "phone": re.compile(r"(?<![\d.])(?:\d{7,}|\d{3,4}-\d{7,8}|\d{3}-\d{3,4}-\d{4})(?![\d.])"),
         "range": re.compile(rf"(?<![\d.])({num})\s*[-~～—]\s*({num})(?![\d.])"),
         "currency": re.compile(rf"({_alternation(before)})\s*({num})"),
@@ -146,6 +154,13 @@ def _time(m: re.Match) -> str:
     out = f"{integer(h.lstrip('0') or '0')}点"
     out += "整" if mi == "00" and not s else f"{two(mi)}分"
     return out + (f"{two(s)}秒" if s else "")
+
+
+def _currency(m: re.Match) -> str:
+    """``¥20`` -> 二十元; the unit is not said twice when the text writes it too (``¥20元``)."""
+    unit = _units()[1][m.group(1)]
+    said = m.string.startswith(unit, m.end())
+    return number(m.group(2)) + ("" if said else unit)
 
 
 def _percent(value: str, sign: str) -> str:
@@ -195,12 +210,15 @@ def normalize(text: str) -> str:
         ),
         t,
     )
+    t = p["code"].sub(lambda m: m.group(1) + m.group(2) + digits(m.group(3), phone=True), t)
+    t = p["generation"].sub(lambda m: digits(m.group(1)), t)
     t = p["phone"].sub(lambda m: digits(m.group(0), phone=True), t)
     t = p["fraction"].sub(lambda m: f"{number(m.group(2))}分之{number(m.group(1))}", t)
-    t = p["currency"].sub(lambda m: number(m.group(2)) + before[m.group(1)], t)
+    t = p["currency"].sub(_currency, t)
     t = p["range"].sub(lambda m: f"{m.group(1)}到{m.group(2)}", t)
     t = p["signed"].sub(lambda m: "负" + m.group(1), t)
     t = p["unit"].sub(lambda m: number(m.group(1)) + after[m.group(2)], t)
+    t = p["per"].sub("每", t)  # 100元/斤 -> 一百元每斤
 
     def plain(m: re.Match) -> str:
         s = m.group(0)
