@@ -156,3 +156,22 @@ def test_long_text_20000_chars() -> None:
 def test_polyphone_rules(text: str, char: str, reading: str) -> None:
     tokens = per_char_pinyin(text)
     assert tokens[text.index(char)] == reading
+
+
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        ("这个箱子很重", "zhe4 ge5 xiang1 zi5 hen3 zhong4"),
+        ("他长高了", "ta1 zhang3 gao1 le5"),
+        ("我得走了", "wo3 dei3 zou3 le5"),
+        ("你得好好学习", "ni3 dei3 hao3 hao3 xue2 xi2"),
+        ("他写得好", "ta1 xie3 de5 hao3"),
+        ("你跑得真快", "ni3 pao3 de5 zhen1 kuai4"),
+        ("一行字", "yi1 hang2 zi4"),
+        ("一行人", "yi1 xing2 ren2"),
+        ("获得好评", "huo4 de2 hao3 ping2"),
+        ("不要重复", "bu4 yao4 chong2 fu4"),
+    ],
+)
+def test_everyday_polyphones(text, expected):
+    assert " ".join(per_char_pinyin(text)) == expected
