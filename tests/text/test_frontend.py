@@ -175,3 +175,10 @@ def test_polyphone_rules(text: str, char: str, reading: str) -> None:
 )
 def test_everyday_polyphones(text, expected):
     assert " ".join(per_char_pinyin(text)) == expected
+
+
+def test_traditional_characters_read_like_simplified():
+    trad = analyze("銀行行長在長城上。頭髮很長。")
+    simp = analyze("银行行长在长城上。头发很长。")
+    assert [s.pinyin for s in trad] == [s.pinyin for s in simp]
+    assert trad[0].text == "銀"  # the syllables keep the characters as written

@@ -15,7 +15,8 @@ How a character's reading is chosen (measured on the CPP dev split, see ``bench/
 3. A character with one reading: its word's phrase reading (lexical neutral tones such as
    ``peng2 you5``), else CC-CEDICT's reading, else pypinyin's first reading.
 
-Readings are dictionary tones: the tone sandhi of 一 and 不 that pypinyin's phrases carry is
+Traditional characters are read through their simplified forms (OpenCC ``t2s``). Readings are
+dictionary tones: the tone sandhi of 一 and 不 that pypinyin's phrases carry is
 undone. Characters with no known reading get ``None``.
 """
 
@@ -90,6 +91,43 @@ def _digit_reading(p: str) -> str | None:
     if not p or p[-1] not in "12345":
         return None
     return valid(p[:-1], int(p[-1]))
+
+
+@cache
+def _t2s():
+    import opencc  # OpenCC's traditional -> simplified tables (Apache-2.0)
+
+    return opencc.OpenCC("t2s")
+
+
+#: Characters OpenCC maps although simplified text uses them with readings of their own
+#: (乾隆 qián, 於 yū, 藉 jí, 哪吒 zhā, 哩 li, 著 zhù ...): they never decide that a text is
+#: traditional.
+_ALSO_SIMPLIFIED = frozenset("於藉吒薹乾閤菸昇徵蒐哩拚朮脣説産寀篠澐著")
+#: Share of a sentence's hanzi that must be traditional-only for it to be read as traditional.
+_TRADITIONAL_SHARE = 0.15
+
+
+def to_simplified(text: str) -> str:
+    """A sentence in traditional characters -> simplified, one character for one.
+
+    A sentence is converted (OpenCC ``t2s``, phrase-aware) only when enough of its characters
+    exist in traditional writing only; simplified text with a few variant forms (乾隆) is kept.
+
+    >>> to_simplified("銀行行長在長城上"), to_simplified("乾隆年间"), to_simplified("音樂")
+    ('银行行长在长城上', '乾隆年间', '音乐')
+    """
+    if text.isascii():
+        return text
+    out = _t2s().convert(text)
+    if len(out) != len(text):  # a phrase mapping changed the length: convert char by char
+        out = "".join(c if len(x := _t2s().convert(c)) != 1 else x for c in text)
+    traditional = sum(
+        a != b and a not in _ALSO_SIMPLIFIED and "\u4e00" <= b <= "\u9fff"
+        for a, b in zip(text, out, strict=True)
+    )
+    hanzi = len(HANZI_RE.findall(text))
+    return out if traditional and traditional >= _TRADITIONAL_SHARE * hanzi else text
 
 
 @cache
@@ -305,6 +343,9 @@ def sentences_pinyin_words(
     >>> sentences_pinyin_words(["我们是学生"])
     [(['wo3', 'men5', 'shi4', 'xue2', 'sheng1'], [False, True, True, False, True])]
     """
+    # traditional characters are read through their simplified forms (the dictionaries, rules
+    # and the model are simplified); readings stay aligned with the original characters
+    sentences = [to_simplified(s) for s in sentences]
     m = bilstm.model()
     jb = _jieba()
     defaults = polyphone_rules()[1]
