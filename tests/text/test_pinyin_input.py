@@ -61,3 +61,8 @@ def test_errors_name_the_token(bad: str, token: str) -> None:
 def test_empty(bad: str) -> None:
     with pytest.raises(InputError):
         parse_pinyin(bad)
+
+
+def test_run_together_pinyin_gets_a_hint():
+    with pytest.raises(InputError, match=r"ni\? hao3"):
+        parse_pinyin("nihao3")

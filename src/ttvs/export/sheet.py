@@ -58,11 +58,18 @@ def compose_sheet(
     (_, th), base = cv2.getTextSize("Ag", font, scale, thick)
     label_h = th + base + 2 * _MARGIN
     title_h = 0
+    sheet_w = cols * w + (cols + 1) * _MARGIN
     if title:
         tscale = scale * 1.3
+        # a long title (the pinyin of a long text) is cut to the sheet's width
+        core = title
+        while len(core) > 4 and (
+            cv2.getTextSize(title, font, tscale, thick + 1)[0][0] > sheet_w - 2 * _MARGIN
+        ):
+            core = core[: int(len(core) * 0.9)].rstrip()
+            title = core + " ..."
         (_, tth), tbase = cv2.getTextSize(title, font, tscale, thick + 1)
         title_h = tth + tbase + 2 * _MARGIN
-    sheet_w = cols * w + (cols + 1) * _MARGIN
     sheet_h = title_h + rows * (h + label_h) + (rows + 1) * _MARGIN
     sheet = np.full((sheet_h, sheet_w, 3), _BG, dtype=np.uint8)
     if title:

@@ -40,8 +40,30 @@ def _reading(token: str) -> str:
     else:
         r = None
     if r is None:
+        split = _split_run(letters.lower())
+        if split:  # several syllables typed together: say how to write them
+            hint = " ".join([p + "?" for p in split[:-1]] + [split[-1] + (tone_s or "?")])
+            raise InputError(
+                f"unknown pinyin syllable {token!r}: separate syllables and give each its tone, "
+                f"e.g. {hint} (? = tone 1-5)"
+            )
         raise InputError(f"unknown pinyin syllable {token!r}: write e.g. ni3 hao3, lv4 or lu:4")
     return r
+
+
+def _split_run(letters: str) -> list[str] | None:
+    """``"nihao"`` -> ``["ni", "hao"]``: the fewest valid syllables spelling it, or None."""
+    n = len(letters)
+    best: list[list[str] | None] = [None] * (n + 1)
+    best[0] = []
+    for i in range(n):
+        if best[i] is None:
+            continue
+        for j in range(i + 1, min(n, i + 6) + 1):
+            piece = letters[i:j]
+            if valid(piece, 5) and (best[j] is None or len(best[j]) > len(best[i]) + 1):
+                best[j] = best[i] + [piece]
+    return best[n]
 
 
 def parse_pinyin(text: str) -> tuple[Syllable, ...]:
