@@ -1071,7 +1071,9 @@ def create_app(
         details = []
         for e in errs:
             loc = ".".join(str(p) for p in e.get("loc", ()) if p not in ("body", "query"))
-            details.append({"field": loc, "message": _one_line(e.get("msg", ""))})
+            details.append(
+                {"field": loc, "message": _one_line(e.get("msg", "")).removeprefix("Value error, ")}
+            )
         msg = "; ".join(
             f"{d['field']}: {d['message']}" if d["field"] else d["message"] for d in details
         )
