@@ -87,7 +87,7 @@ def write_plot(
 
     fig = Figure(figsize=(width_px / DPI, height_px / DPI), dpi=DPI)
     FigureCanvasAgg(fig)
-    grid = fig.add_gridspec(2, 1, height_ratios=(4.0, 1.1), hspace=0.05)
+    grid = fig.add_gridspec(2, 1, height_ratios=(4.0, 0.8), hspace=0.05)
     ax = fig.add_subplot(grid[0])
     lab = fig.add_subplot(grid[1], sharex=ax)
     fig.subplots_adjust(left=0.06, right=0.99, top=0.93, bottom=0.07)
