@@ -56,7 +56,7 @@ def test_say_with_a_bad_face(kind, tmp_path, capsys):
 def test_unsupported_video_extension(tmp_path, capsys):
     out = tmp_path / "out.avi"
     code, lines = run(["say", "你好", "-o", str(out), "--engine", "silent"], capsys)
-    assert code == 1 and len(lines) == 1 and ".avi" in lines[0]
+    assert code == 2 and len(lines) == 1 and ".avi" in lines[0]  # a usage error
     assert list(tmp_path.iterdir()) == []
 
 

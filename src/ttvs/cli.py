@@ -433,6 +433,8 @@ def cmd_visemes(args: argparse.Namespace) -> int:
         raise UsageError(f"--size={args.size} must be between {MIN_CELL} and {MAX_CELL}")
     if (args.text or args.pinyin) and not args.sheet:
         raise UsageError("--text and --pinyin go with --sheet OUT.png")
+    if args.sheet and Path(args.sheet).suffix.lower() != ".png":
+        raise UsageError(f"--sheet {args.sheet!r}: the contact sheet is a .png image")
     if args.sheet and (args.text or args.pinyin):
         export.check_writable(args.sheet)
         speech = pipeline.speak(args.text, pinyin=args.pinyin, engine="silent")

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ttvs import export, face, fap, render, speech, text, timebase, viseme
-from ttvs.errors import InputError, UsageError
+from ttvs.errors import InputError, OutputError, UsageError
 from ttvs.types import (
     VISEME_COLUMNS,
     VISEME_FAPS,
@@ -276,7 +276,10 @@ def check_video_output(
     """
     if size is not None:
         _check_size(size)
-    fmt = export.video_format(path)
+    try:
+        fmt = export.video_format(path)
+    except OutputError as exc:  # an unsupported extension is a usage error, like --fps 0
+        raise UsageError(str(exc)) from None
     if fmt == "gif" and fps is not None and fps > MAX_GIF_FPS:
         raise UsageError(f"fps={fps:g} is too high for a GIF (at most {MAX_GIF_FPS:g}); use .mp4")
     if fmt == "png":
