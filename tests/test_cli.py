@@ -185,3 +185,10 @@ def test_wrong_file_kinds_and_typos_are_usage_errors(argv, needle, tmp_path, cap
     assert code == 2 and needle in err
     assert_one_line_error(err)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_pinyin_with_tone_marks(capsys):
+    assert main(["pinyin", "--marks", "绿色的银行"]) == 0
+    assert capsys.readouterr().out.strip() == "lǜ sè de yín háng"
+    assert main(["pinyin", "--per-char", "--marks", "我有5个"]) == 0
+    assert capsys.readouterr().out.split() == ["wǒ", "yǒu", "5", "gè"]

@@ -164,6 +164,9 @@ def get_parser() -> argparse.ArgumentParser:
         help="no normalization; exactly one token per non-space character: its pinyin "
         "(dictionary tone) for a hanzi, the character itself otherwise",
     )
+    p.add_argument(
+        "--marks", action="store_true", help="tone marks (nǐ hǎo) instead of tone digits"
+    )
     p.set_defaults(func=cmd_pinyin)
 
     p = sub.add_parser(
@@ -359,17 +362,17 @@ def cmd_pinyin(args: argparse.Namespace) -> int:
     out = sys.stdout
     for n, line in enumerate(lines, 1):
         if args.per_char:
-            out.write(" ".join(pipeline.per_char_pinyin(line)) + "\n")
+            out.write(" ".join(pipeline.per_char_pinyin(line, marks=args.marks)) + "\n")
         elif not line.strip():
             out.write("\n")
         elif args.text == "-":  # one answer line per input line, even for a line with no Chinese
             try:
-                out.write(pipeline.pinyin_line(line) + "\n")
+                out.write(pipeline.pinyin_line(line, marks=args.marks) + "\n")
             except InputError as exc:
                 _LOGGER.warning("line %d: %s", n, exc)
                 out.write("\n")
         else:
-            out.write(pipeline.pinyin_line(line) + "\n")
+            out.write(pipeline.pinyin_line(line, marks=args.marks) + "\n")
     return 0
 
 

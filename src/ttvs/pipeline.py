@@ -120,14 +120,17 @@ def syllables(text_in: str | None = None, *, pinyin: str | None = None) -> tuple
     return text.analyze(text_in)
 
 
-def pinyin_line(line: str) -> str:
-    """The pinyin of one line of text, as ``ttvs pinyin`` prints it."""
-    return text.format_pinyin(text.analyze(line))
+def pinyin_line(line: str, *, marks: bool = False) -> str:
+    """The pinyin of one line of text, as ``ttvs pinyin`` prints it (``marks``: nǐ hǎo)."""
+    return text.format_pinyin(text.analyze(line), marks=marks)
 
 
-def per_char_pinyin(line: str) -> list[str]:
+def per_char_pinyin(line: str, *, marks: bool = False) -> list[str]:
     """One token per non-space character: pinyin for hanzi, the character otherwise."""
-    return text.per_char_pinyin(line)
+    tokens = text.per_char_pinyin(line)
+    if not marks:
+        return tokens
+    return [text.tone_marks(t) if t[:-1].isalpha() and t[-1:].isdigit() else t for t in tokens]
 
 
 def speak(

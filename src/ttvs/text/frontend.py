@@ -195,18 +195,31 @@ def per_char_pinyin(text: str) -> list[str]:
     return [r if r is not None else ch for ch, r, _ in _readings(text) if not ch.isspace()]
 
 
-def format_pinyin(syllables: Sequence[Syllable]) -> str:
+def tone_marks(pinyin: str) -> str:
+    """``"lv4"`` -> ``"lǜ"``: tone digits as diacritics (neutral tone: none), ü restored.
+
+    >>> [tone_marks(p) for p in ("ni3", "lv4", "de5", "liu2", "nv3")]
+    ['nǐ', 'lǜ', 'de', 'liú', 'nǚ']
+    """
+    from pypinyin.contrib.tone_convert import to_tone
+
+    return to_tone(pinyin)
+
+
+def format_pinyin(syllables: Sequence[Syllable], *, marks: bool = False) -> str:
     """Syllables as one line: pinyin separated by spaces, ``,`` after phrase breaks, ``.`` after
-    sentence and paragraph breaks.
+    sentence and paragraph breaks; ``marks``: tone marks (nǐ hǎo) instead of digits.
 
     Examples
     --------
     >>> format_pinyin(analyze("你好，世界。"))
     'ni3 hao3 , shi4 jie4 .'
+    >>> format_pinyin(analyze("绿色的"), marks=True)
+    'lǜ sè de'
     """
     parts = []
     for s in syllables:
-        parts.append(s.pinyin)
+        parts.append(tone_marks(s.pinyin) if marks else s.pinyin)
         if s.break_after >= Break.SENTENCE:
             parts.append(".")
         elif s.break_after == Break.PHRASE:
