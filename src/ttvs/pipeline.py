@@ -125,6 +125,11 @@ def pinyin_line(line: str, *, marks: bool = False) -> str:
     return text.format_pinyin(text.analyze(line), marks=marks)
 
 
+def tone_marks(pinyin: str) -> str:
+    """``"lv4"`` -> ``"lǜ"`` (for display)."""
+    return text.tone_marks(pinyin)
+
+
 def per_char_pinyin(line: str, *, marks: bool = False) -> list[str]:
     """One token per non-space character: pinyin for hanzi, the character otherwise."""
     tokens = text.per_char_pinyin(line)

@@ -511,6 +511,7 @@ def display_dict(anim: Any) -> dict:
                 "index": i,
                 "text": s.text,
                 "pinyin": s.pinyin,
+                "pinyin_marks": pipeline.tone_marks(s.pinyin),
                 "initial": s.initial,
                 "final": s.final,
                 "tone": int(s.tone),

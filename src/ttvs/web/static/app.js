@@ -430,7 +430,7 @@ function appendSyllables(list) {
     el.title = `${s.pinyin}  ${s.start_s.toFixed(2)}-${s.end_s.toFixed(2)} s  ${s.visemes.join(" ")}`;
     el.innerHTML = `<div class="hz"></div><div class="py"></div><div class="vis"></div>`;
     el.querySelector(".hz").textContent = s.text;
-    el.querySelector(".py").textContent = s.pinyin;
+    el.querySelector(".py").textContent = s.pinyin_marks || s.pinyin;
     el.querySelector(".vis").textContent = s.visemes.join(" ");
     el.addEventListener("click", () => play(s.start_s));
     box.appendChild(el);
