@@ -192,3 +192,14 @@ def test_pinyin_with_tone_marks(capsys):
     assert capsys.readouterr().out.strip() == "lǜ sè de yín háng"
     assert main(["pinyin", "--per-char", "--marks", "我有5个"]) == 0
     assert capsys.readouterr().out.split() == ["wǒ", "yǒu", "5", "gè"]
+
+
+def test_text_that_is_not_utf8(tmp_path):
+    env = dict(os.environ, PYTHONIOENCODING="utf-8")
+    exe = [sys.executable, "-m", "ttvs.cli"]
+    out = tmp_path / "x.fap"
+    p = subprocess.run(exe + ["fap", "-", "-o", str(out), "--engine", "silent"],
+                       input="你好".encode("gbk"), capture_output=True, env=env)  # fmt: skip
+    err = p.stderr.decode()
+    assert p.returncode == 1 and "UTF-8" in err and "Traceback" not in err
+    assert err.count("\n") == 1 and not out.exists()

@@ -288,13 +288,38 @@ def get_parser() -> argparse.ArgumentParser:
 # --- helpers ---------------------------------------------------------------------------------
 
 
+def _utf8(text: str, where: str) -> str:
+    """``text`` unchanged, or InputError if it came from bytes that are not UTF-8."""
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:  # undecodable bytes arrive as lone surrogates
+        raise InputError(f"{where} is not valid UTF-8 text") from None
+    return text
+
+
+def _stdin_text() -> str:
+    data = sys.stdin.buffer.read() if hasattr(sys.stdin, "buffer") else sys.stdin.read()
+    if isinstance(data, str):
+        return _utf8(data, "standard input")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise InputError(
+            f"standard input is not valid UTF-8 text (byte {exc.start}); save it as UTF-8"
+        ) from None
+
+
 def _read_text_arg(args: argparse.Namespace) -> tuple[str | None, str | None]:
     """(text, pinyin) from the positional TEXT / '-' / --pinyin."""
     text = args.text
     if text == "-":
-        text = sys.stdin.read()
+        text = _stdin_text()
     if text is not None and args.pinyin is not None:
         raise UsageError("give either TEXT or --pinyin, not both")
+    if text is not None:
+        text = _utf8(text, "TEXT")
+    if args.pinyin is not None:
+        _utf8(args.pinyin, "--pinyin")
     if text is None and args.pinyin is None and not getattr(args, "alignment", None):
         raise UsageError("give the TEXT to speak (or --pinyin PINYIN)")
     return text, args.pinyin
@@ -358,7 +383,7 @@ def _side_paths(args: argparse.Namespace) -> list[str | None]:
 def cmd_pinyin(args: argparse.Namespace) -> int:
     if args.text != "-" and not args.text.strip():
         raise InputError("the text is empty; give Chinese text, or '-' to read standard input")
-    lines = sys.stdin.read().splitlines() if args.text == "-" else [args.text]
+    lines = _stdin_text().splitlines() if args.text == "-" else [_utf8(args.text, "TEXT")]
     out = sys.stdout
     for n, line in enumerate(lines, 1):
         if args.per_char:
