@@ -28,7 +28,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from enum import Enum
 from pathlib import Path
 from typing import Any
@@ -110,50 +110,65 @@ def timeline_to_dict(
     -------
     dict
     """
-    syllables = []
-    for i, s in enumerate(timeline.syllables):
-        start_s, end_s = timeline.syllable_span(i)
-        syllables.append(
-            {
-                "text": s.text,
-                "pinyin": s.pinyin,
-                "initial": s.initial,
-                "final": s.final,
-                "tone": int(s.tone),
-                "start_s": _t(start_s),
-                "end_s": _t(end_s),
-            }
-        )
-    phones = [
-        {"kind": p.kind, "label": p.label, "start_s": _t(p.start_s), "end_s": _t(p.end_s)}
-        for p in timeline.phones
+    return {
+        key: list(v) if isinstance(v, Iterator) else v
+        for key, v in _fields(timeline, keyframes, fps=fps, params=params)
+    }
+
+
+def _fields(
+    timeline: Timeline,
+    keyframes: Iterable[Keyframe],
+    *,
+    fps: float,
+    params: Mapping[str, Any],
+) -> list[tuple[str, Any]]:
+    """The document's fields in order; the three long lists as lazy iterators."""
+    return [
+        ("fps", _fps_value(fps)),
+        ("duration_s", _t(timeline.duration_s)),
+        ("engine", timeline.engine),
+        ("params", _jsonable(dict(params))),
+        ("syllables", _syllable_items(timeline)),
+        ("phones", _phone_items(timeline)),
+        ("keyframes", _keyframe_items(sorted(keyframes, key=lambda k: k.t_s))),
     ]
-    kfs = []
-    for k in sorted(keyframes, key=lambda k: k.t_s):
+
+
+def _syllable_items(timeline: Timeline) -> Iterator[dict[str, Any]]:
+    spans = timeline.syllable_spans()
+    for s, (start_s, end_s) in zip(timeline.syllables, spans, strict=True):
+        yield {
+            "text": s.text,
+            "pinyin": s.pinyin,
+            "initial": s.initial,
+            "final": s.final,
+            "tone": int(s.tone),
+            "start_s": _t(float(start_s)),
+            "end_s": _t(float(end_s)),
+        }
+
+
+def _phone_items(timeline: Timeline) -> Iterator[dict[str, Any]]:
+    for p in timeline.phones:
+        yield {"kind": p.kind, "label": p.label, "start_s": _t(p.start_s), "end_s": _t(p.end_s)}
+
+
+def _keyframe_items(keyframes: Iterable[Keyframe]) -> Iterator[dict[str, Any]]:
+    for k in keyframes:
         faps = np.asarray(k.faps, dtype=np.float64)
         if faps.shape != (len(VISEME_FAPS),):
             raise ValueError(f"keyframe at {k.t_s:g} s has {faps.shape} FAP values, not (28,)")
-        kfs.append(
-            {
-                "t_s": _t(k.t_s),
-                "viseme": k.viseme,
-                "part": k.part,
-                "syllable": None if k.syllable is None else int(k.syllable),
-                "faps": {
-                    key: round(float(v), FAP_DECIMALS) + 0.0
-                    for key, v in zip(FAP_KEYS, faps, strict=True)
-                },
-            }
-        )
-    return {
-        "fps": _fps_value(fps),
-        "duration_s": _t(timeline.duration_s),
-        "engine": timeline.engine,
-        "params": _jsonable(dict(params)),
-        "syllables": syllables,
-        "phones": phones,
-        "keyframes": kfs,
-    }
+        yield {
+            "t_s": _t(k.t_s),
+            "viseme": k.viseme,
+            "part": k.part,
+            "syllable": None if k.syllable is None else int(k.syllable),
+            "faps": {
+                key: round(float(v), FAP_DECIMALS) + 0.0
+                for key, v in zip(FAP_KEYS, faps, strict=True)
+            },
+        }
 
 
 def write_timeline_json(
@@ -164,10 +179,14 @@ def write_timeline_json(
     fps: float,
     params: Mapping[str, Any],
 ) -> None:
-    """Write :func:`timeline_to_dict` as UTF-8 JSON (indented, atomically)."""
-    d = timeline_to_dict(timeline, keyframes, fps=fps, params=params)
-    with atomic_output(path) as tmp:
-        tmp.write_text(dumps_timeline(d), encoding="utf-8")
+    """Write :func:`timeline_to_dict` as UTF-8 JSON (the layout of :func:`dumps_timeline`).
+
+    Streamed item by item, so memory does not grow with the length of the text.
+    """
+    fields = _fields(timeline, keyframes, fps=fps, params=params)
+    with atomic_output(path) as tmp, open(tmp, "w", encoding="utf-8") as fh:
+        for chunk in _dump_chunks(fields):
+            fh.write(chunk)
 
 
 def dumps_timeline(d: Mapping[str, Any]) -> str:
@@ -177,17 +196,32 @@ def dumps_timeline(d: Mapping[str, Any]) -> str:
     so that a long utterance stays readable and compact.
     """
 
-    def one(x: Any) -> str:
-        return json.dumps(x, ensure_ascii=False, allow_nan=False)
+    return "".join(_dump_chunks(list(d.items())))
 
-    parts = []
-    for key, value in d.items():
-        if isinstance(value, list) and value:
-            items = ",\n".join("  " + one(v) for v in value)
-            parts.append(f" {one(key)}: [\n{items}\n ]")
-        else:
-            parts.append(f" {one(key)}: {one(value)}")
-    return "{\n" + ",\n".join(parts) + "\n}\n"
+
+def _one(x: Any) -> str:
+    return json.dumps(x, ensure_ascii=False, allow_nan=False)
+
+
+def _dump_chunks(fields: Iterable[tuple[str, Any]]) -> Iterator[str]:
+    """The JSON text of :func:`dumps_timeline` in pieces; lists may be lazy iterators."""
+    yield "{\n"
+    for n, (key, value) in enumerate(fields):
+        if n:
+            yield ",\n"
+        items = iter(value) if isinstance(value, list | Iterator) else None
+        first = next(items, _END) if items is not None else _END
+        if first is _END:
+            yield f" {_one(key)}: {_one([] if items is not None else value)}"
+            continue
+        yield f" {_one(key)}: [\n  {_one(first)}"
+        for item in items:
+            yield f",\n  {_one(item)}"
+        yield "\n ]"
+    yield "\n}\n"
+
+
+_END = object()
 
 
 # --- reading -------------------------------------------------------------------------------------
