@@ -377,7 +377,9 @@ def write_text_sheet(
         raise InputError("the text has no visible mouth shapes")
     sylls = anim.speech.timeline.syllables
     labels = [
-        f"{sylls[k.syllable].pinyin} {k.viseme}" if k.syllable is not None else k.viseme
+        f"{sylls[k.syllable].text} {sylls[k.syllable].pinyin} {k.viseme}"
+        if k.syllable is not None
+        else k.viseme
         for k in kfs
     ]
     images = viseme_images([k.faps for k in kfs], face_model, size=size)

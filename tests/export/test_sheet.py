@@ -47,3 +47,18 @@ def test_bad_input_and_paths(tmp_path):
     with pytest.raises(ValueError):
         write_sheet(tmp_path / "s.png", _imgs(2), ["a"])
     assert list(tmp_path.iterdir()) == []
+
+
+def test_hanzi_labels_with_and_without_a_cjk_font(monkeypatch):
+    from ttvs.export import sheet as sheet_mod
+
+    imgs = [np.full((64, 64, 3), 200, np.uint8)] * 2
+    labels = ["你 ni3 I_dtn", "好 hao3 F_ao"]
+    monkeypatch.setattr(sheet_mod, "_cjk_font", lambda: None)
+    plain = sheet_mod.compose_sheet(imgs, labels, columns=2)
+    ascii_only = sheet_mod.compose_sheet(imgs, ["ni3 I_dtn", "hao3 F_ao"], columns=2)
+    np.testing.assert_array_equal(plain, ascii_only)  # the hanzi are left out, nothing else
+    monkeypatch.undo()
+    if sheet_mod._cjk_font() is not None:
+        drawn = sheet_mod.compose_sheet(imgs, labels, columns=2)
+        assert drawn.shape == plain.shape and not np.array_equal(drawn, plain)

@@ -49,6 +49,9 @@ def compose_sheet(
         raise ValueError(f"{len(images)} images but {len(labels)} labels")
     if columns < 1:
         raise ValueError(f"columns={columns} must be at least 1")
+    cjk = _cjk_font() if any(not str(t).isascii() for t in labels) else None
+    if cjk is None:  # OpenCV's font is ASCII only: drop what it cannot draw (hanzi)
+        labels = [" ".join(_ascii(str(t)).split()) for t in labels]
     h, w = np.asarray(images[0]).shape[:2]
     cols = min(columns, len(images))
     rows = -(-len(images) // cols)
@@ -76,6 +79,7 @@ def compose_sheet(
         cv2.putText(
             sheet, title, (_MARGIN, _MARGIN + tth), font, tscale, _INK, thick + 1, cv2.LINE_AA
         )
+    pending: list[tuple[int, int, str]] = []
     for i, (img, label) in enumerate(zip(images, labels, strict=True)):
         a = np.asarray(img)
         if a.ndim == 2:
@@ -87,10 +91,43 @@ def compose_sheet(
         y = title_h + _MARGIN + r * (h + label_h + _MARGIN)
         sheet[y : y + h, x : x + w] = a[..., :3]
         text = str(label)
+        if cjk is not None:
+            pending.append((x + w // 2, y + h + _MARGIN, text))
+            continue
         (tw, _), _ = cv2.getTextSize(text, font, scale, thick)
         tx = x + max((w - tw) // 2, 0)
         cv2.putText(sheet, text, (tx, y + h + _MARGIN + th), font, scale, _INK, thick, cv2.LINE_AA)
+    if pending:
+        sheet = _draw_unicode(sheet, pending, cjk, int(round(th * 1.5)))
     return sheet
+
+
+#: Fonts with hanzi that Debian packages install (fonts-wqy-microhei, fonts-noto-cjk).
+_CJK_FONTS = (
+    "/usr/share/fonts/truetype/wqy/wqy-microhei.ttc",
+    "/usr/share/fonts/truetype/wqy/wqy-zenhei.ttc",
+    "/usr/share/fonts/opentype/noto/NotoSansCJK-Regular.ttc",
+)
+
+
+def _cjk_font() -> str | None:
+    return next((f for f in _CJK_FONTS if Path(f).is_file()), None)
+
+
+def _ascii(text: str) -> str:
+    return "".join(c for c in text if c.isascii())
+
+
+def _draw_unicode(sheet: np.ndarray, items, font_path: str, size_px: int) -> np.ndarray:
+    """Labels with hanzi, centred at ``(x, top)``, drawn with a CJK font through Pillow."""
+    from PIL import Image, ImageDraw, ImageFont
+
+    img = Image.fromarray(sheet)
+    draw = ImageDraw.Draw(img)
+    font = ImageFont.truetype(font_path, max(8, size_px))
+    for x, top, text in items:
+        draw.text((x, top), text, font=font, fill=_INK, anchor="ma")
+    return np.asarray(img).copy()
 
 
 def write_sheet(
@@ -110,7 +147,9 @@ def write_sheet(
     images : sequence of ndarray, uint8, shape (H, W, 3)
         RGB images, drawn at the size of the first (others are resized to it).
     labels : sequence of str
-        One label per image (ASCII; e.g. viseme ids ``F_a``), printed under it.
+        One label per image (e.g. viseme ids ``F_a``), printed under it. Labels with hanzi are
+        drawn with a CJK font when one is installed (``fonts-wqy-microhei``); without one the
+        characters OpenCV cannot draw are left out.
     columns : int
         Images per row.
     title : str, optional
