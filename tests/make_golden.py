@@ -2,8 +2,10 @@
 
     .venv/bin/python tests/make_golden.py
 
-Each sentence goes through the silent engine (deterministic timing) with default parameters and
-no blinks; the .fap and timeline JSON are stored. Review the diff before committing new goldens.
+Each sentence goes through the silent engine (deterministic timing) in paper mode (``paper=True``:
+the paper's keyframe timing, formula 5 and interpolation, nothing of the improved mode's lead and
+holds) with no blinks; the .fap and timeline JSON are stored. Review the diff before committing
+new goldens.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ SENTENCES = {
 def build(name: str) -> ttvs.Animation:
     spec = SENTENCES[name]
     speech = ttvs.speak(spec.get("text"), pinyin=spec.get("pinyin"), engine="silent")
-    return ttvs.animate(speech, ttvs.AnimationParams(blink=False))
+    return ttvs.animate(speech, ttvs.AnimationParams(blink=False, paper=True))
 
 
 def main() -> None:

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import ttvs
+from ttvs.pipeline import track_keyframes
 from ttvs.render import Renderer
 
 
@@ -55,13 +56,19 @@ def test_mouth_pixels_follow_the_audio_envelope(face, tmp_path):
     assert r > 0.3, r
 
 
-def test_lips_close_on_bpm(face):
+@pytest.mark.parametrize("paper", [True, False])
+def test_lips_close_on_bpm(face, paper):
     speech = ttvs.speak(None, pinyin="ma1 ba4 ma1 pa4", engine="silent")
-    anim = ttvs.animate(speech, ttvs.AnimationParams(fps=100, blink=False))
+    params = ttvs.AnimationParams(fps=100, blink=False, paper=paper)
+    anim = ttvs.animate(speech, params)
     frames = np.stack(list(ttvs.frames(anim.track, face, size=256)))
     mouth = openness(frames, mouth_box(face, 256))
-    bpm = [int(round(k.t_s * 100)) for k in anim.keyframes if k.viseme == "I_bpm"]
-    vowels = [int(round(k.t_s * 100)) for k in anim.keyframes if k.viseme == "F_a"]
+    # the track's own keyframes (default mode: each closure is a hold of two keyframes)
+    kfs = track_keyframes(anim.keyframes, speech.timeline, params)
+    bpm = [int(round(k.t_s * 100)) for k in kfs if k.viseme == "I_bpm"]
+    vowels = [int(round(k.t_s * 100)) for k in kfs if k.viseme == "F_a"]
+    if not paper:
+        bpm = bpm[1::2]  # the hold's end: its start may be the first frame, at rest anyway
     assert len(bpm) == 4 and len(vowels) == 4
     peak = mouth[vowels].min()
     assert peak > 40

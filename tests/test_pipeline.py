@@ -13,6 +13,7 @@ import pytest
 import ttvs
 from ttvs import export
 from ttvs.cli import main
+from ttvs.pipeline import track_keyframes
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from make_golden import GOLDEN, SENTENCES, build  # noqa: E402
@@ -53,11 +54,17 @@ def test_interpolation_kinds_differ_and_agree_at_keyframes():
     assert not np.allclose(tracks["hermite"].values, tracks["quadratic"].values)
 
 
-def test_bilabial_lips_close_in_the_track():
+@pytest.mark.parametrize("paper", [True, False])
+def test_bilabial_lips_close_in_the_track(paper):
     speech = ttvs.speak(None, pinyin="ma1 ma1", engine="silent")
-    anim = ttvs.animate(speech, ttvs.AnimationParams(fps=100, blink=False))
-    kf = [k for k in anim.keyframes if k.viseme == "I_bpm"]
-    assert len(kf) == 2
+    params = ttvs.AnimationParams(fps=100, blink=False, paper=paper)
+    anim = ttvs.animate(speech, params)
+    # the keyframes the track interpolates: the engine's timing in paper mode; in the default
+    # mode each m is a hold (two keyframes), led ahead of the audio
+    kf = [
+        k for k in track_keyframes(anim.keyframes, speech.timeline, params) if k.viseme == "I_bpm"
+    ]
+    assert len(kf) == (2 if paper else 4)
     for k in kf:
         frame = int(round(k.t_s * 100))
         # FAP 5 (raise_b_midlip) back near the closed-lip value at the m keyframe

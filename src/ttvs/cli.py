@@ -107,6 +107,26 @@ def _anim_args(p: argparse.ArgumentParser, *, title: str = "animation") -> None:
         "--profile", metavar="FILE", help="TOML viseme profile overriding the 26 vectors"
     )
     g.add_argument("--no-blink", action="store_true", help="no eye blinks")
+    _mode_args(g)
+
+
+def _mode_args(g, *, from_file: bool = False) -> None:
+    """--paper and --lead-ms (the improved mode's visual lead)."""
+    default = "the file's" if from_file else f"{pipeline.DEFAULT_LEAD_MS:g}; 0 with --paper"
+    g.add_argument(
+        "--paper",
+        action="store_true",
+        default=None,
+        help="the paper's method exactly: keyframes at the voice's phone timing, formula 5, "
+        "the interpolation, no visual lead, no closure holds, no head motion",
+    )
+    g.add_argument(
+        "--lead-ms",
+        type=float,
+        default=None,
+        metavar="MS",
+        help=f"how far the mouth moves ahead of the sound, in ms (default {default})",
+    )
 
 
 def _side_outputs(p: argparse.ArgumentParser, *, fap: bool) -> None:
@@ -236,6 +256,7 @@ def get_parser() -> argparse.ArgumentParser:
         help="interpolation (default: the file's)",
     )
     g.add_argument("--no-blink", action="store_true", help="no eye blinks")
+    _mode_args(g, from_file=True)
     p.set_defaults(func=cmd_render)
 
     p = sub.add_parser(
@@ -449,7 +470,13 @@ def cmd_render(args: argparse.Namespace) -> int:
     pipeline.check_video_output(args.output, fps=args.fps, size=args.size)
     face_model = pipeline.load_face(args.face)
     anim = pipeline.animation_from_file(
-        args.input, fps=args.fps, interp=args.interp, blink=not args.no_blink, audio=args.audio
+        args.input,
+        fps=args.fps,
+        interp=args.interp,
+        blink=not args.no_blink,
+        audio=args.audio,
+        paper=args.paper,
+        lead_ms=args.lead_ms,
     )
     pipeline.check_video_output(args.output, fps=anim.track.fps, size=args.size)
     pipeline.write_video(anim, face_model, args.output, size=args.size, progress=True)

@@ -35,9 +35,21 @@ MIN_FPS, MAX_FPS = 1.0, 240.0
 MIN_SIZE, MAX_SIZE = 64, 2048
 
 
+#: The default visual lead in ms (``data/timing.toml``); ``--paper`` has none.
+DEFAULT_LEAD_MS: float = fap.timing_rules().lead_ms
+#: Longest accepted visual lead (ms): beyond it audio and video visibly part (ITU-R BT.1359).
+MAX_LEAD_MS = 250.0
+
+
 @dataclass(frozen=True)
 class AnimationParams:
-    """How keyframes become a FAP track (spec sections 5 and 6)."""
+    """How keyframes become a FAP track (spec sections 5 and 6).
+
+    ``paper=True`` reproduces the paper exactly: keyframes at the engine's phone timing, formula 5
+    with the spec's exemptions, the chosen interpolation, no lead, no holds (blinks stay unless
+    ``blink=False``). The default is the improved mode: a visual lead of ``lead_ms`` and closure /
+    contact holds that every frame rate shows (:func:`ttvs.fap.visual_timing`).
+    """
 
     fps: float = 25.0
     interp: str = "quadratic"  #: ``quadratic``, ``hermite`` or ``linear``
@@ -48,6 +60,13 @@ class AnimationParams:
     profile: str | None = None  #: a TOML viseme profile overriding any of the 26 vectors
     blink: bool = True  #: add natural eye blinks (FAPs 19-22)
     seed: int = 0  #: blink timing seed
+    paper: bool = False  #: the paper's method exactly (no lead, no holds, no head motion)
+    #: visual lead of articulation over the audio, ms; None: the default, or 0 with ``paper``
+    lead_ms: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.lead_ms is None:  # resolved once, so to_dict() records the number used
+            object.__setattr__(self, "lead_ms", 0.0 if self.paper else DEFAULT_LEAD_MS)
 
     def validate(self) -> AnimationParams:
         """Raise :class:`UsageError` for any value out of range; returns self."""
@@ -64,6 +83,12 @@ class AnimationParams:
                 raise UsageError(f"{name.replace('_', '-')}={v:g} must be inside (0, 1)")
         if not (0.0 <= self.alpha < 0.5):
             raise UsageError(f"alpha={self.alpha:g} must be in [0, 0.5)")
+        lead = self.lead_ms
+        if not (isinstance(lead, int | float) and 0.0 <= lead <= MAX_LEAD_MS):
+            shown = f"{lead:g}" if isinstance(lead, int | float) else repr(lead)
+            raise UsageError(f"lead-ms={shown} must be between 0 and {MAX_LEAD_MS:g}")
+        if self.paper and lead != 0.0:
+            raise UsageError(f"--paper has no visual lead; drop --lead-ms {lead:g}")
         return self
 
     def to_dict(self) -> dict:
@@ -80,9 +105,11 @@ class AnimationParams:
         """
         merged = {**values, **overrides}
         kw = {f.name: merged[f.name] for f in fields(cls) if merged.get(f.name) is not None}
-        for name in ("fps", "beta0", "beta0_if", "beta0_fi", "alpha"):
+        for name in ("fps", "beta0", "beta0_if", "beta0_fi", "alpha", "lead_ms"):
             if name in kw:
                 kw[name] = float(kw[name])
+        if "paper" in kw:
+            kw["paper"] = bool(kw["paper"])
         return cls(**kw)
 
 
@@ -162,14 +189,34 @@ def animate(sp: Speech, params: AnimationParams | None = None) -> Animation:
     params = (params or AnimationParams()).validate()
     table = viseme.load_visemes(params.profile)
     raw = viseme.keyframes(sp.timeline, table)
-    kfs = fap.coarticulate(raw, params.alpha)
-    track = _track(kfs, sp.timeline.duration_s, params)
+    # the improved mode also keeps the contacts' FAPs (f's lower lip) out of formula 5's pull
+    keep = None if params.paper else {**fap.timing_rules().keep(), **_SPEC_KEEP}
+    kfs = fap.coarticulate(raw, params.alpha, keep=keep)
+    track = _track(kfs, sp.timeline, params)
     return Animation(speech=sp, keyframes=kfs, track=track, params=params)
 
 
-def _track(kfs, duration_s: float, params: AnimationParams) -> FapTrack:
+#: Formula 5's exemptions of the spec (section 6), in every mode.
+_SPEC_KEEP = {"I_bpm": fap.BILABIAL_FIXED_FAPS}
+
+
+def track_keyframes(
+    kfs: tuple[Keyframe, ...], timeline: Timeline, params: AnimationParams
+) -> tuple[Keyframe, ...]:
+    """The keyframes the track interpolates: ``kfs`` themselves with ``paper``, else retimed.
+
+    ``kfs`` (what the timeline JSON stores) stay at the engine's timing; the improved mode's lead
+    and holds depend on the frame rate, so they are applied here, when the track is made.
+    """
+    if params.paper:
+        return kfs
+    return fap.visual_timing(kfs, timeline, params.fps, lead_ms=params.lead_ms)
+
+
+def _track(kfs, timeline: Timeline, params: AnimationParams) -> FapTrack:
+    duration_s = timeline.duration_s
     track = fap.interpolate(
-        kfs,
+        track_keyframes(kfs, timeline, params),
         duration_s,
         params.fps,
         kind=params.interp,
@@ -394,8 +441,14 @@ def animation_from_file(
     interp: str | None = None,
     blink: bool = True,
     audio: str | Path | None = None,
+    paper: bool | None = None,
+    lead_ms: float | None = None,
 ) -> Animation:
-    """An existing animation: a timeline JSON (re-interpolated) or an MPEG-4 ``.fap`` stream."""
+    """An existing animation: a timeline JSON (re-interpolated) or an MPEG-4 ``.fap`` stream.
+
+    A timeline JSON is animated with the ``params`` it records (``paper``, ``lead_ms``, ...);
+    ``fps``, ``interp``, ``paper`` and ``lead_ms`` override them when given.
+    """
     path = Path(path)
     if path.suffix.lower() not in (".fap", ".json"):
         raise UsageError(
@@ -407,6 +460,8 @@ def animation_from_file(
         track = export.read_fap(path)
         if fps is not None and abs(fps - track.fps) > 1e-9:
             _LOGGER.warning("%s is at %g fps; --fps is ignored for .fap input", path, track.fps)
+        if paper is not None or lead_ms is not None:
+            _LOGGER.warning("%s is a finished track; --paper and --lead-ms are ignored", path)
         duration_s = track.duration_s
         params = AnimationParams(fps=track.fps, blink=False).validate()
         kfs: tuple[Keyframe, ...] = ()
@@ -414,11 +469,18 @@ def animation_from_file(
         doc = export.read_timeline_json(path)
         kfs = tuple(export.keyframes_from_dict(doc))
         file_params = {k: v for k, v in (doc.get("params") or {}).items() if k != "profile"}
+        if paper is not None:  # the command line wins; a new mode takes its own default lead
+            file_params["paper"] = paper
+            file_params.pop("lead_ms", None)
+        given = {"interp": interp, "lead_ms": lead_ms}  # None: the file's own value
         params = AnimationParams.from_mapping(
-            file_params, fps=fps if fps is not None else doc["fps"], interp=interp, blink=blink
+            file_params,
+            fps=fps if fps is not None else doc["fps"],
+            blink=blink,
+            **{k: v for k, v in given.items() if v is not None},
         ).validate()
         duration_s = float(doc["duration_s"])
-        track = _track(kfs, duration_s, params)
+        track = _track(kfs, export.timeline_from_dict(doc), params)
     if samples is not None:
         duration_s = max(duration_s, timebase.samples_to_seconds(len(samples), sr))
     sp = Speech(Timeline((), (), duration_s, "file"), samples, sr)

@@ -11,7 +11,7 @@ their outer-lip twins 51, 52, 55, 56, 57, 58 (the lips must close for b p m).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -20,16 +20,27 @@ from ttvs.types import VISEME_FAPS, Keyframe
 
 #: FAPs an ``I_bpm`` keyframe never lets coarticulation change.
 BILABIAL_FIXED_FAPS: tuple[int, ...] = (4, 5, 8, 9, 10, 11, 51, 52, 55, 56, 57, 58)
-_BILABIAL_COLS = np.array([VISEME_FAPS.index(f) for f in BILABIAL_FIXED_FAPS], dtype=np.intp)
 _BILABIAL = "I_bpm"
 _REST = "REST"
+
+
+def _cols(faps: Sequence[int]) -> np.ndarray:
+    try:
+        return np.array([VISEME_FAPS.index(int(f)) for f in faps], dtype=np.intp)
+    except ValueError:
+        raise UsageError(f"keep: FAPs {list(faps)} are not all viseme FAPs") from None
 
 
 def _is_rest(k: Keyframe) -> bool:
     return k.viseme == _REST or k.part == "rest"
 
 
-def coarticulate(keyframes: Sequence[Keyframe], alpha: float) -> tuple[Keyframe, ...]:
+def coarticulate(
+    keyframes: Sequence[Keyframe],
+    alpha: float,
+    *,
+    keep: Mapping[str, Sequence[int]] | None = None,
+) -> tuple[Keyframe, ...]:
     """Apply formula 5 to a keyframe sequence.
 
     Parameters
@@ -38,6 +49,10 @@ def coarticulate(keyframes: Sequence[Keyframe], alpha: float) -> tuple[Keyframe,
         In time order, ``faps`` of shape ``(28,)``.
     alpha : float
         Pull strength in ``[0, 0.5)``; 0 returns the keyframes unchanged.
+    keep : Mapping[str, sequence of int], optional
+        Viseme id -> FAP numbers that formula 5 leaves at the keyframe's own value. Default
+        (the spec's decision, also ``--paper``): ``{"I_bpm": BILABIAL_FIXED_FAPS}``. The improved
+        mode adds the contacts of :mod:`ttvs.fap.timing` (f's lower lip).
 
     Returns
     -------
@@ -60,7 +75,7 @@ def coarticulate(keyframes: Sequence[Keyframe], alpha: float) -> tuple[Keyframe,
         return kfs
     orig = np.stack([np.asarray(k.faps, dtype=np.float64) for k in kfs])  # (K, 28)
     rest = np.fromiter((_is_rest(k) for k in kfs), dtype=bool, count=len(kfs))
-    bilabial = np.fromiter((k.viseme == _BILABIAL for k in kfs), dtype=bool, count=len(kfs))
+    keep = {_BILABIAL: BILABIAL_FIXED_FAPS} if keep is None else keep
     pulled = np.ones(len(kfs), dtype=bool)
     pulled[0] = False
     pulled &= ~rest
@@ -68,8 +83,11 @@ def coarticulate(keyframes: Sequence[Keyframe], alpha: float) -> tuple[Keyframe,
     new = orig.copy()
     new[1:] += alpha * (orig[:-1] - orig[1:])  # formula 5 on the ORIGINAL previous values
     new[~pulled] = orig[~pulled]
-    rows = np.flatnonzero(bilabial)
-    new[np.ix_(rows, _BILABIAL_COLS)] = orig[np.ix_(rows, _BILABIAL_COLS)]
+    visemes = np.array([k.viseme for k in kfs])
+    for vid, faps in keep.items():
+        rows = np.flatnonzero(visemes == vid)
+        cols = _cols(faps)
+        new[np.ix_(rows, cols)] = orig[np.ix_(rows, cols)]
     new.flags.writeable = False  # keyframes are values; their rows are views of this array
     out = []
     for n, k in enumerate(kfs):
