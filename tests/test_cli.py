@@ -203,3 +203,41 @@ def test_text_that_is_not_utf8(tmp_path):
     err = p.stderr.decode()
     assert p.returncode == 1 and "UTF-8" in err and "Traceback" not in err
     assert err.count("\n") == 1 and not out.exists()
+
+
+def test_paper_and_lead_ms_on_fap_speak_say_render(tmp_path, capsys):
+    import json
+
+    import numpy as np
+
+    from ttvs import export
+
+    js = {m: tmp_path / f"{m}.json" for m in ("default", "paper", "lead")}
+    faps = {m: tmp_path / f"{m}.fap" for m in js}
+    extra = {"default": [], "paper": ["--paper"], "lead": ["--lead-ms", "30"]}
+    for m in js:
+        argv = ["fap", "爸爸买面包", "-o", str(faps[m]), "--visemes", str(js[m]), *extra[m]]
+        assert main([*argv, *SILENT]) == 0
+    params = {m: json.loads(js[m].read_text(encoding="utf-8"))["params"] for m in js}
+    assert (params["default"]["paper"], params["default"]["lead_ms"]) == (False, 80.0)
+    assert (params["paper"]["paper"], params["paper"]["lead_ms"]) == (True, 0.0)
+    assert (params["lead"]["paper"], params["lead"]["lead_ms"]) == (False, 30.0)
+    tracks = {m: export.read_fap(faps[m]).values for m in js}
+    assert not np.array_equal(tracks["default"], tracks["paper"])
+    assert not np.array_equal(tracks["default"], tracks["lead"])
+    # the same parameters reach speak --visemes, say and render
+    wav, sj = tmp_path / "s.wav", tmp_path / "s.json"
+    assert main(["speak", "爸", "-o", str(wav), "--visemes", str(sj), "--paper"]) == 0
+    assert json.loads(sj.read_text(encoding="utf-8"))["params"]["paper"] is True
+    small = ["--size", "64", "--no-blink"]
+    assert main(["say", "爸", "-o", str(tmp_path / "a/"), "--lead-ms", "0", *small, *SILENT]) == 0
+    for flags in ([], ["--paper"], ["--lead-ms", "40"]):
+        out = tmp_path / f"r{len(flags)}/"
+        assert main(["render", str(js["default"]), "-o", str(out), *flags, *small]) == 0
+        assert len(list(out.glob("*.png"))) == len(tracks["default"])
+    # bad combinations: one line, exit 2
+    for bad in (["--paper", "--lead-ms", "40"], ["--lead-ms", "-5"], ["--lead-ms", "400"]):
+        code, err = run_main(["fap", "爸", "-o", str(tmp_path / "x.fap"), *bad, *SILENT], capsys)
+        assert code == 2, bad
+        assert_one_line_error(err)
+        assert "lead" in err

@@ -234,3 +234,19 @@ def test_paper_mode_is_the_paper():
     retimed = track_keyframes(improved.keyframes, sp.timeline, d)
     targets = {id(k.faps) for k in improved.keyframes}
     assert all(id(k.faps) in targets for k in retimed)  # same targets, new times
+
+
+@pytest.mark.parametrize("params", [{}, {"paper": True}, {"lead_ms": 30.0, "interp": "hermite"}])
+def test_render_of_the_timeline_json_rebuilds_the_track(tmp_path, params):
+    from ttvs.pipeline import animation_from_file, write_outputs
+
+    sp = ttvs.speak(BILABIAL_TEXT, engine="silent")
+    anim = animate(sp, AnimationParams(blink=False, **params))
+    write_outputs(anim, visemes=tmp_path / "t.json")
+    back = animation_from_file(tmp_path / "t.json", blink=False)
+    assert back.params == anim.params
+    # the JSON keeps FAP values to 0.01 units: the rebuilt track is that close
+    np.testing.assert_allclose(back.track.values, anim.track.values, atol=0.01)
+    # another frame rate re-places the holds on its own frames
+    at30 = animation_from_file(tmp_path / "t.json", blink=False, fps=30.0)
+    assert at30.params.lead_ms == anim.params.lead_ms and at30.track.fps == 30.0

@@ -101,8 +101,9 @@ def _initial_spans(timeline: Timeline) -> dict[int, tuple[float, float]]:
 def cover_frames(a: float, b: float, fps: float, frames: int) -> tuple[float, float]:
     """The smallest widening of ``[a, b]`` that contains ``frames`` consecutive frame instants.
 
-    Returns ``(a', b')`` with ``a' <= a``, ``b' >= b``; the covered instants are at least
-    ``1e-6`` s inside. Among equally small widenings the earlier one wins (anticipation).
+    Returns ``(a', b')`` with ``a' <= a``, ``b' >= b``; the covered instants (frames 0, 1, ...:
+    none before the track's start) are at least ``1e-6`` s inside. Among equally small widenings
+    the earlier one wins (anticipation).
 
     Examples
     --------
@@ -113,7 +114,7 @@ def cover_frames(a: float, b: float, fps: float, frames: int) -> tuple[float, fl
     """
     if frames <= 0:
         return a, b
-    lo = timebase.seconds_to_frame(a, fps) - frames
+    lo = max(timebase.seconds_to_frame(a, fps) - frames, 0)  # no frames before the track's first
     hi = timebase.seconds_to_frame(b, fps) + 1
     best: tuple[float, float] | None = None
     for k in range(lo, hi + 1):
