@@ -424,8 +424,8 @@ def cmd_speak(args: argparse.Namespace) -> int:
     _check_outputs(args.output, args.visemes)
     params = _anim_params(args)
     engine, options = _speech_options(args)
-    if engine == "silent":
-        raise UsageError("the silent engine makes no audio; use 'ttvs fap' or another --engine")
+    if not pipeline.engine_capabilities(engine).makes_audio:
+        raise UsageError(f"the {engine} engine makes no audio; use 'ttvs fap' or another --engine")
     text, pinyin = _read_text_arg(args)
     sp = pipeline.speak(text, pinyin=pinyin, engine=engine, options=options)
     export.write_wav(args.output, sp.audio, sp.sample_rate)

@@ -46,6 +46,14 @@ class DataFileError(TtvsError):
         self.row = row
 
 
+class AudioFileError(DataFileError, InputError):
+    """An audio file (a recording to speak with, audio to mux) that cannot be read or used.
+
+    Both a :class:`DataFileError` (it names the file) and an :class:`InputError` (it is the
+    user's content), so callers of either reader keep catching what they caught.
+    """
+
+
 class FaceError(TtvsError):
     """A photo or face model that cannot be used (no face found, corrupt, too large)."""
 

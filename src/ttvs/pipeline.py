@@ -101,6 +101,17 @@ def engine_names() -> tuple[str, ...]:
     return speech.ENGINES.names()
 
 
+def engine_capabilities(name: str) -> speech.Capabilities:
+    """What the engine called ``name`` declares: ``makes_audio``, ``needs_text``,
+    ``reads_files`` / ``server_safe``; :class:`UsageError` for an unknown name."""
+    return speech.capabilities(name)
+
+
+def server_engines() -> tuple[str, ...]:
+    """Engines that may be offered to remote clients (they read no files by path)."""
+    return tuple(n for n in engine_names() if engine_capabilities(n).server_safe)
+
+
 def interpolator_names() -> tuple[str, ...]:
     """Names of the keyframe interpolators."""
     return fap.INTERPOLATORS.names()
@@ -147,10 +158,11 @@ def speak(
 ) -> Speech:
     """Text (or pinyin) -> audio and timeline with the named speech engine.
 
-    With the ``aligned`` engine and no text, the alignment file's own syllables are used.
+    With an engine that does not need text (``aligned``) and no text, the alignment file's own
+    syllables are used.
     """
     options = options or SpeechOptions()
-    if engine == "aligned" and text_in is None and pinyin is None:
+    if not engine_capabilities(engine).needs_text and text_in is None and pinyin is None:
         sylls: tuple[Syllable, ...] = ()
     else:
         sylls = syllables(text_in, pinyin=pinyin)

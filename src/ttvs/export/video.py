@@ -25,9 +25,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
-import shutil
 import sys
-import tempfile
 from collections.abc import Iterable, Iterator
 from fractions import Fraction
 from pathlib import Path
@@ -37,7 +35,7 @@ import numpy as np
 from ttvs import timebase
 from ttvs.errors import OutputError, UsageError
 
-from .atomic import TMP_MARK, atomic_output, check_writable
+from .atomic import atomic_folder, atomic_output, check_writable
 
 log = logging.getLogger(__name__)
 
@@ -331,41 +329,28 @@ def _write_png_folder(
         target.is_dir() and not os.access(target, os.W_OK | os.X_OK)
     ):
         raise OutputError(f"cannot write {str(target)!r}: the folder is not writable")
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}{TMP_MARK}", dir=parent))
     bar = _progress(n_frames, progress, target.name)
     try:
-        shape = None
-        count = 0
-        for k, arr in enumerate(frames):
-            arr = _check_frame(arr, k, shape)
-            shape = arr.shape
-            bgr = cv2.cvtColor(arr, cv2.COLOR_RGB2BGR)
-            if not cv2.imwrite(
-                str(tmp / f"frame_{k:05d}.png"), bgr, [cv2.IMWRITE_PNG_COMPRESSION, 3]
-            ):
-                raise OutputError(f"cannot write frame {k} in {str(target)!r}")
-            count += 1
-            bar.update(1)
-        if count == 0:
-            raise OutputError("no frames to write")
-        if audio is not None and audio.size:
-            import soundfile
+        # an existing folder: its old frames are replaced, anything else the user put there stays
+        with atomic_folder(target, stale="frame_*.png") as tmp:
+            shape = None
+            count = 0
+            for k, arr in enumerate(frames):
+                arr = _check_frame(arr, k, shape)
+                shape = arr.shape
+                bgr = cv2.cvtColor(arr, cv2.COLOR_RGB2BGR)
+                if not cv2.imwrite(
+                    str(tmp / f"frame_{k:05d}.png"), bgr, [cv2.IMWRITE_PNG_COMPRESSION, 3]
+                ):
+                    raise OutputError(f"cannot write frame {k} in {str(target)!r}")
+                count += 1
+                bar.update(1)
+            if count == 0:
+                raise OutputError("no frames to write")
+            if audio is not None and audio.size:
+                import soundfile
 
-            soundfile.write(str(tmp / "audio.wav"), audio, int(sample_rate), subtype="PCM_16")
-        if target.is_dir():
-            # an existing folder: replace its old frames, keep anything else the user put there
-            for old in target.glob("frame_*.png"):
-                old.unlink()
-            for f in tmp.iterdir():
-                os.replace(f, target / f.name)
-            tmp.rmdir()
-        else:
-            os.replace(tmp, target)
-    except BaseException as e:
-        shutil.rmtree(tmp, ignore_errors=True)
-        if isinstance(e, OSError):
-            raise OutputError(f"cannot write {str(target)!r}: {e.strerror or e}") from e
-        raise
+                soundfile.write(str(tmp / "audio.wav"), audio, int(sample_rate), subtype="PCM_16")
     finally:
         bar.close()
     return target

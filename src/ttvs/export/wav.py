@@ -1,4 +1,5 @@
-"""Audio files (via soundfile): write 16-bit PCM WAV, read any libsndfile format as mono.
+"""Audio files (via soundfile): write 16-bit PCM WAV; :func:`read_audio` (the kernel's) reads
+any libsndfile format as mono.
 
 >>> import tempfile, pathlib
 >>> import numpy as np, soundfile
@@ -11,11 +12,10 @@
 from __future__ import annotations
 
 import os
-from pathlib import Path
 
 import numpy as np
 
-from ttvs.errors import DataFileError
+from ttvs.kernel.audio import read_audio
 
 from .atomic import atomic_output
 
@@ -54,36 +54,4 @@ def write_wav(path: str | os.PathLike[str], audio: np.ndarray, sample_rate: int)
         soundfile.write(str(tmp), a, sr, subtype="PCM_16", format="WAV")
 
 
-def read_audio(path: str | os.PathLike[str]) -> tuple[np.ndarray, int]:
-    """Read an audio file (WAV, FLAC, OGG, ... whatever libsndfile reads) as mono float32.
-
-    Parameters
-    ----------
-    path : str or PathLike
-        The audio file.
-
-    Returns
-    -------
-    samples : ndarray, float32, shape (n_samples,)
-        In [-1, 1]; several channels are averaged to one.
-    sample_rate : int
-        Hz.
-
-    Raises
-    ------
-    DataFileError
-        If the file is missing, unreadable, not audio, or empty.
-    """
-    import soundfile
-
-    p = Path(path)
-    if not p.is_file():
-        raise DataFileError(str(p), "file not found" if not p.exists() else "is not a file")
-    try:
-        data, sr = soundfile.read(str(p), dtype="float32", always_2d=True)
-    except (soundfile.LibsndfileError, RuntimeError, OSError) as e:
-        raise DataFileError(str(p), f"cannot read it as audio ({e}); use WAV or FLAC") from None
-    if data.shape[0] == 0:
-        raise DataFileError(str(p), "has no audio samples")
-    mono = data.mean(axis=1, dtype=np.float32) if data.shape[1] > 1 else data[:, 0]
-    return np.ascontiguousarray(mono, dtype=np.float32), int(sr)
+__all__ = ["read_audio", "write_wav"]

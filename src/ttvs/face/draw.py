@@ -102,13 +102,7 @@ def draw_mesh(
 
 
 def save_png(rgb: np.ndarray, path: str | Path) -> Path:
-    """Write an RGB uint8 image as PNG (:class:`OutputError` if that fails)."""
-    from PIL import Image
+    """Write an RGB uint8 image as PNG, atomically (:class:`OutputError` if that fails)."""
+    from ttvs.face.io import save_png_atomic
 
-    from ttvs.errors import OutputError
-
-    try:
-        Image.fromarray(rgb).save(path, format="PNG")
-    except (OSError, ValueError) as exc:
-        raise OutputError(f"cannot write the mesh preview {str(path)!r}: {exc}") from None
-    return Path(path)
+    return save_png_atomic(rgb, path, "mesh preview")

@@ -32,6 +32,7 @@ import numpy as np
 
 from ttvs.errors import FaceError
 from ttvs.face.mesh import FAPU_NAMES, REGION_NAMES, REQUIRED_FDPS, renderer_landmarks, signed_areas
+from ttvs.kernel import atomic
 from ttvs.types import Face
 
 log = logging.getLogger(__name__)
@@ -149,6 +150,20 @@ def dumps_face(d: Mapping[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def save_png_atomic(rgb: np.ndarray, path: str | Path, what: str = "image") -> Path:
+    """Write an RGB uint8 image as PNG, atomically (:class:`OutputError` if that fails)."""
+    from PIL import Image
+
+    from ttvs.errors import OutputError
+
+    try:
+        with atomic.atomic_output(path, suffix=".png") as tmp:
+            Image.fromarray(rgb).save(tmp, format="PNG")
+    except (OSError, ValueError) as exc:
+        raise OutputError(f"cannot write the {what} {str(path)!r}: {exc}") from None
+    return Path(path)
+
+
 def save_face(face: Face, path: str | Path) -> Path:
     """Write ``face`` as our face JSON at ``path``, referencing its photo.
 
@@ -165,10 +180,8 @@ def save_face(face: Face, path: str | Path) -> Path:
         out.parent.mkdir(parents=True, exist_ok=True)
         photo = face.photo
         if photo is None or not Path(photo).is_file():
-            from PIL import Image
-
             img_path = out.with_suffix(".png")
-            Image.fromarray(face.image).save(img_path)
+            save_png_atomic(face.image, img_path)
             photo = str(img_path)
         photo_abs = Path(photo).resolve()
         try:
@@ -177,9 +190,7 @@ def save_face(face: Face, path: str | Path) -> Path:
             import os
 
             ref = os.path.relpath(photo_abs, out.parent.resolve())
-        tmp = out.with_name(out.name + ".part")
-        tmp.write_text(dumps_face(face_to_json(face, ref)), encoding="utf-8")
-        tmp.replace(out)
+        atomic.write_text(out, dumps_face(face_to_json(face, ref)))
     except OSError as exc:
         raise OutputError(f"cannot write face file {str(out)!r}: {exc.strerror or exc}") from None
     return out

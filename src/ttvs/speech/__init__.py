@@ -22,7 +22,14 @@ from collections.abc import Sequence
 
 from ttvs.errors import InputError
 from ttvs.speech import aligned, espeak, fastspeech2, silent  # noqa: F401  (register engines)
-from ttvs.speech.engine import ENGINES, Engine, check_options, check_timeline
+from ttvs.speech.engine import (
+    ENGINES,
+    Capabilities,
+    Engine,
+    capabilities,
+    check_options,
+    check_timeline,
+)
 from ttvs.speech.sandhi import surface_tones
 from ttvs.types import Speech, SpeechOptions, Syllable
 
@@ -56,7 +63,8 @@ def synthesize(
     ----------
     syllables : sequence of Syllable
         Dictionary tones (sandhi is applied here, for the voice only) and boundary strengths.
-        May be empty only for the ``aligned`` engine (the alignment then defines them).
+        May be empty only for an engine that does not need text (``aligned``: the alignment then
+        defines them).
     engine : str
         One of :data:`ENGINES`.
     options : SpeechOptions
@@ -80,7 +88,7 @@ def synthesize(
     options = options if options is not None else SpeechOptions()
     check_options(options)
     eng = get_engine(engine)
-    if not syllables and engine != "aligned":
+    if not syllables and capabilities(engine).needs_text:
         raise InputError("nothing to say: no syllables")
     sp = eng.synthesize(tuple(syllables), options)
     n = None if sp.audio is None else len(sp.audio)
@@ -91,7 +99,9 @@ def synthesize(
 __all__ = [
     "DEFAULT_ENGINE",
     "ENGINES",
+    "Capabilities",
     "Engine",
+    "capabilities",
     "get_engine",
     "surface_tones",
     "synthesize",

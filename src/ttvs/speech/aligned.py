@@ -33,12 +33,11 @@ from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 
-import numpy as np
-
 from ttvs import resources, timebase
 from ttvs.errors import DataFileError, InputError, UsageError
+from ttvs.kernel.audio import read_audio
 from ttvs.speech import pinyin as py
-from ttvs.speech.engine import ENGINES, SpanBuilder
+from ttvs.speech.engine import ENGINES, Capabilities, SpanBuilder
 from ttvs.types import Break, Speech, SpeechOptions, Syllable
 
 log = logging.getLogger(__name__)
@@ -62,30 +61,6 @@ class AlignedSyllable:
     start_s: float
     end_s: float
     initial_end_s: float | None = None  #: end of the initial, when the file says
-
-
-def read_audio(path: str | Path) -> tuple[np.ndarray, int]:
-    """A recording as float32 mono in [-1, 1] and its sample rate.
-
-    Raises
-    ------
-    InputError
-        Missing, unreadable or empty file.
-    """
-    import soundfile as sf
-
-    p = Path(path)
-    if not p.is_file():
-        raise InputError(f"audio file not found: {p}")
-    try:
-        data, rate = sf.read(str(p), dtype="float32", always_2d=True)
-    except (RuntimeError, sf.LibsndfileError, TypeError, ValueError) as exc:
-        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise InputError(f"{p}: not a readable audio file (WAV/FLAC/OGG): {msg}") from None
-    if data.shape[0] == 0:
-        raise InputError(f"{p}: the audio file is empty")
-    mono = data.mean(axis=1) if data.shape[1] > 1 else data[:, 0]
-    return np.clip(mono, -1.0, 1.0).astype(np.float32, copy=False), int(rate)
 
 
 # -- alignment readers --------------------------------------------------------------------------
@@ -274,6 +249,7 @@ class AlignedEngine:
     """Timing from an alignment file, audio from the user's recording (any sample rate)."""
 
     name = "aligned"
+    capabilities = Capabilities(needs_text=False, reads_files=True)
     sample_rate: int | None = None  #: the recording's
 
     def synthesize(

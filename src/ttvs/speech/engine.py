@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
@@ -39,11 +40,31 @@ PAUSE_LABEL = "sil"
 OPTION_RANGE = (0.25, 4.0)
 
 
+@dataclass(frozen=True)
+class Capabilities:
+    """What an engine can do and needs, declared by the engine instead of being inferred from
+    its name by the callers (CLI, pipeline, web).
+
+    >>> Capabilities().server_safe, Capabilities(reads_files=True).server_safe
+    (True, False)
+    """
+
+    makes_audio: bool = True  #: returns audio (``silent`` gives timing only)
+    needs_text: bool = True  #: needs syllables (``aligned`` can take them from its alignment)
+    reads_files: bool = False  #: reads user files by path (``SpeechOptions.audio_path``, ...)
+
+    @property
+    def server_safe(self) -> bool:
+        """May be offered to remote clients (it reads no files by path)."""
+        return not self.reads_files
+
+
 class Engine(Protocol):
     """What a speech engine offers. Instances are created once and reused (models stay loaded)."""
 
     name: str
     sample_rate: int | None
+    capabilities: Capabilities
 
     def synthesize(self, syllables: Sequence[Syllable], options: SpeechOptions) -> Speech:
         """Syllables -> audio and the timeline that describes it."""
@@ -52,6 +73,15 @@ class Engine(Protocol):
 
 #: Engine classes by name; ``ENGINES.get(name)()`` builds one.
 ENGINES: Registry[type] = Registry("speech engine")
+
+
+def capabilities(name: str) -> Capabilities:
+    """The declared :class:`Capabilities` of the engine called ``name`` (without building it).
+
+    >>> capabilities("silent").makes_audio, capabilities("aligned").server_safe
+    (False, False)
+    """
+    return getattr(ENGINES.get(name), "capabilities", Capabilities())
 
 
 def pause_table() -> dict[str, float]:

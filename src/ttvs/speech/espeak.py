@@ -22,7 +22,14 @@ import numpy as np
 from ttvs import resources, timebase
 from ttvs.errors import EngineError
 from ttvs.speech import sandhi
-from ttvs.speech.engine import ENGINES, AudioBuffer, SpanBuilder, pause_after, pause_table
+from ttvs.speech.engine import (
+    ENGINES,
+    AudioBuffer,
+    Capabilities,
+    SpanBuilder,
+    pause_after,
+    pause_table,
+)
 from ttvs.types import Break, Speech, SpeechOptions, Syllable
 
 log = logging.getLogger(__name__)
@@ -125,6 +132,7 @@ class EspeakEngine:
     """A small robotic Mandarin voice that is always available (22050 Hz)."""
 
     name = "espeak"
+    capabilities = Capabilities()
     sample_rate = SAMPLE_RATE
 
     def __init__(self) -> None:

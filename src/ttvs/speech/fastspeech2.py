@@ -29,9 +29,7 @@ import hashlib
 import importlib.util
 import json
 import logging
-import os
 import sys
-import tempfile
 import threading
 from collections import deque
 from collections.abc import Sequence
@@ -42,10 +40,18 @@ import numpy as np
 from tqdm import tqdm
 
 from ttvs import timebase
-from ttvs.errors import EngineError
+from ttvs.errors import EngineError, OutputError
+from ttvs.kernel import atomic
 from ttvs.native import quiet_stderr
 from ttvs.speech import sandhi
-from ttvs.speech.engine import ENGINES, AudioBuffer, SpanBuilder, pause_after, pause_table
+from ttvs.speech.engine import (
+    ENGINES,
+    AudioBuffer,
+    Capabilities,
+    SpanBuilder,
+    pause_after,
+    pause_table,
+)
 from ttvs.types import Break, Speech, SpeechOptions, Syllable
 
 log = logging.getLogger(__name__)
@@ -178,11 +184,8 @@ def patched_model(src: Path, cache_dir: Path | None = None) -> bytes:
     patched = patch_flex_random_uniform(raw)
     try:
         cache_dir.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=cache_dir, prefix=".fastspeech2-", suffix=".tmp")
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(patched)
-        os.replace(tmp, cached)
-    except OSError as exc:
+        atomic.write_bytes(cached, patched)
+    except (OSError, OutputError) as exc:
         log.warning("cannot cache the patched model in %s: %s", cache_dir, exc)
     return patched
 
@@ -295,6 +298,7 @@ class FastSpeech2Engine:
     """
 
     name = "fastspeech2"
+    capabilities = Capabilities()
     sample_rate = SAMPLE_RATE
 
     def __init__(

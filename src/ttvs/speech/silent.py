@@ -20,7 +20,7 @@ from functools import cache
 
 from ttvs import resources
 from ttvs.speech import sandhi
-from ttvs.speech.engine import ENGINES, SpanBuilder, pause_after, pause_table
+from ttvs.speech.engine import ENGINES, Capabilities, SpanBuilder, pause_after, pause_table
 from ttvs.types import Break, Speech, SpeechOptions, Syllable
 
 #: Ticks per second of the silent engine's timeline (1 us: far below any frame rate).
@@ -47,6 +47,7 @@ class SilentEngine:
     """Timing only: ``Speech.audio`` is None. Fast (a dict look-up per phone)."""
 
     name = "silent"
+    capabilities = Capabilities(makes_audio=False)
     sample_rate: int | None = None
 
     def synthesize(

@@ -1,6 +1,8 @@
 """Toneless pinyin syllables and their initial/final split by the official scheme.
 
-The split follows the Scheme for the Chinese Phonetic Alphabet (1958): ``y`` and ``w`` are
+The scheme's tables and split are the kernel's (:mod:`ttvs.kernel.pinyin`, shared with the speech
+and viseme stages); this module owns the syllable inventory and validates against it. The split
+follows the Scheme for the Chinese Phonetic Alphabet (1958): ``y`` and ``w`` are
 spellings of the zero initial (``yi`` -> ``i``, ``wu`` -> ``u``, ``ya`` -> ``ia``, ``wei`` ->
 ``uei``, ``yu`` -> ``v``, ``yong`` -> ``iong``, ``weng`` -> ``ueng``); the abbreviations ``iu``,
 ``ui``, ``un`` stand for ``iou``, ``uei``, ``uen``; ``u`` after ``j q x`` (and ``y``) is ``ü``;
@@ -30,17 +32,9 @@ import re
 from functools import cache
 
 from ttvs.errors import DataFileError, InputError
+from ttvs.kernel import pinyin as scheme
+from ttvs.kernel.pinyin import INITIALS  # noqa: F401  (re-exported: the 21 initials)
 from ttvs.resources import read_text
-
-#: The 21 initials, two-letter ones first so that prefix matching is greedy.
-INITIALS: tuple[str, ...] = (
-    "zh", "ch", "sh",
-    "b", "p", "m", "f", "d", "t", "n", "l", "g", "k", "h", "j", "q", "x", "r", "z", "c", "s",
-)  # fmt: skip
-
-_Y_FINALS = {"i": "i", "in": "in", "ing": "ing", "u": "v", "ue": "ve", "uan": "van", "un": "vn"}
-_W_FINALS = {"u": "u", "ei": "uei", "en": "uen", "eng": "ueng"}
-_ABBREV = {"iu": "iou", "ui": "uei", "un": "uen"}
 
 
 def _lines(name: str) -> list[str]:
@@ -74,32 +68,6 @@ def aliases() -> dict[str, str]:
 SYLLABLES: frozenset[str] = _syllables()
 
 
-def _split(s: str) -> tuple[str, str]:
-    if s == "er":
-        return "", "er"
-    if s[0] == "y":
-        rest = s[1:]
-        if rest in _Y_FINALS:
-            return "", _Y_FINALS[rest]
-        if rest.startswith("u"):  # yue yuan yun are in the table above; nothing else left
-            return "", "v" + rest[1:]
-        if rest == "ou":
-            return "", "iou"
-        return "", "i" + rest  # ya yo ye yao yan yang yong
-    if s[0] == "w":
-        rest = s[1:]
-        return "", _W_FINALS.get(rest, "u" + rest)  # wa wo wai wan wang
-    initial = next((i for i in INITIALS if s.startswith(i)), "")
-    final = s[len(initial) :]
-    if not initial:
-        return "", final  # a o e ai ei ao ou an en ang eng
-    if initial in ("zh", "ch", "sh", "r", "z", "c", "s") and final == "i":
-        return initial, "-i"
-    if initial in ("j", "q", "x") and final.startswith("u"):
-        final = "v" + final[1:]  # ju -> v, jue -> ve, juan -> van, jun -> vn
-    return initial, _ABBREV.get(final, final)
-
-
 def split_pinyin(toneless: str) -> tuple[str, str]:
     """Split a toneless syllable into (initial, final) by the official scheme.
 
@@ -125,4 +93,4 @@ def split_pinyin(toneless: str) -> tuple[str, str]:
     """
     if toneless not in SYLLABLES:
         raise InputError(f"{toneless!r} is not a Mandarin pinyin syllable")
-    return _split(toneless)
+    return scheme.split(toneless)

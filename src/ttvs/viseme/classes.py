@@ -18,13 +18,13 @@ from dataclasses import dataclass
 from functools import cache, lru_cache
 
 from ttvs.errors import DataFileError, InputError
+from ttvs.kernel import pinyin as scheme
 from ttvs.resources import load_toml
 from ttvs.viseme.table import VISEME_IDS
 
 _DATA = "viseme_rules.toml"
 _FILE = f"ttvs/data/{_DATA}"
-_JQX = frozenset({"j", "q", "x"})
-APICAL = "-i"  #: the apical vowel of zhi chi shi ri zi ci si
+APICAL = scheme.APICAL  #: the apical vowel of zhi chi shi ri zi ci si
 
 
 @dataclass(frozen=True)
@@ -99,16 +99,8 @@ def rules() -> Rules:
 
 def normalize_final(initial: str, final: str) -> str:
     """The full-form final (``iu`` -> ``iou``, ``ü`` -> ``v``, ``u`` after j q x -> ``v``)."""
-    r = rules()
-    f = final.strip().lower().replace("ü", "v") if final not in r.finals else final
-    f = r.aliases.get(f, f)
-    if initial in _JQX and f.startswith("u"):
-        # after j q x the written u is always ü (ju = jü); only un needs its alias first
-        f = "v" + f[1:]
-        f = r.aliases.get(f, f)
-        if f == "ven":
-            f = "vn"
-    return f
+    f = scheme.full_final(initial, final)
+    return rules().aliases.get(f, f)
 
 
 @lru_cache(maxsize=4096)

@@ -122,8 +122,8 @@ _MEDIA_TYPES = {
 EYELID_FAPS = (19, 20, 21, 22)
 #: Sentence ends for streaming chunks, kept with the sentence (a '.' only before a space: 3.5).
 _SENTENCE_RE = re.compile(r".*?(?:[。！？!?；;…\n]+|\.+(?=\s|$)|$)", re.S)
-#: Engines not offered over HTTP: ``aligned`` reads the user's audio and alignment files by path.
-NOT_OVER_HTTP = frozenset({"aligned"})
+#: Engines not offered over HTTP: those that read the user's files by path (``aligned``).
+NOT_OVER_HTTP = frozenset(pipeline.engine_names()) - frozenset(pipeline.server_engines())
 #: Bumped when the result format changes (part of the cache key).
 _CACHE_VERSION = 1
 
