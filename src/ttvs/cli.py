@@ -11,12 +11,15 @@ import difflib
 import json
 import logging
 import os
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 from pathlib import Path
 
 from ttvs import __version__, export, pipeline
 from ttvs.errors import InputError, TtvsError, UsageError
+from ttvs.kernel.paths import check_distinct
 from ttvs.types import SpeechOptions
 
 _LOGGER = logging.getLogger("ttvs")
@@ -34,6 +37,15 @@ examples:
   ttvs visemes --sheet nihao.png --text 你好
   ttvs serve
 """
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread so that every atomic write removes its temporary file
+    (exactly as on Ctrl-C)."""
+
+
+def _on_sigterm(signum, frame):  # noqa: ARG001 - signal handler API
+    raise Terminated
 
 
 class _Parser(argparse.ArgumentParser):
@@ -287,6 +299,43 @@ def get_parser() -> argparse.ArgumentParser:
 
 # --- helpers ---------------------------------------------------------------------------------
 
+#: Options that name files a command writes, and how the user spelled them.
+OUTPUT_ARGS = {
+    "output": "-o",
+    "fap": "--fap",
+    "visemes": "--visemes",
+    "textgrid": "--textgrid",
+    "csv": "--csv",
+    "plot": "--plot",
+    "preview": "--preview",
+    "sheet": "--sheet",
+}
+#: Options and arguments that name files a command reads.
+INPUT_ARGS = {
+    "input": "input",
+    "photo": "PHOTO",
+    "face": "--face",
+    "points": "--points",
+    "profile": "--profile",
+    "audio": "--audio",
+    "alignment": "--alignment",
+}
+
+
+def _files(args: argparse.Namespace, names: dict[str, str]) -> dict[str, str | None]:
+    return {label: getattr(args, dest, None) for dest, label in names.items()}
+
+
+def check_files(args: argparse.Namespace, *more_inputs: tuple[str, str | None]) -> None:
+    """The one output-safety check of every subcommand: no output is an input or another output
+    (same path, symlink or hard link); :class:`UsageError` naming both otherwise."""
+    check_distinct(_files(args, OUTPUT_ARGS), {**_files(args, INPUT_ARGS), **dict(more_inputs)})
+
+
+def _check_face_photo(args: argparse.Namespace, face_model) -> None:
+    """A face JSON names its photo: that photo is an input too."""
+    check_files(args, ("photo of --face", getattr(face_model, "photo", None)))
+
 
 def _utf8(text: str, where: str) -> str:
     """``text`` unchanged, or InputError if it came from bytes that are not UTF-8."""
@@ -402,7 +451,7 @@ def cmd_pinyin(args: argparse.Namespace) -> int:
 
 
 def _check_suffix(path: str, suffix: str, hint: str) -> None:
-    if Path(path).suffix.lower() != suffix.lower():
+    if Path(path).suffix.lower() != suffix.lower() and not export.is_special(path):
         raise UsageError(f"-o {path!r}: this command writes {suffix} files; {hint}")
 
 
@@ -439,6 +488,7 @@ def cmd_say(args: argparse.Namespace) -> int:
     pipeline.check_video_output(args.output, fps=args.fps, size=args.size)
     _check_outputs(*_side_paths(args))
     face_model = pipeline.load_face(args.face)
+    _check_face_photo(args, face_model)
     anim = _animation(args)
     pipeline.write_video(anim, face_model, args.output, size=args.size, progress=True)
     _write_side_outputs(args, anim)  # after the video: a failed run leaves no side files
@@ -448,6 +498,7 @@ def cmd_say(args: argparse.Namespace) -> int:
 def cmd_render(args: argparse.Namespace) -> int:
     pipeline.check_video_output(args.output, fps=args.fps, size=args.size)
     face_model = pipeline.load_face(args.face)
+    _check_face_photo(args, face_model)
     anim = pipeline.animation_from_file(
         args.input, fps=args.fps, interp=args.interp, blink=not args.no_blink, audio=args.audio
     )
@@ -461,7 +512,11 @@ def cmd_visemes(args: argparse.Namespace) -> int:
         raise UsageError(f"--size={args.size} must be between {MIN_CELL} and {MAX_CELL}")
     if (args.text or args.pinyin) and not args.sheet:
         raise UsageError("--text and --pinyin go with --sheet OUT.png")
-    if args.sheet and Path(args.sheet).suffix.lower() != ".png":
+    if (
+        args.sheet
+        and Path(args.sheet).suffix.lower() != ".png"
+        and not export.is_special(args.sheet)
+    ):
         raise UsageError(f"--sheet {args.sheet!r}: the contact sheet is a .png image")
     if args.sheet and (args.text or args.pinyin):
         export.check_writable(args.sheet)
@@ -527,13 +582,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         format="ttvs: %(levelname)s: %(message)s",
     )
     debug = args.debug or bool(os.environ.get("TTVS_DEBUG"))
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if in_main else None
     try:
+        check_files(args)
         return int(args.func(args) or 0)
     except TtvsError as exc:
         if debug:
             raise
         sys.stderr.write(f"ttvs: error: {exc}\n")
         return exc.exit_code
+    except Terminated:
+        sys.stderr.write("ttvs: terminated\n")
+        return 128 + signal.SIGTERM
     except KeyboardInterrupt:
         sys.stderr.write("ttvs: interrupted\n")
         return 130
@@ -546,6 +607,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"ttvs: internal error: {type(exc).__name__}: {exc} (set TTVS_DEBUG=1 for details)\n"
         )
         return 1
+    finally:
+        if in_main:
+            signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -15,6 +15,7 @@ import numpy as np
 
 from ttvs import export, face, fap, render, speech, text, timebase, viseme
 from ttvs.errors import InputError, OutputError, UsageError
+from ttvs.kernel.paths import check_distinct
 from ttvs.types import (
     VISEME_COLUMNS,
     VISEME_FAPS,
@@ -216,7 +217,11 @@ def write_outputs(
     csv: str | Path | None = None,
     plot: str | Path | None = None,
 ) -> None:
-    """Write whichever of the FAP file, timeline JSON, TextGrid, CSV and plot are asked for."""
+    """Write whichever of the FAP file, timeline JSON, TextGrid, CSV and plot are asked for.
+
+    Two of them naming one file is a :class:`UsageError` (before anything is written).
+    """
+    check_distinct({"fap": fap, "visemes": visemes, "textgrid": textgrid, "csv": csv, "plot": plot})
     tl = anim.speech.timeline
     if fap:
         export.write_fap(anim.track, fap, name=_fap_name(fap))
@@ -261,7 +266,11 @@ def fit_face(
     points: str | Path | None = None,
     preview: str | Path | None = None,
 ) -> Face:
-    """Fit the mesh to ``photo`` (detector, or hand-placed ``points``) and save the face JSON."""
+    """Fit the mesh to ``photo`` (detector, or hand-placed ``points``) and save the face JSON.
+
+    An output naming the photo, the points file or the other output is a :class:`UsageError`.
+    """
+    check_distinct({"output": output, "preview": preview}, {"photo": photo, "points": points})
     fitted = face.fit(photo, points)
     face.save_face(fitted, output)
     if preview:

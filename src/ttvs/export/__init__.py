@@ -28,7 +28,7 @@ from pathlib import Path
 from ttvs.errors import OutputError
 from ttvs.registry import Registry
 
-from .atomic import atomic_output, check_writable
+from .atomic import atomic_output, check_writable, is_special
 from .csv_track import write_csv
 from .fap_file import read_fap, write_fap
 from .plot import write_plot
@@ -104,6 +104,7 @@ __all__ = [
     "EXPORTERS",
     "Exporter",
     "atomic_output",
+    "is_special",
     "check_writable",
     "exporter_for_path",
     "keyframes_from_dict",

@@ -20,7 +20,7 @@ import numpy as np
 
 from ttvs.errors import OutputError
 
-from .atomic import atomic_output, check_writable
+from .atomic import atomic_output, check_writable, is_special
 
 __all__ = ["write_sheet", "compose_sheet"]
 
@@ -165,7 +165,7 @@ def write_sheet(
     OutputError
         If the path does not end in ``.png`` or cannot be written.
     """
-    if Path(os.fspath(path)).suffix.lower() != ".png":
+    if Path(os.fspath(path)).suffix.lower() != ".png" and not is_special(path):
         raise OutputError(f"contact sheet {os.fspath(path)!r} must be a .png file")
     target = check_writable(path)
     sheet = compose_sheet(images, labels, columns=columns, title=title)

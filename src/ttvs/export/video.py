@@ -35,7 +35,7 @@ import numpy as np
 from ttvs import timebase
 from ttvs.errors import OutputError, UsageError
 
-from .atomic import atomic_folder, atomic_output, check_writable
+from .atomic import atomic_folder, atomic_output, check_writable, is_special
 
 log = logging.getLogger(__name__)
 
@@ -50,6 +50,8 @@ _AUDIO_CHUNK_S = 0.1  # audio is fed to the encoder in pieces interleaved with t
 def video_format(path: str | os.PathLike[str]) -> str:
     """The format name (``mp4``, ``webm``, ``gif``, ``png``) for an output path.
 
+    A special file (``/dev/null``, a FIFO) without a video extension gets MP4.
+
     Raises
     ------
     OutputError
@@ -57,6 +59,8 @@ def video_format(path: str | os.PathLike[str]) -> str:
     """
     raw = os.fspath(path)
     p = Path(raw).expanduser()
+    if is_special(p):  # /dev/null, a FIFO: written through, MP4 unless the name says otherwise
+        return VIDEO_FORMATS.get(p.suffix.lower(), "mp4") if p.suffix else "mp4"
     if raw.endswith(("/", os.sep)) or p.is_dir() or p.suffix == "":
         return "png"
     fmt = VIDEO_FORMATS.get(p.suffix.lower())

@@ -1,0 +1,154 @@
+"""The CLI never destroys the user's files: an output that is an input (same path, symlink or hard
+link) or another output is refused before any work; special files are written through; SIGTERM
+cleans up like Ctrl-C."""
+
+from __future__ import annotations
+
+import os
+import signal
+import stat
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from ttvs.cli import main
+
+SILENT = ["--engine", "silent"]
+ROOT = Path(__file__).resolve().parents[1]
+PHOTO = ROOT / "src/ttvs/data/faces/default/face.jpg"
+
+
+def run(argv, capsys):
+    try:
+        code = main(argv)
+    except SystemExit as exc:
+        code = exc.code
+    return code, capsys.readouterr().err
+
+
+def one_line(err: str) -> str:
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "Traceback" not in err, err
+    return lines[0]
+
+
+@pytest.fixture
+def files(tmp_path):
+    """A photo, a face JSON, a recording and an alignment, with their bytes to compare later."""
+    (tmp_path / "me.jpg").write_bytes(PHOTO.read_bytes())
+    (tmp_path / "face.json").write_text('{"not": "read"}')
+    (tmp_path / "r.wav").write_bytes(b"RIFF recording")
+    (tmp_path / "a.json").write_text("{}")
+    (tmp_path / "t.json").write_text("{}")
+    return tmp_path, {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["fit", "{d}/me.jpg", "-o", "{d}/f.json", "--preview", "{d}/me.jpg"],
+        ["fit", "{d}/me.jpg", "-o", "{d}/me.jpg"],
+        ["say", "你好", *SILENT, "-o", "{d}/v.mp4", "--face", "{d}/face.json",
+         "--visemes", "{d}/face.json"],
+        ["say", "你好", *SILENT, "-o", "{d}/v.mp4", "--visemes", "{d}/v.mp4"],
+        ["speak", "你好", "--audio", "{d}/r.wav", "--alignment", "{d}/a.json", "-o", "{d}/r.wav"],
+        ["speak", "你好", "--audio", "{d}/r.wav", "--alignment", "{d}/a.json", "-o", "{d}/x.wav",
+         "--visemes", "{d}/a.json"],
+        ["render", "{d}/t.json", "-o", "{d}/t.json"],
+        ["render", "{d}/t.json", "-o", "{d}/v.mp4", "--audio", "{d}/v.mp4"],
+        ["fap", "你好", *SILENT, "-o", "{d}/x.fap", "--csv", "{d}/./x.fap"],
+        ["fap", "你好", *SILENT, "-o", "{d}/x.fap", "--profile", "{d}/t.json",
+         "--visemes", "{d}/t.json"],
+        ["visemes", "--profile", "{d}/t.json", "--sheet", "{d}/t.json"],
+    ],
+)  # fmt: skip
+def test_output_over_input_or_output_is_refused(files, capsys, argv):
+    d, before = files
+    code, err = run([a.format(d=d) for a in argv], capsys)
+    line = one_line(err)
+    assert code == 2, err
+    assert "is also the" in line or "are the same file" in line, line
+    assert {p.name: p.read_bytes() for p in d.iterdir()} == before
+
+
+def test_symlink_and_hard_link_of_an_input_are_the_same_file(files, capsys):
+    d, before = files
+    (d / "link.json").symlink_to(d / "face.json")
+    os.link(d / "r.wav", d / "hard.wav")
+    code, err = run(["say", "你好", *SILENT, "-o", f"{d}/v.mp4", "--face", f"{d}/face.json",
+                     "--visemes", f"{d}/link.json"], capsys)  # fmt: skip
+    assert code == 2 and "is also the --face" in one_line(err)
+    code, err = run(["speak", "你好", "--audio", f"{d}/r.wav", "--alignment", f"{d}/a.json",
+                     "-o", f"{d}/hard.wav"], capsys)  # fmt: skip
+    assert code == 2 and "is also the --audio" in one_line(err)
+    assert (d / "face.json").read_bytes() == before["face.json"]
+    assert (d / "r.wav").read_bytes() == before["r.wav"]
+
+
+def test_the_photo_named_by_a_face_json_is_an_input(tmp_path, capsys):
+    """A face fitted from me.jpg: ``say --face f.json --plot me.jpg`` would replace the photo."""
+    (tmp_path / "me.png").write_bytes(PHOTO.read_bytes())
+    from ttvs import pipeline
+
+    face = pipeline.load_face(None)
+    from ttvs.face import save_face
+
+    save_face(face, tmp_path / "f.json")
+    photo = Path(pipeline.load_face(tmp_path / "f.json").photo)
+    before = photo.read_bytes()
+    code, err = run(["say", "你好", *SILENT, "-o", f"{tmp_path}/v.gif", "--face",
+                     f"{tmp_path}/f.json", "--plot", str(photo)], capsys)  # fmt: skip
+    assert code == 2 and "is also the photo of --face" in one_line(err)
+    assert photo.read_bytes() == before
+
+
+def test_dev_null_outputs_keep_working(capsys):
+    for argv in (
+        ["fap", "你好", *SILENT, "-o", os.devnull, "--visemes", os.devnull, "--csv", os.devnull],
+        ["visemes", "--sheet", os.devnull, "--size", "64"],
+    ):
+        code, err = run(argv, capsys)
+        assert code == 0, err
+        assert stat.S_ISCHR(os.lstat(os.devnull).st_mode)
+
+
+@pytest.mark.slow
+def test_say_to_dev_null(capsys):
+    code, err = run(["say", "你好", *SILENT, "-o", os.devnull, "--size", "64"], capsys)
+    assert code == 0, err
+    assert stat.S_ISCHR(os.lstat(os.devnull).st_mode)
+
+
+def test_a_symlink_output_writes_its_target(tmp_path, capsys):
+    real = tmp_path / "real.fap"
+    real.write_text("old")
+    (tmp_path / "link.fap").symlink_to(real)
+    code, err = run(["fap", "你好", *SILENT, "-o", f"{tmp_path}/link.fap"], capsys)
+    assert code == 0, err
+    assert (tmp_path / "link.fap").is_symlink()
+    assert real.read_text().startswith("2.1 ")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link.fap", "real.fap"]
+
+
+def test_sigterm_mid_encode_leaves_no_temporary_files(tmp_path):
+    """A real ``ttvs say`` killed with SIGTERM while encoding: exit 143, no ``.tmp-`` left."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    out = tmp_path / "long.mp4"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "ttvs.cli", "say", "--engine", "silent", "-o", str(out),
+         "--size", "256", "--no-blink", "你好" * 400],
+        env=env, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not any(".tmp-" in p.name for p in tmp_path.iterdir()):
+        time.sleep(0.05)
+    assert any(".tmp-" in p.name for p in tmp_path.iterdir()), "encoding never started"
+    time.sleep(0.5)  # well inside the encode (about 6 min of speech at 25 fps)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    assert "ttvs: terminated" in err and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
