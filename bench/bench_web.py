@@ -59,7 +59,7 @@ def rss_mb(pid: int) -> float:
 
 
 def start_server(port: int) -> subprocess.Popen:
-    code = f"from ttvs.web.server import serve; serve({HOST!r}, {port})"
+    code = f"from ttvs.web import serve; serve({HOST!r}, {port})"
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(
         [sys.executable, "-c", code],

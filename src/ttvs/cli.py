@@ -497,7 +497,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
-    from ttvs.web.server import serve
+    from ttvs.web import serve
 
     serve(host=args.host, port=args.port)
     return 0

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from fastapi.testclient import TestClient
 
-from ttvs.web.server import create_app
+from ttvs.web import create_app
 
 
 @pytest.fixture

@@ -15,11 +15,13 @@ import zlib
 import numpy as np
 import pytest
 
-from ttvs import export, pipeline, timebase
+from ttvs import export, pipeline, timebase, web
 from ttvs.errors import EngineError
 from ttvs.types import VISEME_FAPS, SpeechOptions
-from ttvs.web import server
-from ttvs.web.server import dict_to_toml, encode_track, sniff_image, split_sentences
+from ttvs.web.profiles import dict_to_toml
+from ttvs.web.results import encode_track
+from ttvs.web.stream import split_sentences
+from ttvs.web.uploads import sniff_image
 
 HELLO = {"text": "你好，世界。", "engine": "silent"}
 
@@ -763,7 +765,7 @@ def test_create_app_rejects_unknown_limits():
     from ttvs.errors import UsageError
 
     with pytest.raises(UsageError, match="max_banana"):
-        server.create_app(max_banana=1)
+        web.create_app(max_banana=1)
 
 
 # --------------------------------------------------------------------------------------------

@@ -45,7 +45,7 @@ def _free_port() -> int:
 def server(tmp_path, request):
     import uvicorn
 
-    from ttvs.web.server import create_app
+    from ttvs.web import create_app
 
     port = _free_port()
     app = create_app(cache_dir=tmp_path / "cache", **getattr(request, "param", {}))

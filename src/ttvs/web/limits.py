@@ -1,0 +1,33 @@
+"""The server's limits and its fixed names (API prefix, static folder, engines not offered)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+#: Prefix of every API route.
+API = "/api/v1"
+#: The page, its script and style (served under ``/static``).
+STATIC_DIR = Path(__file__).resolve().parent / "static"
+#: Engines not offered over HTTP: ``aligned`` reads the user's audio and alignment files by path.
+NOT_OVER_HTTP = frozenset({"aligned"})
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Every limit of the server (documented in :mod:`ttvs.web`); keywords of ``create_app``."""
+
+    max_text_chars: int = 2000
+    max_stream_chars: int = 20000
+    max_json_bytes: int = 256 * 1024
+    max_profile_chars: int = 64 * 1024
+    max_upload_bytes: int = 10 * 1024 * 1024
+    max_upload_pixels: int = 40_000_000
+    max_jobs: int = 2
+    max_queue: int = 16
+    timeout_s: float = 60.0
+    video_timeout_s: float = 120.0
+    max_video_s: float = 60.0
+    cache_entries: int = 64
+    cache_bytes: int = 256 * 1024 * 1024
+    max_faces: int = 16

@@ -1,0 +1,87 @@
+"""``/visemes``, ``/face``, ``/face/photo`` and the photo upload ``/faces``."""
+
+import asyncio
+import hashlib
+
+import numpy as np
+from fastapi import APIRouter, Query
+from fastapi.responses import JSONResponse, Response
+
+from ttvs import pipeline
+from ttvs.types import VISEME_FAPS
+from ttvs.web.errors import ApiError
+from ttvs.web.ids import ID_RE
+from ttvs.web.limits import API
+from ttvs.web.routes import ERRORS
+from ttvs.web.schemas import ErrorBody, Models, Photo
+from ttvs.web.service import Service
+from ttvs.web.uploads import sniff_image
+
+
+def router(svc: Service, models: Models) -> APIRouter:
+    r = APIRouter()
+    lim = svc.limits
+
+    @r.get(f"{API}/visemes", summary="The 26 viseme vectors (28 FAPs each)")
+    async def visemes() -> dict:
+        table = await asyncio.to_thread(pipeline.viseme_table, None)
+        return {
+            "faps": list(VISEME_FAPS),
+            "visemes": {k: [float(x) for x in np.asarray(v).ravel()] for k, v in table.items()},
+        }
+
+    @r.get(f"{API}/face", summary="Mesh, deformation matrix, feature points of a face")
+    async def face_doc(face_id: str | None = Query(None, pattern=ID_RE.pattern)) -> JSONResponse:
+        return JSONResponse(await asyncio.to_thread(svc.face_json, face_id))
+
+    @r.get(
+        f"{API}/face/photo",
+        summary="The face's photo (JPEG)",
+        response_class=Response,
+        responses={200: {"content": {"image/jpeg": {}}}},
+    )
+    async def face_photo(face_id: str | None = Query(None, pattern=ID_RE.pattern)) -> Response:
+        data = await asyncio.to_thread(svc.face_photo, face_id)
+        return Response(data, media_type="image/jpeg", headers={"Cache-Control": "max-age=3600"})
+
+    @r.post(
+        f"{API}/faces",
+        summary="Upload a frontal photo -> fitted face id ([fit] extra)",
+        responses={**ERRORS, 501: {"model": ErrorBody}},
+        status_code=201,
+    )
+    async def upload_face(photo: Photo) -> JSONResponse:
+        if not svc.fit_available:
+            raise ApiError(
+                501, "fitting a new face needs the [fit] extra (mediapipe); install ttvs[fit]"
+            )
+        ctype = (photo.content_type or "").lower()
+        if ctype not in ("image/jpeg", "image/png", "image/jpg"):
+            raise ApiError(
+                415,
+                f"file content type {ctype or 'none'!r} is not accepted; "
+                "upload image/jpeg or image/png",
+            )
+        data = await photo.read(lim.max_upload_bytes + 1)
+        if len(data) > lim.max_upload_bytes:
+            raise ApiError(413, f"the photo is over the limit of {lim.max_upload_bytes} bytes")
+        ext, w, h = sniff_image(data)
+        if w * h > lim.max_upload_pixels:
+            raise ApiError(
+                413, f"the photo has {w}x{h} = {w * h} pixels; the limit is {lim.max_upload_pixels}"
+            )
+        face_id = await svc.run(
+            "face:" + hashlib.sha256(data).hexdigest(), lambda: svc.fit(data, ext), lim.timeout_s
+        )
+        return JSONResponse(
+            {
+                "face_id": face_id,
+                "face_url": f"{API}/face?face_id={face_id}",
+                "photo_url": f"{API}/face/photo?face_id={face_id}",
+                "width": w,
+                "height": h,
+            },
+            status_code=201,
+        )
+
+    return r

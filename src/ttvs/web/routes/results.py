@@ -1,0 +1,49 @@
+"""``/results/{id}.{ext}``: the files of a result under its generated id."""
+
+import asyncio
+
+from fastapi import APIRouter, Query
+from fastapi.responses import FileResponse
+
+from ttvs.web.errors import ApiError
+from ttvs.web.ids import ID_RE, MEDIA_TYPES, RESULT_RE
+from ttvs.web.limits import API
+from ttvs.web.schemas import ErrorBody, Models
+from ttvs.web.service import Service
+
+
+def router(svc: Service, models: Models) -> APIRouter:
+    r = APIRouter()
+
+    @r.get(
+        f"{API}/results/{{name}}",
+        summary="A result file under its generated id",
+        responses={404: {"model": ErrorBody}},
+    )
+    async def result_file(
+        name: str,
+        download: bool = False,
+        face_id: str | None = Query(
+            None,
+            pattern=ID_RE.pattern,
+            description="videos: an uploaded face instead of the default",
+        ),
+    ) -> FileResponse:
+        m = RESULT_RE.fullmatch(name)
+        if m is None:
+            raise ApiError(
+                404, "no such result (expected <24 hex digits>.<wav|fap|json|TextGrid|mp4|webm>)"
+            )
+        video = m["ext"] in ("mp4", "webm")
+        if video and face_id is not None:
+            await asyncio.to_thread(svc.face, face_id)  # 404 before any rendering
+        res = await svc.result_by_id(m["id"])
+        path = await svc.result_file(res, m["ext"], face_id if video else None)
+        return FileResponse(
+            path,
+            media_type=MEDIA_TYPES[m["ext"]],
+            filename=f"ttvs-{m['id']}.{m['ext']}" if download else None,
+            headers={"Cache-Control": "max-age=3600"},
+        )
+
+    return r
