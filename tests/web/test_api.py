@@ -564,7 +564,7 @@ def test_text_length_limit(make_client):
     r = client.post("/api/v1/speak/stream", json={**HELLO, "text": "你好。" * 8})
     assert r.status_code == 200
     _assert_error(client.post("/api/v1/speak/stream", json={**HELLO, "text": "你" * 31}), 422)
-    # the schema's own hard cap (the default stream limit) applies to everything
+    # the schema caps every text at this app's stream limit (30 here), before any work
     _assert_error(client.post("/api/v1/speak", json={**HELLO, "text": "你" * 20_001}), 422)
 
 

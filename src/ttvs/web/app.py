@@ -60,6 +60,7 @@ def create_app(
         + ", ".join(f"{k}={v}" for k, v in asdict(lim).items()),
     )
     app.state.service = svc
+    app.state.models = models
     app.add_middleware(BodyGuard, limits=lim)
     install_handlers(app, svc, JSON_POSTS)
     for module in (pages, speak, results, faces):
