@@ -19,7 +19,10 @@ MARK = "\u2581"
 
 def load_cpp(folder: Path) -> tuple[list[str], list[int], list[str]]:
     """Sentences without the marks, the marked character's index among non-space chars, gold."""
-    sents = (folder / "dev.sent").read_text(encoding="utf-8").splitlines()
+    from ttvs.text.chars import strip_invisible
+
+    # per_char_pinyin gives invisible characters (one ZWSP in dev) no token
+    sents = [strip_invisible(s) for s in (folder / "dev.sent").read_text("utf-8").splitlines()]
     gold = (folder / "dev.lb").read_text(encoding="utf-8").splitlines()
     texts, idx = [], []
     for s in sents:

@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from ttvs.text import per_char_pinyin
+from ttvs.text.chars import strip_invisible
 from ttvs.text.g2p import own_phrases
 
 MARK = "\u2581"
@@ -19,6 +20,7 @@ def test_cpp_dev_accuracy(shared: Path) -> None:
     gold = [g.strip().replace("u:", "v") for g in (folder / "dev.lb").read_text().splitlines()]
     assert len(sents) == len(gold) == 9893
     ok = 0
+    sents = [strip_invisible(s) for s in sents]  # per_char_pinyin gives invisible ones no token
     for b in range(0, len(sents), 1000):  # a line end is a context boundary: batch the model
         block = sents[b : b + 1000]
         tokens = per_char_pinyin("\n".join(s.replace(MARK, "") for s in block))

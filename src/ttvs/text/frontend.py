@@ -3,7 +3,8 @@
 Policy for what is not Chinese (after normalization): Latin letters, kana, Hangul, emoji and any
 other character that is neither a hanzi nor punctuation are **skipped with one logging warning**
 per call (they still end a word); a hanzi without any known reading is skipped the same way.
-Nothing is spelled out, nothing raises, unless no Chinese syllable is left at all.
+Nothing is spelled out, nothing raises, unless no Chinese syllable is left at all. Invisible
+characters, digits of other scripts and the other character classes: :mod:`ttvs.text.chars`.
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ import unicodedata
 from collections.abc import Iterable, Sequence
 
 from ttvs.errors import InputError
-from ttvs.text.g2p import HANZI_RE, sentences_pinyin_words
+from ttvs.text.chars import HANZI_RE, check_unicode, drop_marks, is_mark, strip_invisible
+from ttvs.text.g2p import sentences_pinyin_words
 from ttvs.text.normalize import normalize
 from ttvs.text.syllable import split_pinyin
 from ttvs.types import Break, Syllable
@@ -102,7 +104,8 @@ def analyze(text: str) -> tuple[Syllable, ...]:
     Raises
     ------
     InputError
-        Empty or whitespace-only text, text over the length limit, or text with no Chinese.
+        Empty or whitespace-only text, text over the length limit, text with no Chinese, or
+        a lone surrogate (:mod:`ttvs.text.chars`).
 
     Examples
     --------
@@ -171,7 +174,7 @@ def _preview(text: str) -> str:
 
 
 def per_char_pinyin(text: str) -> list[str]:
-    """One token per non-space character, without normalization (``ttvs pinyin --per-char``).
+    """One token per visible character, without normalization (``ttvs pinyin --per-char``).
 
     Parameters
     ----------
@@ -181,18 +184,46 @@ def per_char_pinyin(text: str) -> list[str]:
     Returns
     -------
     list of str
-        For each character that is not whitespace, in order: its pinyin with a tone digit 1-5
-        (``ü`` as ``v``; dictionary tones, before tone sandhi; polyphones resolved in context
-        exactly as :func:`analyze` does) if it is a hanzi with a known reading, else the
-        character itself.
+        For each character that is neither whitespace nor invisible (format and control
+        characters are removed first, see :mod:`ttvs.text.chars`), in order: its pinyin with a
+        tone digit 1-5 (``ü`` as ``v``; dictionary tones, before tone sandhi; polyphones
+        resolved in context exactly as :func:`analyze` does) if it is a hanzi with a known
+        reading, else the character itself with the combining marks that follow it.
+
+    Raises
+    ------
+    InputError
+        Text over the length limit or with a lone surrogate.
 
     Examples
     --------
     >>> per_char_pinyin("银行 行长2人")
     ['yin2', 'hang2', 'hang2', 'zhang3', '2', 'ren2']
+    >>> per_char_pinyin("银\u200b行")
+    ['yin2', 'hang2']
     """
     _check_length(text)
-    return [r if r is not None else ch for ch, r, _ in _readings(text) if not ch.isspace()]
+    check_unicode(text)
+    text = strip_invisible(text)
+    bases = drop_marks(text)  # what is read: a mark does not change its hanzi's reading
+    readings = _readings(bases)
+    out: list[str] = []
+    prev = "space"  # what the last base character was: "space", "read" or "shown"
+    for ch in text:
+        if is_mark(ch):
+            if prev == "shown":
+                out[-1] += ch  # é typed as e + U+0301 stays one token
+            elif prev == "space":
+                out.append(ch)  # a mark without a base is shown as itself
+                prev = "shown"
+            continue  # a mark on a read hanzi is ignored
+        _, r, _ = next(readings)
+        if ch.isspace():
+            prev = "space"
+            continue
+        out.append(r if r is not None else ch)
+        prev = "shown" if r is None else "read"
+    return out
 
 
 def tone_marks(pinyin: str) -> str:

@@ -30,6 +30,7 @@ from functools import cache, lru_cache
 from ttvs.errors import DataFileError
 from ttvs.resources import read_text
 from ttvs.text import bilstm
+from ttvs.text.chars import HANZI_RE
 from ttvs.text.syllable import SYLLABLES, aliases
 
 log = logging.getLogger(__name__)
@@ -42,8 +43,6 @@ _MAX_PHRASE = 7
 _CONTEXT = 32
 _WINDOW = 160
 
-#: A hanzi: CJK unified ideographs (with extensions and compatibility forms) and 〇.
-HANZI_RE = re.compile(r"[\u3007\u3400-\u4dbf\u4e00-\u9fff\uf900-\ufaff\U00020000-\U0003134f]")
 
 _TONE_MARKS = {
     "ā": ("a", 1), "á": ("a", 2), "ǎ": ("a", 3), "à": ("a", 4),

@@ -1,7 +1,11 @@
 """Text normalization: numbers, dates, times, units and symbols -> speakable hanzi.
 
-The rules run in this order on NFKC-normalized text (so full-width digits, letters and signs are
-half-width; full-width punctuation that NFKC maps, such as ``，`` -> ``,``, keeps its meaning):
+First the characters are prepared (:mod:`ttvs.text.chars`, the policy for every character
+class): invisible and format characters are removed, numeric characters such as ``①`` and ``Ⅻ``
+are spelled out, the text is NFKC-normalized (full-width digits, letters and signs become
+half-width; full-width punctuation that NFKC maps, such as ``，`` -> ``,``, keeps its meaning),
+digits of every script become ASCII digits (``٣`` -> ``3``) and combining marks are dropped.
+Then the rules run in this order:
 
 1. dates ``2024年3月5日``, ``2024-03-05``, ``2024/3/5`` (years digit by digit: 二零二四年);
 2. year ranges ``2019-2020赛季`` (二零一九到二零二零); times ``12:30`` and ``12:30:15``
@@ -35,6 +39,13 @@ from functools import cache
 
 from ttvs.errors import DataFileError
 from ttvs.resources import read_csv
+from ttvs.text.chars import (
+    ascii_digits,
+    check_unicode,
+    drop_marks,
+    numeric_characters,
+    strip_invisible,
+)
 
 log = logging.getLogger(__name__)
 
@@ -179,7 +190,12 @@ def normalize(text: str) -> str:
     -------
     str
         NFKC-normalized text with every rule applied; punctuation, letters and other scripts
-        are kept.
+        are kept; invisible characters and combining marks are removed.
+
+    Raises
+    ------
+    InputError
+        ``text`` holds a lone surrogate (see :func:`ttvs.text.chars.check_unicode`).
 
     Examples
     --------
@@ -187,10 +203,15 @@ def normalize(text: str) -> str:
     '电话幺三八零零幺三八零零零,体重五公斤,跑了三公里,价格二十元,约三到五天,负五摄氏度'
     >>> normalize("2个苹果，3.14，第2名")
     '两个苹果,三点一四,第二名'
+    >>> normalize("我有٣个，银\u200b行，½，①②")
+    '我有三个,银行,二分之一,一二'
     """
     p = _patterns()
     after, before, anywhere = _units()
-    t = unicodedata.normalize("NFKC", text)
+    check_unicode(text)
+    t = numeric_characters(strip_invisible(text), integer)
+    t = unicodedata.normalize("NFKC", t)
+    t = drop_marks(ascii_digits(t.replace("\u2044", "/").replace("\u2215", "/")))  # ½ -> 1⁄2
     t = p["date"].sub(_date, t)
     t = p["year_range"].sub(lambda m: f"{digits(m.group(1))}到{digits(m.group(2))}", t)
     t = p["year"].sub(lambda m: digits(m.group(1)), t)

@@ -13,6 +13,7 @@ import re
 import unicodedata
 
 from ttvs.errors import InputError
+from ttvs.text.chars import check_unicode, strip_invisible
 from ttvs.text.frontend import MAX_TEXT_CHARS, _mark_strength
 from ttvs.text.g2p import tone3, valid
 from ttvs.text.syllable import split_pinyin
@@ -82,7 +83,8 @@ def parse_pinyin(text: str) -> tuple[Syllable, ...]:
     ------
     InputError
         Empty input, an unknown syllable (``xa3``), a bad tone (``ma7``) or any other character
-        that is neither pinyin, punctuation nor space; the message names the token.
+        that is neither pinyin, punctuation nor space (invisible format characters are
+        ignored); the message names the token. A lone surrogate.
 
     Examples
     --------
@@ -93,7 +95,8 @@ def parse_pinyin(text: str) -> tuple[Syllable, ...]:
         raise InputError("the pinyin is empty: write e.g. ni3 hao3")
     if len(text) > MAX_TEXT_CHARS:
         raise InputError(f"pinyin has {len(text)} characters, over the limit of {MAX_TEXT_CHARS}")
-    text = unicodedata.normalize("NFC", text)
+    check_unicode(text)
+    text = unicodedata.normalize("NFC", strip_invisible(text))  # ZWSP, BOM ... are not pinyin
     out: list[list] = []  # [token, reading, break]
     pos = 0
     for m in _TOKEN_RE.finditer(text):
