@@ -129,3 +129,21 @@ def test_rows_rederive_from_crystal(shared):
             assert fap(table, vid, f) == expected, (vid, f)
     # the mapping uses each Crystal row once (b1 does not exist; b2 -> I_bpm)
     assert names == set(crystal)
+
+
+def test_spread_and_round():
+    """Issue 8 revision: spread i, z/c/s, j/q/x; round u, o, ü with lips meeting at the sides."""
+    t = load_visemes()
+    for vid in ("F_i", "I_zcs", "I_jqx"):  # corners pulled out, inner and outer
+        assert fap(t, vid, 6) > 0 and fap(t, vid, 53) > 0, vid
+    # zh ch sh r: corners in and lips forward, unlike z c s
+    assert fap(t, "I_zhchshr", 6) < 0 < fap(t, "I_zcs", 6)
+    assert fap(t, "I_zhchshr", 17) > fap(t, "I_zcs", 17)
+    assert fap(t, "F_i", 16) == fap(t, "F_i", 17) == 0  # no protrusion for i
+    # rounded vowels and initials: upper and lower side points move together (no gap there)
+    rounded = ("F_u", "F_o", "F_v", "I_dtn_u", "I_l_u", "I_gkh_u", "I_jqx_u", "I_zhchshr_u")
+    for vid in (*rounded, "I_zcs_u"):
+        assert fap(t, vid, 8) + fap(t, vid, 10) == 0, vid
+    # teeth-together consonants: inner opening (midpoints) at most a third of Crystal's
+    for vid in ("I_dtn", "I_l", "I_jqx", "I_zhchshr", "I_zcs"):
+        assert -(fap(t, vid, 4) + fap(t, vid, 5)) <= 170, vid

@@ -95,7 +95,11 @@ def _hats(t: np.ndarray, knots: np.ndarray, kind: str = "linear") -> np.ndarray:
 
     ``linear``: hat functions. ``round``: the same, but in the first and last interval (next to
     the lip corners) eased with ``sin(pi u / 2)``, so a contour leaves the corner steeply and the
-    mouth opening gets rounded corners instead of a diamond; never overshoots.
+    mouth opening gets rounded corners instead of a diamond; never overshoots. ``oval``: ``round``,
+    and in the two middle intervals (side point -> midpoint) the midpoint's share rises along a
+    quarter ellipse, ``sqrt(1 - (1 - u)^2)``, steep at the side point and flat at the midline: when
+    the lips touch at the side points 2.6-2.9 (a rounded vowel) the opening between them is an
+    oval instead of a rhombus; an open mouth (side points open too) gets a fuller, flatter middle.
 
     Examples
     --------
@@ -103,9 +107,12 @@ def _hats(t: np.ndarray, knots: np.ndarray, kind: str = "linear") -> np.ndarray:
     [[1.0, 0.0, 0.0], [0.5, 0.5, 0.0], [0.0, 1.0, 0.0]]
     >>> _hats(np.array([0.125]), np.array([0.0, 0.25, 0.5]), "round").round(3).tolist()
     [[0.293, 0.707, 0.0]]
+    >>> k = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
+    >>> _hats(np.array([0.375, 0.625]), k, "oval").round(3)[:, 1:4].tolist()
+    [[0.134, 0.866, 0.0], [0.0, 0.866, 0.134]]
     """
     t = np.asarray(t, dtype=np.float64)
-    if kind == "round":
+    if kind in ("round", "oval"):
         # Warp t inside the end intervals, then interpolate linearly.
         t = t.copy()
         a, b = knots[0], knots[1]
@@ -114,6 +121,14 @@ def _hats(t: np.ndarray, knots: np.ndarray, kind: str = "linear") -> np.ndarray:
         a, b = knots[-2], knots[-1]
         m = (t > a) & (t <= b)
         t[m] = b - (b - a) * np.sin(0.5 * np.pi * (b - t[m]) / (b - a))
+        if kind == "oval" and len(knots) == 5:
+            for a, b in ((knots[1], knots[2]), (knots[3], knots[2])):  # side point -> midpoint
+                lo, hi = min(a, b), max(a, b)
+                m = (t > lo) & (t < hi)
+                u = np.abs(t[m] - a) / abs(b - a)
+                t[m] = a + (b - a) * np.sqrt(np.clip(1.0 - (1.0 - u) ** 2, 0.0, 1.0))
+    elif kind != "linear":
+        raise ValueError(f"unknown lip interpolation {kind!r} (linear, round, oval)")
     eye = np.eye(len(knots))
     return np.stack([np.interp(t, knots, eye[k]) for k in range(len(knots))], axis=1)
 
