@@ -414,7 +414,13 @@ def _speech_options(args: argparse.Namespace) -> tuple[str, SpeechOptions]:
     )
 
 
+def _check_mode(args: argparse.Namespace) -> None:
+    if args.paper and args.lead_ms not in (None, 0.0):
+        raise UsageError(f"--paper has no visual lead; drop --lead-ms {args.lead_ms:g}")
+
+
 def _anim_params(args: argparse.Namespace) -> pipeline.AnimationParams:
+    _check_mode(args)
     return pipeline.AnimationParams.from_mapping(vars(args), blink=not args.no_blink).validate()
 
 
@@ -518,6 +524,7 @@ def cmd_say(args: argparse.Namespace) -> int:
 
 def cmd_render(args: argparse.Namespace) -> int:
     pipeline.check_video_output(args.output, fps=args.fps, size=args.size)
+    _check_mode(args)
     face_model = pipeline.load_face(args.face)
     _check_face_photo(args, face_model)
     anim = pipeline.animation_from_file(

@@ -62,12 +62,14 @@ class AnimationParams:
     blink: bool = True  #: add natural eye blinks (FAPs 19-22)
     seed: int = 0  #: blink timing seed
     paper: bool = False  #: the paper's method exactly (no lead, no holds, no head motion)
-    #: visual lead of articulation over the audio, ms; None: the default, or 0 with ``paper``
-    lead_ms: float | None = None
+    #: how far the mouth moves ahead of the sound, ms (0 with paper)
+    lead_ms: float = DEFAULT_LEAD_MS
 
     def __post_init__(self) -> None:
-        if self.lead_ms is None:  # resolved once, so to_dict() records the number used
-            object.__setattr__(self, "lead_ms", 0.0 if self.paper else DEFAULT_LEAD_MS)
+        if self.paper and self.lead_ms == DEFAULT_LEAD_MS:
+            # paper mode has no lead: the default becomes 0 (so to_dict() records what is used);
+            # any other lead with paper is refused by validate()
+            object.__setattr__(self, "lead_ms", 0.0)
 
     def validate(self) -> AnimationParams:
         """Raise :class:`UsageError` for any value out of range; returns self."""

@@ -50,8 +50,11 @@ def test_a_new_animation_field_appears_with_its_type_default_and_doc(make_client
     assert props["hold_frames"]["description"] == "frames of hold at a bilabial closure"
     assert client.get("/api/v1/info").json()["defaults"]["lead_ms"] == 40.0
     # the value reaches the pipeline and is part of the cache key
-    a = client.post("/api/v1/speak", json={**HELLO, "lead_ms": 10, "paper": True}).json()
-    assert a["params"]["lead_ms"] == 10.0 and a["params"]["paper"] is True
+    # (the real AnimationParams refuses a lead in paper mode: lead 10 and paper, separately)
+    a = client.post("/api/v1/speak", json={**HELLO, "lead_ms": 10}).json()
+    assert a["params"]["lead_ms"] == 10.0 and a["params"]["paper"] is False
+    p = client.post("/api/v1/speak", json={**HELLO, "lead_ms": 0, "paper": True}).json()
+    assert p["params"]["paper"] is True and p["id"] != a["id"]
     b = client.post("/api/v1/speak", json=HELLO).json()
     assert b["params"]["lead_ms"] == 40.0 and a["id"] != b["id"]
     # its type is checked (422), and a float is never NaN or infinite
