@@ -93,17 +93,42 @@ def shifted(sp: Speech, delay_s: float) -> Speech:
 
 
 def windows(sp: Speech, labels: str, lead_s: float, fps: float):
-    """Per initial in ``labels``: its phone and the frame window its closure/contact belongs to.
+    """Per initial in ``labels``: its phone and the frames its closure/contact may lie on.
 
-    After the previous b/p/m/f's release (led like the track, plus the frame a hold may reach
-    beyond it) until one frame after its own release: a neighbour's closure never counts for it.
+    The acoustic closure, led like the track and at least the hold's ``min_ms`` long before the
+    release (``[min(start, end - min) - lead, end - lead]``), one frame wider on each side (the
+    most a hold is widened to reach frames); frames inside a neighbouring b/p/m/f's own interval
+    (and not inside this one's) are left out: a neighbour's closure never counts for it.
+
+    Returns
+    -------
+    list of (Phone, callable t -> bool mask)
     """
-    prev_end = -np.inf
-    for p in sp.timeline.phones:
-        if p.kind == "initial" and p.label in labels:
-            yield p, (prev_end - lead_s + 1.0 / fps + 1e-6, p.end_s + 1.0 / fps)
-        if p.kind == "initial" and p.label in "bpmf":
-            prev_end = p.end_s
+    rules = fap.timing_rules()
+    ph = [p for p in sp.timeline.phones if p.kind == "initial" and p.label in "bpmf"]
+
+    def nominal(p):
+        vid = "I_f" if p.label == "f" else "I_bpm"
+        e = p.end_s - lead_s
+        return min(p.start_s - lead_s, e - rules.holds[vid].min_s), e
+
+    spans = [nominal(p) for p in ph]
+    out = []
+    for i, p in enumerate(ph):
+        if p.label not in labels:
+            continue
+        a, b = spans[i]
+        near = [spans[j] for j in (i - 1, i + 1) if 0 <= j < len(ph)]
+
+        def mask(t, a=a, b=b, near=near):
+            own = (t >= a) & (t <= b)
+            m = (t >= a - 1.0 / fps) & (t <= b + 1.0 / fps)
+            for c, d in near:
+                m &= own | ~((t >= c) & (t <= d))
+            return m
+
+        out.append((p, mask))
+    return out
 
 
 def longest_run(mask: np.ndarray) -> int:
@@ -120,10 +145,7 @@ def closure_runs(geo: Geometry, sp: Speech, fps: float, params: dict) -> list[in
     anim = animate(sp, p)
     closed = geo.opening(anim.track.values) <= CLOSED
     t = timebase.frame_times(anim.track.n_frames, fps)
-    return [
-        longest_run(closed[(t >= a) & (t <= b)])
-        for _, (a, b) in windows(sp, "bpm", p.lead_ms / 1000.0, fps)
-    ]
+    return [longest_run(closed[m(t)]) for _, m in windows(sp, "bpm", p.lead_ms / 1000.0, fps)]
 
 
 PHASES = (0.0, 0.25, 0.5, 0.75)
@@ -155,8 +177,8 @@ def test_every_f_reaches_the_upper_teeth(geo, labiodental_speech, fps):
         anim = animate(sp, p)
         margin = geo.contact_margin_px(anim.track.values)
         t = timebase.frame_times(anim.track.n_frames, fps)
-        for ph, (a, b) in windows(sp, "f", p.lead_ms / 1000.0, fps):
-            assert margin[(t >= a) & (t <= b)].min() <= 0.0, (phase, ph)
+        for ph, m in windows(sp, "f", p.lead_ms / 1000.0, fps):
+            assert margin[m(t)].min() <= 0.0, (phase, ph)
             n += 1
     n_f = sum(s.initial == "f" for s in labiodental_speech.timeline.syllables)
     assert n_f == 16 and n == len(PHASES) * n_f

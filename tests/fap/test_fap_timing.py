@@ -90,7 +90,8 @@ def test_rounding_comes_earlier_than_the_global_lead():
 @pytest.mark.parametrize("fps", [12.5, 15, 25, 30])
 @pytest.mark.parametrize("lead_ms", [0.0, 80.0])
 def test_holds_close_the_lips_on_frames_whatever_the_phase(fps, lead_ms):
-    """A 12.5 ms m (the neural voice's shortest) is still closed on 2 frames at any phase."""
+    """A 12.5 ms m (the neural voice's shortest) is still closed on 2 frames at any phase (1 at
+    12.5/15 fps, where two frames are 67-80 ms apart)."""
     for shift in np.linspace(0.0, 1.0, 8, endpoint=False) / fps:
         tl = timeline([("ma1", 0.0125, 0.15), ("ba1", 0.025, 0.12), ("fa1", 0.0125, 0.2)],
                       lead_pause=0.3 + shift)  # fmt: skip
@@ -100,7 +101,7 @@ def test_holds_close_the_lips_on_frames_whatever_the_phase(fps, lead_ms):
         assert np.all(np.diff(t) > 0)
         track = interpolate(out, tl.duration_s, fps, kind="quadratic")
         vals = track.values[:, 2]  # every target is 0 (closed) or 1 (open) in all 28 FAPs
-        for vid, need in (("I_bpm", 2), ("I_f", 1)):
+        for vid, need in (("I_bpm", 2 if fps >= 20 else 1), ("I_f", 1)):
             for s in {k.syllable for k in out if k.viseme == vid}:
                 a, b = (k.t_s for k in out if k.viseme == vid and k.syllable == s)
                 assert b - a >= RULES.holds[vid].min_s - 1e-9

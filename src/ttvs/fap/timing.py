@@ -13,9 +13,9 @@ speech engine's timeline is never changed: it describes the audio):
    same target, at the hold's start and end. The hold ends at the release, the end of the engine's
    initial phone, and starts at the phone's start or earlier, to last ``min_ms`` (the lips close
    before the burst); both move by the lead. It is then widened to contain ``frames`` frame
-   instants at ``fps`` whatever the phase (one instant if that would make it longer than
-   ``max_ms``: at 12.5-15 fps two closed frames would leave none to the vowel between two
-   closures); the pair (or single frame) nearest the hold is chosen,
+   instants at ``fps`` whatever the phase, as many as fit within ``min_ms`` (:func:`frames_for`:
+   two at 25 and 30 fps, one at 12.5 and 15 fps, where two would make the closure swallow the
+   vowel between two closures); the pair (or single frame) nearest the hold is chosen,
    with the hold's edges a microsecond outside the frame instants so that interpolation returns
    the target exactly there. Other keyframes that a hold overlaps are moved out of it (to
    ``min_gap_ms`` from it) or, with no room, dropped; overlapping holds of one viseme merge.
@@ -47,8 +47,7 @@ class HoldRule:
     """How long one viseme's target is held (see module docstring, rule 3)."""
 
     min_s: float  #: shortest hold, seconds
-    max_s: float  #: longest hold made to cover ``frames`` instants; beyond it, one instant
-    frames: int  #: frame instants the hold must contain at any frame rate
+    frames: int  #: frame instants the hold contains, at frame rates where they fit in ``min_s``
     keep_faps: tuple[int, ...]  #: FAPs formula 5 does not pull for this viseme
 
 
@@ -74,7 +73,6 @@ def timing_rules() -> TimingRules:
     holds = {
         vid: HoldRule(
             min_s=float(h["min_ms"]) / 1000.0,
-            max_s=float(h["max_ms"]) / 1000.0,
             frames=int(h["frames"]),
             keep_faps=tuple(int(f) for f in h["keep_faps"]),
         )
@@ -125,6 +123,20 @@ def cover_frames(a: float, b: float, fps: float, frames: int) -> tuple[float, fl
             best = cand
     assert best is not None
     return best
+
+
+def frames_for(rule: HoldRule, fps: float) -> int:
+    """Frame instants a hold covers at ``fps``: ``rule.frames``, or as many as fit in ``min_ms``.
+
+    Two closed frames at 25 fps are 40 ms apart, well inside a natural closure; at 12.5 fps they
+    would be 80 ms apart and make the closure swallow the vowels between closures, so one.
+
+    >>> r = HoldRule(min_s=0.06, frames=2, keep_faps=())
+    >>> [frames_for(r, fps) for fps in (12.5, 15.0, 25.0, 30.0, 60.0)]
+    [1, 1, 2, 2, 2]
+    """
+    fit = int(math.floor(rule.min_s * fps + 1e-9)) + 1
+    return max(1, min(rule.frames, fit))
 
 
 def visual_timing(
@@ -206,10 +218,7 @@ def visual_timing(
         else:
             s, e = span
         a, b = min(s, e - rule.min_s) - lead, e - lead
-        a2, b2 = cover_frames(a, b, fps, rule.frames)
-        if rule.frames > 1 and b2 - a2 > max(rule.max_s, b - a):
-            a2, b2 = cover_frames(a, b, fps, 1)  # low frame rates: one frame, not a lost vowel
-        holds[i] = (a2, b2)
+        holds[i] = cover_frames(a, b, fps, frames_for(rule, fps))
 
     # overlapping holds (in sequence order): one viseme's merge, what lies between is not shown;
     # different targets (f then b) each get their side of the overlap
