@@ -24,7 +24,8 @@ SENTENCES = {
 def build(name: str) -> ttvs.Animation:
     spec = SENTENCES[name]
     speech = ttvs.speak(spec.get("text"), pinyin=spec.get("pinyin"), engine="silent")
-    return ttvs.animate(speech, ttvs.AnimationParams(blink=False))
+    # still: the goldens pin the paper's viseme track; tests/motion measures the motion layers
+    return ttvs.animate(speech, ttvs.AnimationParams(blink=False, still=True))
 
 
 def main() -> None:

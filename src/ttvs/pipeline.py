@@ -8,22 +8,25 @@ from __future__ import annotations
 import logging
 import re
 from collections.abc import Iterator, Mapping
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 
 import numpy as np
 
-from ttvs import export, face, fap, render, speech, text, timebase, viseme
+from ttvs import export, face, fap, motion, render, speech, text, timebase, viseme
 from ttvs.errors import InputError, OutputError, UsageError
 from ttvs.types import (
     VISEME_COLUMNS,
     VISEME_FAPS,
+    ExpressionSpan,
     Face,
     FapTrack,
+    Gesture,
     Keyframe,
     Speech,
     SpeechOptions,
     Syllable,
+    TextMarks,
     Timeline,
 )
 
@@ -47,7 +50,18 @@ class AnimationParams:
     alpha: float = 0.3  #: coarticulation strength, 0 <= alpha < 0.5
     profile: str | None = None  #: a TOML viseme profile overriding any of the 26 vectors
     blink: bool = True  #: add natural eye blinks (FAPs 19-22)
-    seed: int = 0  #: blink timing seed
+    seed: int = 0  #: seed of the blinks and of the head, brow and gaze motion
+    #: no head, brow or gaze motion and no expression (blinks stay unless ``blink`` is False):
+    #: exactly the animation of the paper's method plus blinks
+    still: bool = False
+    #: the utterance's expression, ``NAME[:INTENSITY]`` (joy, sadness, anger, fear, disgust,
+    #: surprise, neutral; intensity 0-2, default 1); inline ``[joy]...[/joy]`` spans override it
+    expression: str | None = None
+
+    @property
+    def moving(self) -> bool:
+        """Whether the motion stage runs (not ``still``, and not the paper mode if it exists)."""
+        return not (self.still or getattr(self, "paper", False))
 
     def validate(self) -> AnimationParams:
         """Raise :class:`UsageError` for any value out of range; returns self."""
@@ -64,6 +78,8 @@ class AnimationParams:
                 raise UsageError(f"{name.replace('_', '-')}={v:g} must be inside (0, 1)")
         if not (0.0 <= self.alpha < 0.5):
             raise UsageError(f"alpha={self.alpha:g} must be in [0, 0.5)")
+        if self.expression is not None:
+            motion.parse_expression(self.expression)
         return self
 
     def to_dict(self) -> dict:
@@ -94,6 +110,8 @@ class Animation:
     keyframes: tuple[Keyframe, ...]
     track: FapTrack
     params: AnimationParams = field(default_factory=AnimationParams)
+    #: the motion stage's nods, brow raises, gaze shifts, blinks and expression spans
+    gestures: tuple[Gesture, ...] = ()
 
 
 def engine_names() -> tuple[str, ...]:
@@ -150,11 +168,56 @@ def speak(
     With the ``aligned`` engine and no text, the alignment file's own syllables are used.
     """
     options = options or SpeechOptions()
+    marks: tuple[motion.Mark, ...] = ()
+    clean = text_in
+    if text_in is not None and pinyin is None:
+        clean, marks = motion.strip_markup(text_in)
     if engine == "aligned" and text_in is None and pinyin is None:
         sylls: tuple[Syllable, ...] = ()
     else:
-        sylls = syllables(text_in, pinyin=pinyin)
-    return speech.synthesize(sylls, engine=engine, options=options)
+        sylls = syllables(clean, pinyin=pinyin)
+    sp = speech.synthesize(sylls, engine=engine, options=options)
+    if clean is not None and pinyin is None and sp.timeline.syllables:
+        sp = replace(sp, marks=_text_marks(clean, marks, sp.timeline.syllables))
+    return sp
+
+
+def _count_syllables(text_part: str) -> int:
+    if not text_part.strip():
+        return 0
+    try:
+        return len(text.analyze(text_part))
+    except InputError:  # punctuation or Latin only: no syllables
+        return 0
+
+
+def _text_marks(
+    clean: str, marks: tuple[motion.Mark, ...], sylls: tuple[Syllable, ...]
+) -> TextMarks:
+    """Questions, exclamations and markup spans of ``clean`` as syllable indices of ``sylls``.
+
+    Character offsets are mapped by analysing the text before each tag: the syllable count of
+    the prefix is the index of the first syllable after it (the normalizer may expand digits, so
+    characters and syllables are not one to one).
+    """
+    n = len(sylls)
+    spans = []
+    for m in marks:
+        first = min(_count_syllables(clean[: m.start]), n - 1)
+        last = min(_count_syllables(clean[: m.end]), n) - 1
+        if last >= first:
+            spans.append(ExpressionSpan(m.expression, m.intensity, first, last))
+    ends = [i for i, s in enumerate(sylls) if s.break_after >= 3] or [n - 1]
+    if ends[-1] != n - 1:
+        ends.append(n - 1)
+    kinds = motion.sentence_kinds(clean)
+    if len(kinds) != len(ends):  # the front end split sentences differently: trust the last one
+        kinds, ends = kinds[-1:], ends[-1:]
+    return TextMarks(
+        expressions=tuple(spans),
+        question_ends=tuple(e for e, k in zip(ends, kinds, strict=False) if k == "question"),
+        exclamation_ends=tuple(e for e, k in zip(ends, kinds, strict=False) if k == "exclamation"),
+    )
 
 
 def animate(sp: Speech, params: AnimationParams | None = None) -> Animation:
@@ -163,11 +226,14 @@ def animate(sp: Speech, params: AnimationParams | None = None) -> Animation:
     table = viseme.load_visemes(params.profile)
     raw = viseme.keyframes(sp.timeline, table)
     kfs = fap.coarticulate(raw, params.alpha)
-    track = _track(kfs, sp.timeline.duration_s, params)
-    return Animation(speech=sp, keyframes=kfs, track=track, params=params)
+    track, gestures = _track(kfs, sp.timeline.duration_s, params, sp)
+    return Animation(speech=sp, keyframes=kfs, track=track, params=params, gestures=gestures)
 
 
-def _track(kfs, duration_s: float, params: AnimationParams) -> FapTrack:
+def _track(
+    kfs, duration_s: float, params: AnimationParams, sp: Speech | None = None
+) -> tuple[FapTrack, tuple[Gesture, ...]]:
+    """Viseme track + motion layers (unless still) + blinks; and the motion's gestures."""
     track = fap.interpolate(
         kfs,
         duration_s,
@@ -177,9 +243,31 @@ def _track(kfs, duration_s: float, params: AnimationParams) -> FapTrack:
         beta0_if=params.beta0_if,
         beta0_fi=params.beta0_fi,
     )
+    if not params.moving or sp is None or not sp.timeline.syllables:
+        if params.blink:
+            track = fap.add_blinks(track, seed=params.seed)
+        return track, ()
+    layer = motion.build(
+        sp.timeline,
+        track.n_frames,
+        track.fps,
+        seed=params.seed,
+        audio=sp.audio,
+        sample_rate=sp.sample_rate,
+        expression=motion.parse_expression(params.expression) if params.expression else None,
+        marks=sp.marks,
+        blink=params.blink,
+    )
+    track = FapTrack(
+        fps=track.fps,
+        values=motion.compose(track.values, layer.values),
+        mask=track.mask | layer.mask,
+        name=track.name,
+    )
     if params.blink:
-        track = fap.add_blinks(track, seed=params.seed)
-    return track
+        track = fap.add_blinks(track, seed=params.seed, events=layer.blinks)
+        track = FapTrack(track.fps, motion.compose(track.values, 0.0), track.mask, track.name)
+    return track, layer.gestures
 
 
 def viseme_table(profile: str | None = None) -> Mapping[str, np.ndarray]:
@@ -410,6 +498,7 @@ def animation_from_file(
         duration_s = track.duration_s
         params = AnimationParams(fps=track.fps, blink=False).validate()
         kfs: tuple[Keyframe, ...] = ()
+        gestures: tuple[Gesture, ...] = ()
     else:
         doc = export.read_timeline_json(path)
         kfs = tuple(export.keyframes_from_dict(doc))
@@ -418,11 +507,12 @@ def animation_from_file(
             file_params, fps=fps if fps is not None else doc["fps"], interp=interp, blink=blink
         ).validate()
         duration_s = float(doc["duration_s"])
-        track = _track(kfs, duration_s, params)
+        timeline = export.timeline_from_dict(doc)
+        track, gestures = _track(kfs, duration_s, params, Speech(timeline, samples, sr))
     if samples is not None:
         duration_s = max(duration_s, timebase.samples_to_seconds(len(samples), sr))
     sp = Speech(Timeline((), (), duration_s, "file"), samples, sr)
-    return Animation(speech=sp, keyframes=kfs, track=track, params=params)
+    return Animation(speech=sp, keyframes=kfs, track=track, params=params, gestures=gestures)
 
 
 __all__ = [

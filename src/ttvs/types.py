@@ -141,6 +141,44 @@ class SpeechOptions:
     alignment_path: str | None = None  #: ``aligned`` engine: TextGrid / JSON / Crystal .txt
 
 
+@dataclass(frozen=True, slots=True)
+class ExpressionSpan:
+    """An expression over a run of syllables (from the inline text markup, ``[joy]...[/joy]``)."""
+
+    expression: str  #: joy, sadness, anger, fear, disgust, surprise or neutral
+    intensity: float  #: 0-2, 1 = the expression's full definition
+    first_syllable: int  #: index into :attr:`Timeline.syllables`
+    last_syllable: int  #: inclusive
+
+
+@dataclass(frozen=True)
+class TextMarks:
+    """What the written text tells the face beyond its syllables (sentence types, markup)."""
+
+    expressions: tuple[ExpressionSpan, ...] = ()
+    #: indices of the last syllable of every question (sentence ending in ? or 吗/呢)
+    question_ends: tuple[int, ...] = ()
+    #: indices of the last syllable of every exclamation (sentence ending in !)
+    exclamation_ends: tuple[int, ...] = ()
+
+
+@dataclass(frozen=True, slots=True)
+class Gesture:
+    """One visual-prosody event of the motion layer (listed in the timeline JSON and TextGrid).
+
+    ``kind`` is ``nod``, ``brow_raise``, ``head_tilt``, ``gaze_shift``, ``blink`` or
+    ``expression``; ``amount`` is in the gesture's natural unit (degrees for nods, tilts and gaze
+    shifts, ENS FAP units for brow raises, closure 0-1 for blinks, intensity for expressions).
+    """
+
+    kind: str
+    start_s: float
+    end_s: float
+    amount: float
+    label: str = ""
+    syllable: int | None = None  #: the syllable it is aligned with, if any
+
+
 @dataclass(frozen=True, eq=False)
 class Speech:
     """What a speech engine returns: the timeline and (unless silent) the audio it describes."""
@@ -148,6 +186,7 @@ class Speech:
     timeline: Timeline
     audio: np.ndarray | None = None  #: float32, shape (n_samples,), mono, in [-1, 1]
     sample_rate: int | None = None  #: Hz
+    marks: TextMarks = field(default_factory=TextMarks)  #: set by the pipeline from the text
 
 
 KeyframePart = Literal["initial", "final", "rest"]

@@ -71,7 +71,13 @@ def _closure(u: np.ndarray) -> np.ndarray:
     return np.where(u < CLOSE + HOLD, up, down)
 
 
-def add_blinks(track: FapTrack, *, seed: int = 0, rate_per_min: float = 17.0) -> FapTrack:
+def add_blinks(
+    track: FapTrack,
+    *,
+    seed: int = 0,
+    rate_per_min: float = 17.0,
+    events: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+) -> FapTrack:
     """A copy of ``track`` with eye blinks added on FAPs 19-22 (and those FAPs in the mask).
 
     Parameters
@@ -81,6 +87,9 @@ def add_blinks(track: FapTrack, *, seed: int = 0, rate_per_min: float = 17.0) ->
         Seeds the blink timing; the same seed gives the same track.
     rate_per_min : float
         Mean blinks per minute (>= 0; 0 adds none but still masks the eyelid FAPs).
+    events : (starts_s, durations_s, amplitudes), optional
+        Blinks placed by someone else (the motion stage: at pauses, after gaze shifts) instead
+        of the seeded renewal process; same lid shape.
 
     Returns
     -------
@@ -100,7 +109,10 @@ def add_blinks(track: FapTrack, *, seed: int = 0, rate_per_min: float = 17.0) ->
     mask = np.array(track.mask, dtype=bool, copy=True)
     mask[BLINK_COLUMNS] = True
     n = values.shape[0]
-    starts, durs, amps = blink_times(track.duration_s, seed=seed, rate_per_min=rate_per_min)
+    if events is None:
+        starts, durs, amps = blink_times(track.duration_s, seed=seed, rate_per_min=rate_per_min)
+    else:
+        starts, durs, amps = (np.asarray(e, dtype=np.float64) for e in events)
     if starts.size and n:
         # shift each blink (by < half a frame) so that a frame falls on its full closure: at 25 fps
         # a 150 ms blink spans under 4 frames and would otherwise often show only half-closed lids
