@@ -15,11 +15,13 @@ import zlib
 import numpy as np
 import pytest
 
-from ttvs import export, pipeline, timebase
+from ttvs import export, pipeline, timebase, web
 from ttvs.errors import EngineError
 from ttvs.types import VISEME_FAPS, SpeechOptions
-from ttvs.web import server
-from ttvs.web.server import dict_to_toml, encode_track, sniff_image, split_sentences
+from ttvs.web.profiles import dict_to_toml
+from ttvs.web.results import encode_track
+from ttvs.web.stream import split_sentences
+from ttvs.web.uploads import sniff_image
 
 HELLO = {"text": "你好，世界。", "engine": "silent"}
 
@@ -562,7 +564,7 @@ def test_text_length_limit(make_client):
     r = client.post("/api/v1/speak/stream", json={**HELLO, "text": "你好。" * 8})
     assert r.status_code == 200
     _assert_error(client.post("/api/v1/speak/stream", json={**HELLO, "text": "你" * 31}), 422)
-    # the schema's own hard cap (the default stream limit) applies to everything
+    # the schema caps every text at this app's stream limit (30 here), before any work
     _assert_error(client.post("/api/v1/speak", json={**HELLO, "text": "你" * 20_001}), 422)
 
 
@@ -763,7 +765,7 @@ def test_create_app_rejects_unknown_limits():
     from ttvs.errors import UsageError
 
     with pytest.raises(UsageError, match="max_banana"):
-        server.create_app(max_banana=1)
+        web.create_app(max_banana=1)
 
 
 # --------------------------------------------------------------------------------------------
