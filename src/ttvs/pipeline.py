@@ -56,7 +56,7 @@ class AnimationParams:
     still: bool = False
     #: the utterance's expression, ``NAME[:INTENSITY]`` (joy, sadness, anger, fear, disgust,
     #: surprise, neutral; intensity 0-2, default 1); inline ``[joy]...[/joy]`` spans override it
-    expression: str | None = None
+    expression: str = "neutral"
 
     @property
     def moving(self) -> bool:
@@ -78,8 +78,7 @@ class AnimationParams:
                 raise UsageError(f"{name.replace('_', '-')}={v:g} must be inside (0, 1)")
         if not (0.0 <= self.alpha < 0.5):
             raise UsageError(f"alpha={self.alpha:g} must be in [0, 0.5)")
-        if self.expression is not None:
-            motion.parse_expression(self.expression)
+        motion.parse_expression(self.expression)
         return self
 
     def to_dict(self) -> dict:
@@ -254,7 +253,7 @@ def _track(
         seed=params.seed,
         audio=sp.audio,
         sample_rate=sp.sample_rate,
-        expression=motion.parse_expression(params.expression) if params.expression else None,
+        expression=motion.parse_expression(params.expression),
         marks=sp.marks,
         blink=params.blink,
     )

@@ -48,7 +48,12 @@ WEB_FIELDS: dict[str, dict[str, Any]] = {
     "beta0_fi": {"gt": 0.0, "lt": 1.0, "description": "Split point final -> initial."},
     "alpha": {"ge": 0.0, "lt": 0.5, "description": "Coarticulation strength."},
     "blink": {"description": "Add natural eye blinks (FAPs 19-22)."},
-    "seed": {"ge": 0, "le": 2**31 - 1, "description": "Blink timing seed."},
+    "seed": {"ge": 0, "le": 2**31 - 1, "description": "Seed of the blinks and the head motion."},
+    "still": {"description": "No head, brow or gaze motion and no expression (blinks stay)."},
+    "expression": {
+        "pattern": r"^[a-z]{1,16}(:[0-9]{1,3}(\.[0-9]{1,6})?)?$",
+        "description": "joy, sadness, anger, fear, disgust, surprise or neutral[:0-2].",
+    },
 }
 
 
