@@ -15,6 +15,7 @@ import numpy as np
 
 from ttvs import export, face, fap, motion, render, speech, text, timebase, viseme
 from ttvs.errors import InputError, OutputError, UsageError
+from ttvs.kernel.paths import check_distinct
 from ttvs.types import (
     VISEME_COLUMNS,
     VISEME_FAPS,
@@ -118,6 +119,17 @@ def engine_names() -> tuple[str, ...]:
     return speech.ENGINES.names()
 
 
+def engine_capabilities(name: str) -> speech.Capabilities:
+    """What the engine called ``name`` declares: ``makes_audio``, ``needs_text``,
+    ``reads_files`` / ``server_safe``; :class:`UsageError` for an unknown name."""
+    return speech.capabilities(name)
+
+
+def server_engines() -> tuple[str, ...]:
+    """Engines that may be offered to remote clients (they read no files by path)."""
+    return tuple(n for n in engine_names() if engine_capabilities(n).server_safe)
+
+
 def interpolator_names() -> tuple[str, ...]:
     """Names of the keyframe interpolators."""
     return fap.INTERPOLATORS.names()
@@ -164,14 +176,15 @@ def speak(
 ) -> Speech:
     """Text (or pinyin) -> audio and timeline with the named speech engine.
 
-    With the ``aligned`` engine and no text, the alignment file's own syllables are used.
+    With an engine that does not need text (``aligned``) and no text, the alignment file's own
+    syllables are used.
     """
     options = options or SpeechOptions()
     marks: tuple[motion.Mark, ...] = ()
     clean = text_in
     if text_in is not None and pinyin is None:
         clean, marks = motion.strip_markup(text_in)
-    if engine == "aligned" and text_in is None and pinyin is None:
+    if not engine_capabilities(engine).needs_text and text_in is None and pinyin is None:
         sylls: tuple[Syllable, ...] = ()
     else:
         sylls = syllables(clean, pinyin=pinyin)
@@ -291,7 +304,11 @@ def write_outputs(
     csv: str | Path | None = None,
     plot: str | Path | None = None,
 ) -> None:
-    """Write whichever of the FAP file, timeline JSON, TextGrid, CSV and plot are asked for."""
+    """Write whichever of the FAP file, timeline JSON, TextGrid, CSV and plot are asked for.
+
+    Two of them naming one file is a :class:`UsageError` (before anything is written).
+    """
+    check_distinct({"fap": fap, "visemes": visemes, "textgrid": textgrid, "csv": csv, "plot": plot})
     tl = anim.speech.timeline
     if fap:
         export.write_fap(anim.track, fap, name=_fap_name(fap))
@@ -336,7 +353,11 @@ def fit_face(
     points: str | Path | None = None,
     preview: str | Path | None = None,
 ) -> Face:
-    """Fit the mesh to ``photo`` (detector, or hand-placed ``points``) and save the face JSON."""
+    """Fit the mesh to ``photo`` (detector, or hand-placed ``points``) and save the face JSON.
+
+    An output naming the photo, the points file or the other output is a :class:`UsageError`.
+    """
+    check_distinct({"output": output, "preview": preview}, {"photo": photo, "points": points})
     fitted = face.fit(photo, points)
     face.save_face(fitted, output)
     if preview:
