@@ -233,3 +233,46 @@ class Face:
     name: str = "face"
     contours: Mapping[str, tuple[int, ...]] = field(default_factory=dict)
     photo: str | None = None
+
+    @property
+    def roll_rad(self) -> float:
+        """The head's roll in the photo, radians (see :func:`roll_of`)."""
+        return roll_of(self.vertices, self.feature_points)
+
+    @property
+    def axes(self) -> np.ndarray:
+        """The face's own axes in image coordinates, float64, shape (2, 2).
+
+        Column 0 is the face's horizontal (along the eye line, toward the image right), column 1
+        its vertical (toward the chin), both unit vectors: the identity for an upright face,
+        the rotation by :attr:`roll_rad` for a tilted one. A displacement ``d`` given in the
+        face's axes is ``axes @ d`` in the image; an image point ``p`` is at ``axes.T @ p`` in the
+        face's axes.
+        """
+        return rotation(self.roll_rad)
+
+
+def roll_of(vertices: np.ndarray, feature_points: Mapping[str, int]) -> float:
+    """A face's roll in radians: the angle of its eye line in the image.
+
+    Measured from the face's right pupil (FDP 3.6, image left) to its left pupil (3.5); positive
+    when the face's left eye is lower in the image (clockwise on screen, since image y points
+    down); 0 for an upright face or when the pupils are not labelled.
+
+    Examples
+    --------
+    >>> v = np.array([[0.0, 0.0], [10.0, 10.0]])
+    >>> round(float(np.degrees(roll_of(v, {"3.6": 0, "3.5": 1}))), 6)
+    45.0
+    """
+    fp = feature_points
+    if "3.5" not in fp or "3.6" not in fp:
+        return 0.0
+    dx, dy = np.asarray(vertices[fp["3.5"]], dtype=np.float64) - vertices[fp["3.6"]]
+    return float(np.arctan2(dy, dx)) if dx > 0 else 0.0
+
+
+def rotation(angle_rad: float) -> np.ndarray:
+    """The 2x2 rotation by ``angle_rad`` in image coordinates (clockwise on screen, y down)."""
+    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    return np.array([[c, -s], [s, c]])

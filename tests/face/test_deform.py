@@ -35,6 +35,11 @@ def single(fap: int, value: float = 500.0) -> np.ndarray:
     return vec({fap: value})
 
 
+def in_face(face, d: np.ndarray) -> np.ndarray:
+    """Image displacements or positions (..., 2) in the face's own axes (x along the eye line)."""
+    return np.asarray(d) @ face.axes
+
+
 def test_zero_faps_give_neutral_exactly(face, deform):
     assert np.array_equal(deform(np.zeros(N_FAPS)), face.vertices)
     batch = deform(np.zeros((3, N_FAPS)))
@@ -58,7 +63,7 @@ def test_matrix_shape_and_linearity(face, deform):
 
 def test_open_jaw_512_moves_chin_half_mns_down(face, deform):
     chin = face.feature_points["2.1"]
-    d = deform(single(3, 512))[chin] - face.vertices[chin]
+    d = in_face(face, deform(single(3, 512))[chin] - face.vertices[chin])
     assert d[0] == pytest.approx(0.0, abs=1e-12)
     assert d[1] == pytest.approx(0.5 * face.fapu["MNS0"], rel=1e-12)
 
@@ -68,7 +73,7 @@ def test_each_fap_moves_its_feature_point_by_value_times_fapu(face, deform, fap)
     info = resources.fap_table()[fap - 1]
     unit = face.fapu[info.unit + "0"] / 1024.0
     i = face.feature_points[info.fdp]
-    d = deform(single(fap, 300))[i] - face.vertices[i]
+    d = in_face(face, deform(single(fap, 300))[i] - face.vertices[i])
     assert d == pytest.approx(np.array([info.dx, info.dy]) * 300 * unit, abs=1e-9)
 
 
@@ -85,7 +90,7 @@ def test_lip_corners_move_by_the_mean_of_inner_and_outer_corner_faps(face, defor
         expect = np.array([info.dx, info.dy]) * 300 * unit
         for label in (tab[inner - 1].fdp, tab[outer - 1].fdp):
             i = face.feature_points[label]
-            assert deform(single(fap, 300))[i] - face.vertices[i] == pytest.approx(
+            assert in_face(face, deform(single(fap, 300))[i] - face.vertices[i]) == pytest.approx(
                 0.5 * expect, abs=1e-9
             )
     # Equal inner and outer values move both corners by exactly value x FAPU / 1024.
@@ -93,7 +98,7 @@ def test_lip_corners_move_by_the_mean_of_inner_and_outer_corner_faps(face, defor
     i = face.feature_points[tab[inner - 1].fdp]
     info = tab[inner - 1]
     expect = np.array([info.dx, info.dy]) * 300 * face.fapu[info.unit + "0"] / 1024.0
-    assert deform(both)[i] - face.vertices[i] == pytest.approx(expect, abs=1e-9)
+    assert in_face(face, deform(both)[i] - face.vertices[i]) == pytest.approx(expect, abs=1e-9)
 
 
 def moved(face, deform, faps, value=600.0) -> np.ndarray:
@@ -174,6 +179,8 @@ PAIRS = [(6, 7), (8, 9), (10, 11), (12, 13), (53, 54), (55, 56), (57, 58), (59, 
 def test_symmetric_pairs_mirror(face, deform, left, right):
     dl = deform(single(left, 400)) - face.vertices
     dr = deform(single(right, 400)) - face.vertices
+    if left not in (19, 21):  # the lids close along the fit's image columns, the rest face axes
+        dl, dr = in_face(face, dl), in_face(face, dr)
     info_l, info_r = resources.fap_table()[left - 1], resources.fap_table()[right - 1]
     # Feature points: exact mirror images (the same FAPU on both sides), up to the eyelid profile.
     pl, pr = face.feature_points[info_l.fdp], face.feature_points[info_r.fdp]
@@ -182,11 +189,10 @@ def test_symmetric_pairs_mirror(face, deform, left, right):
     # Whole mesh: as much motion on each side, mirrored about the face's midline.
     ml, mr = np.hypot(*dl.T), np.hypot(*dr.T)
     assert ml.sum() == pytest.approx(mr.sum(), rel=0.25)
-    mid = 0.5 * (
-        face.vertices[face.feature_points["3.5"], 0] + face.vertices[face.feature_points["3.6"], 0]
-    )
-    cl = (ml * face.vertices[:, 0]).sum() / ml.sum() - mid
-    cr = (mr * face.vertices[:, 0]).sum() / mr.sum() - mid
+    x = in_face(face, face.vertices)[:, 0]
+    mid = 0.5 * (x[face.feature_points["3.5"]] + x[face.feature_points["3.6"]])
+    cl = (ml * x).sum() / ml.sum() - mid
+    cr = (mr * x).sum() / mr.sum() - mid
     assert cl > 0 > cr  # the face's left is on the image right
     assert cl == pytest.approx(-cr, abs=0.12 * face.fapu["MW0"])
 

@@ -62,8 +62,8 @@ def test_fit_with_detector_lands_lip_corners(man, face):
     assert np.hypot(*(f.vertices[fp["2.1"]] - lm[152])) < 1e-6
     check_valid_face(f, face)
     assert f.name == "man-047" and f.photo == str(man)
-    # MW0 close to the detector's corner distance.
-    assert f.fapu["MW0"] == pytest.approx(lm[291, 0] - lm[61, 0], abs=1e-6)
+    # MW0: the detector's corner distance along the face's eye line.
+    assert f.fapu["MW0"] == pytest.approx(f.axes[:, 0] @ (lm[291] - lm[61]), abs=1e-6)
 
 
 @pytest.mark.slow

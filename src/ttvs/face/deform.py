@@ -4,8 +4,10 @@
 = FAP ``j + 1``; entries in pixels per FAP unit), built once per face from the rules in
 ``ttvs/data/faces/deform.toml``:
 
-- each FAP moves its feature point by ``value x FAPU0 / 1024`` along its image direction
-  (``resources.fap_table()`` dx, dy);
+- each FAP moves its feature point by ``value x FAPU0 / 1024`` along its direction
+  (``resources.fap_table()`` dx, dy) in the face's own axes (:attr:`Face.axes`, from the eye
+  line): every rule below is evaluated on the mesh turned upright, and the displacements are
+  turned back by the head's roll, so on a tilted photo the jaw opens along the face's vertical;
 - the lip rings interpolate their contour's FAPs along the contour (linear hats between the
   corner, side and middle points), the mid ring follows inner and outer contour half each; the
   corners of all rings follow the mean of the inner and outer corner FAPs (2.4/8.3 and 2.5/8.4
@@ -72,8 +74,13 @@ def _dirs() -> np.ndarray:
 class _Acc:
     """Accumulates W[v, axis, fap] (pixels per FAP unit)."""
 
-    def __init__(self, face: Face) -> None:
-        self.v = np.asarray(face.vertices, dtype=np.float64)
+    def __init__(self, face: Face, *, upright: bool = True) -> None:
+        # upright: the rules see the face in its own axes (the mesh turned about its centroid by
+        # the head's roll), so "down", "sideways" and every profile along x follow the face, not
+        # the photo; build_matrix turns the displacements back into image axes.
+        v = np.asarray(face.vertices, dtype=np.float64)
+        self.axes = face.axes if upright else np.eye(2)
+        self.v = (v - v.mean(axis=0)) @ self.axes + v.mean(axis=0)
         self.W = np.zeros((len(self.v), 2, N_FAPS))
         self.unit = _fap_units(face)
         self.dirs = _dirs()
@@ -332,11 +339,16 @@ def build_matrix(face: Face) -> sp.csr_matrix:
     _lips(acc, face, rules["lips"])
     _jaw(acc, face, rules["jaw"])
     _cheeks(acc, face, rules["cheeks"], rules["lips"])
-    _eyes(acc, face, rules["eyes"])
     _brows(acc, face, rules["brows"])
+    # The lids close along the mesh's lid columns, which the fit places on image columns
+    # (mesh.align_lid_columns): evaluated in image axes, a blink folds no eye triangle.
+    eyes = _Acc(face, upright=False)
+    _eyes(eyes, face, rules["eyes"])
+    # face axes -> image axes: a tilted head opens its jaw along its own vertical
+    W = np.einsum("ij,vjf->vif", acc.axes, acc.W) + eyes.W
     # Static vertices never move, whatever a rule above computed for them.
-    acc.W[np.asarray(face.regions) == REGIONS["static"]] = 0.0
-    W = acc.W.reshape(2 * len(acc.v), N_FAPS)
+    W[np.asarray(face.regions) == REGIONS["static"]] = 0.0
+    W = W.reshape(2 * len(acc.v), N_FAPS)
     W[np.abs(W) < 1e-12] = 0.0
     return sp.csr_matrix(W)
 

@@ -36,6 +36,7 @@ import numpy as np
 
 from ttvs import resources
 from ttvs.errors import FaceError
+from ttvs.types import roll_of, rotation
 
 log = logging.getLogger(__name__)
 
@@ -488,9 +489,13 @@ def measure_fapu(vertices: np.ndarray, fp: Mapping[str, int]) -> dict[str, float
 
     ``MNS0 = y(2.2) - y(9.15)``, ``MW0 = x(8.3) - x(8.4)``, ``ES0 = x(3.5) - x(3.6)``,
     ``ENS0 = y(9.15) - mean y(3.5, 3.6)``, ``IRISD0`` = mean of ``y(3.3) - y(3.1)`` and
-    ``y(3.4) - y(3.2)``. Raises :class:`FaceError` if one is not positive.
+    ``y(3.4) - y(3.2)``, with x and y in the face's own axes (x along the eye line, see
+    :func:`ttvs.types.roll_of`). Raises :class:`FaceError` if one is not positive.
     """
-    p = {k: vertices[i] for k, i in fp.items()}
+    # measured in the face's own axes (the eye line), so a tilted photo gets the FAPU it would
+    # have upright
+    axes = rotation(roll_of(vertices, fp))
+    p = {k: axes.T @ vertices[i] for k, i in fp.items()}
     fapu = {
         "MNS0": float(p["2.2"][1] - p["9.15"][1]),
         "MW0": float(p["8.3"][0] - p["8.4"][0]),
