@@ -7,6 +7,7 @@ import logging
 import cv2
 import numpy as np
 
+from ttvs.render.framing import DEFAULT_FRAMING, framing_crop
 from ttvs.render.mouth import MouthModel, find_inner_lips
 from ttvs.render.warp import TriangleWarper
 from ttvs.types import N_FAPS, Face
@@ -17,21 +18,20 @@ __all__ = ["Renderer", "default_crop"]
 
 
 def default_crop(face: Face) -> tuple[int, int, int]:
-    """A square head-and-shoulders crop ``(x, y, size)`` in photo pixels.
+    """The square crop ``(x, y, size)`` in photo pixels of the default framing (``portrait``).
 
-    ``face.crop`` when it is set; otherwise a square around the mesh, 1.25 times its larger side,
-    kept inside the photo (and no larger than the photo's shorter side).
+    See :mod:`ttvs.render.framing`; a face without the feature points a framing needs gets the
+    ``photo`` framing (``face.crop``, else the photo's centred square).
     """
-    if face.crop and int(face.crop[2]) > 0:
-        return int(face.crop[0]), int(face.crop[1]), int(face.crop[2])
-    h, w = face.image.shape[:2]
-    v = np.asarray(face.vertices, dtype=np.float64)
-    lo, hi = v.min(axis=0), v.max(axis=0)
-    size = int(round(min(1.25 * float((hi - lo).max()), h, w)))
-    cx, cy = (lo + hi) / 2.0
-    x = int(round(np.clip(cx - size / 2.0, 0, w - size)))
-    y = int(round(np.clip(cy - size / 2.0, 0, h - size)))
-    return x, y, size
+    try:
+        return framing_crop(face, DEFAULT_FRAMING)
+    except KeyError:
+        return framing_crop(face, "photo")
+
+
+#: Below this roll the interior is drawn in image axes: its teeth would tilt by less than 1 px
+#: across a 100 px mouth, and the face-aligned path resamples it once more.
+UPRIGHT_ROLL_RAD = float(np.radians(0.5))
 
 
 class Renderer:
@@ -48,16 +48,35 @@ class Renderer:
     size : int
         Output width and height in pixels.
     crop : tuple of int, optional
-        ``(x, y, size)`` square in photo pixels; default :func:`default_crop`. It may extend past
-        the photo's edges (the border pixels are repeated).
+        ``(x, y, size)`` square in photo pixels. It may extend past the photo's edges (the border
+        pixels are repeated).
+    framing : str, optional
+        When ``crop`` is not given: ``portrait``, ``photo`` or ``mouth`` (see
+        :mod:`ttvs.render.framing`); default :func:`default_crop` (``portrait``).
+
+    Notes
+    -----
+    On a tilted photo (roll of at least :data:`UPRIGHT_ROLL_RAD`) the mouth interior is drawn in
+    the face's own axes: the region around the mouth is turned upright, the interior drawn there,
+    and only the change it made is turned back into the frame, so the teeth stay upright relative
+    to the face.
     """
 
-    def __init__(self, face: Face, *, size: int = 512, crop: tuple | None = None) -> None:
+    def __init__(
+        self,
+        face: Face,
+        *,
+        size: int = 512,
+        crop: tuple | None = None,
+        framing: str | None = None,
+    ) -> None:
         if int(size) < 16:
             raise ValueError(f"size={size} is too small (at least 16 px)")
         self.face = face
         self.size = int(size)
-        cx, cy, cs = (int(c) for c in (crop if crop is not None else default_crop(face)))
+        if crop is None:
+            crop = default_crop(face) if framing is None else framing_crop(face, framing)
+        cx, cy, cs = (int(c) for c in crop)
         if cs <= 0:
             raise ValueError(f"crop size {cs} must be positive")
         self.crop = (cx, cy, cs)
@@ -70,10 +89,72 @@ class Renderer:
         lips = find_inner_lips(face)
         mns = float(face.fapu.get("MNS0", 0.0)) * self.scale
         mw = float(face.fapu.get("MW0", 0.0)) * self.scale
-        self.mouth = (
-            MouthModel(lips, self.neutral, mns, mw) if lips and mns > 0 and mw > 0 else None
-        )
+        self._upright: tuple[np.ndarray, np.ndarray, np.ndarray, tuple[int, int]] | None = None
+        self.mouth = None
+        if lips and mns > 0 and mw > 0:
+            neutral = self.neutral
+            if abs(face.roll_rad) >= UPRIGHT_ROLL_RAD:
+                neutral = self._upright_frame(lips, mns, mw)
+            self.mouth = MouthModel(lips, neutral, mns, mw)
         self._tris = np.asarray(face.triangles, dtype=np.intp)
+
+    def _upright_frame(self, lips, mns: float, mw: float) -> np.ndarray:
+        """Set up the face-aligned patch around the mouth; the neutral mesh in its pixels.
+
+        The patch is a fixed rectangle of the upright face around the neutral mouth, wide and deep
+        enough for any opening (2 MW0 wide, from 1.5 MNS0 above to 3.5 MNS0 below the mouth
+        centre); ``u = axes.T (p - c) + c - origin`` maps output pixels ``p`` into it.
+        """
+        axes = np.asarray(self.face.axes, dtype=np.float64)
+        ring = np.concatenate([lips.upper, lips.lower])
+        c = self.neutral[ring].mean(axis=0)
+        up = (self.neutral - c) @ axes + c
+        origin = np.floor(up[ring].mean(axis=0) - (mw, 1.5 * mns))
+        shape = (int(np.ceil(2.0 * mw)) + 1, int(np.ceil(5.0 * mns)) + 1)  # (w, h)
+        # patch pixel (i, j) -> output pixel: p = axes ((i, j) + origin - c) + c
+        to_out = np.hstack([axes, (axes @ (origin - c) + c)[:, None]])
+        self._upright = (axes, c - origin, to_out, shape)
+        return up - origin
+
+    def _draw_mouth_upright(self, out: np.ndarray, v_out: np.ndarray, f: np.ndarray) -> None:
+        """Draw the interior in the face-aligned patch and add its change back into ``out``."""
+        assert self._upright is not None and self.mouth is not None
+        axes, shift, to_out, (pw, ph) = self._upright
+        c = shift  # the pivot in patch pixels: u = axes.T (p - c_out) + c
+        c_out = to_out[:, 2] + axes @ c  # the pivot in output pixels
+        v_patch = (v_out - c_out) @ axes + c
+        patch = cv2.warpAffine(
+            out,
+            to_out,
+            (pw, ph),
+            flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+            borderMode=cv2.BORDER_REPLICATE,
+        )
+        if not self.mouth.draw(patch, v_patch, f):
+            return
+        # back into the frame over the opening (dilated by a pixel: its anti-aliased edge); the
+        # rest of the frame keeps its own pixels, so only the interior is resampled twice
+        up, lo = v_out[self.mouth.lips.upper], v_out[self.mouth.lips.lower]
+        ring = np.concatenate([up, lo[::-1]])
+        x0, y0 = np.maximum(np.floor(ring.min(axis=0)).astype(int) - 2, 0)
+        x1, y1 = np.minimum(np.ceil(ring.max(axis=0)).astype(int) + 3, (self.size, self.size))
+        if x1 <= x0 or y1 <= y0:
+            return
+        mask = np.zeros((int(y1 - y0), int(x1 - x0)), dtype=np.uint8)
+        pts = np.round((ring - (x0, y0)) * 16.0).astype(np.int32)  # 1/16 px (shift=4)
+        cv2.fillPoly(mask, [pts], 1, lineType=cv2.LINE_8, shift=4)
+        mask = cv2.dilate(mask, np.ones((3, 3), np.uint8)).astype(bool)
+        # output pixel (x0 + i, y0 + j) -> patch pixel
+        back = np.hstack([axes.T, (axes.T @ (np.array([x0, y0], float) - c_out) + c)[:, None]])
+        drawn = cv2.warpAffine(
+            patch,
+            back,
+            (int(x1 - x0), int(y1 - y0)),
+            flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+            borderMode=cv2.BORDER_REPLICATE,
+        )
+        region = out[y0:y1, x0:x1]
+        region[mask] = drawn[mask]
 
     def _crop_image(self, image: np.ndarray, x: int, y: int, s: int) -> np.ndarray:
         h, w = image.shape[:2]
@@ -128,5 +209,8 @@ class Renderer:
         self._warper.warp(v_out, out, tris)
         if self.mouth is not None:
             f = np.zeros(N_FAPS) if fap_values is None else np.asarray(fap_values, dtype=np.float64)
-            self.mouth.draw(out, v_out, f)
+            if self._upright is None:
+                self.mouth.draw(out, v_out, f)
+            else:
+                self._draw_mouth_upright(out, v_out, f)
         return out
