@@ -122,7 +122,11 @@ def _side_outputs(p: argparse.ArgumentParser, *, fap: bool) -> None:
 
 
 def _face_args(
-    p: argparse.ArgumentParser, *, size: int = 512, size_help: str = "output width and height in px"
+    p: argparse.ArgumentParser,
+    *,
+    size: int = 512,
+    size_help: str = "output width and height in px",
+    framing: str = pipeline.DEFAULT_FRAMING,
 ) -> None:
     g = p.add_argument_group("face")
     g.add_argument(
@@ -132,6 +136,13 @@ def _face_args(
         "default: the bundled face",
     )
     g.add_argument("--size", type=int, default=size, help=f"{size_help} (default {size})")
+    g.add_argument(
+        "--framing",
+        default=framing,
+        choices=pipeline.FRAMINGS,
+        help="how much of the photo to show: portrait (head and shoulders), photo (the whole "
+        f"photo) or mouth (the lower face, for lip-reading) (default {framing})",
+    )
 
 
 def get_parser() -> argparse.ArgumentParser:
@@ -256,7 +267,9 @@ def get_parser() -> argparse.ArgumentParser:
         "(a learner's view of every syllable)",
     )
     p.add_argument("--pinyin", metavar="PINYIN", help="with --sheet: like --text, from pinyin")
-    _face_args(p, size=256, size_help="size of one sheet cell in px")
+    _face_args(
+        p, size=256, size_help="size of one sheet cell in px", framing=pipeline.SHEET_FRAMING
+    )
     p.set_defaults(func=cmd_visemes)
 
     p = sub.add_parser(
@@ -440,7 +453,9 @@ def cmd_say(args: argparse.Namespace) -> int:
     _check_outputs(*_side_paths(args))
     face_model = pipeline.load_face(args.face)
     anim = _animation(args)
-    pipeline.write_video(anim, face_model, args.output, size=args.size, progress=True)
+    pipeline.write_video(
+        anim, face_model, args.output, size=args.size, progress=True, framing=args.framing
+    )
     _write_side_outputs(args, anim)  # after the video: a failed run leaves no side files
     return 0
 
@@ -452,7 +467,9 @@ def cmd_render(args: argparse.Namespace) -> int:
         args.input, fps=args.fps, interp=args.interp, blink=not args.no_blink, audio=args.audio
     )
     pipeline.check_video_output(args.output, fps=anim.track.fps, size=args.size)
-    pipeline.write_video(anim, face_model, args.output, size=args.size, progress=True)
+    pipeline.write_video(
+        anim, face_model, args.output, size=args.size, progress=True, framing=args.framing
+    )
     return 0
 
 
@@ -467,13 +484,15 @@ def cmd_visemes(args: argparse.Namespace) -> int:
         export.check_writable(args.sheet)
         speech = pipeline.speak(args.text, pinyin=args.pinyin, engine="silent")
         anim = pipeline.animate(speech, pipeline.AnimationParams(profile=args.profile, blink=False))
-        pipeline.write_text_sheet(args.sheet, anim, pipeline.load_face(args.face), size=args.size)
+        pipeline.write_text_sheet(
+            args.sheet, anim, pipeline.load_face(args.face), size=args.size, framing=args.framing
+        )
         return 0
     table = pipeline.viseme_table(args.profile)
     if args.sheet:
         export.check_writable(args.sheet)
         pipeline.write_viseme_sheet(
-            args.sheet, table, pipeline.load_face(args.face), size=args.size
+            args.sheet, table, pipeline.load_face(args.face), size=args.size, framing=args.framing
         )
         return 0
     faps = pipeline.VISEME_FAPS

@@ -262,11 +262,32 @@ def _check_size(size: int) -> None:
         raise UsageError(f"--size={size} must be between {MIN_SIZE} and {MAX_SIZE}")
 
 
-def frames(track: FapTrack, face_model: Face, *, size: int = 512) -> Iterator[np.ndarray]:
+#: How much of the photo a video shows (``portrait`` is the default; see ttvs.render.framing).
+FRAMINGS: tuple[str, ...] = render.FRAMINGS
+DEFAULT_FRAMING: str = render.DEFAULT_FRAMING
+#: The learner's sheets show the mouth close up unless told otherwise.
+SHEET_FRAMING = "mouth"
+
+
+def check_framing(framing: str) -> str:
+    """``framing`` if it is one of :data:`FRAMINGS`, else :class:`UsageError`."""
+    if framing not in FRAMINGS:
+        raise UsageError(f"unknown framing {framing!r}; choose one of: {', '.join(FRAMINGS)}")
+    return framing
+
+
+def framing_crop(face_model: Face, framing: str = DEFAULT_FRAMING) -> tuple[int, int, int]:
+    """The square ``(x, y, side)`` of the photo, in photo pixels, that ``framing`` shows."""
+    return render.framing_crop(face_model, check_framing(framing))
+
+
+def frames(
+    track: FapTrack, face_model: Face, *, size: int = 512, framing: str = DEFAULT_FRAMING
+) -> Iterator[np.ndarray]:
     """FAP track -> RGB frames, uint8 ``(size, size, 3)``, one per track frame."""
     _check_size(size)
     deformer = face.deformer(face_model)
-    renderer = render.Renderer(face_model, size=size)
+    renderer = render.Renderer(face_model, size=size, crop=framing_crop(face_model, framing))
     for values in track.values:
         yield renderer.frame(deformer(values), values)
 
@@ -299,14 +320,21 @@ def check_video_output(
 
 
 def write_video(
-    anim: Animation, face_model: Face, path: str | Path, *, size: int = 512, progress: bool = True
+    anim: Animation,
+    face_model: Face,
+    path: str | Path,
+    *,
+    size: int = 512,
+    progress: bool = True,
+    framing: str = DEFAULT_FRAMING,
 ) -> None:
     """Render ``anim`` on ``face_model`` and write the video (with the speech audio, if any)."""
     _check_size(size)
+    check_framing(framing)
     sp = anim.speech
     export.write_video(
         path,
-        frames(anim.track, face_model, size=size),
+        frames(anim.track, face_model, size=size, framing=framing),
         fps=anim.track.fps,
         n_frames=anim.track.n_frames,
         audio=sp.audio,
@@ -326,28 +354,28 @@ def say(
     face: str | Path | Face | None = None,
     size: int = 512,
     progress: bool = False,
+    framing: str = DEFAULT_FRAMING,
 ) -> Animation:
     """Text -> speech -> animation -> video at ``output`` (.mp4, .webm, .gif or a PNG folder/).
 
-    Returns the :class:`Animation`, so its track and timeline can be written too.
+    ``framing``: ``portrait`` (head and shoulders, the default), ``photo`` (the whole photo) or
+    ``mouth`` (the lower face). Returns the :class:`Animation`, so its track and timeline can be
+    written too.
     """
     check_video_output(output)
+    check_framing(framing)
     face_model = face if isinstance(face, Face) else load_face(face)
     anim = animate(speak(text_in, pinyin=pinyin, engine=engine, options=options), params)
-    write_video(anim, face_model, output, size=size, progress=progress)
+    write_video(anim, face_model, output, size=size, progress=progress, framing=framing)
     return anim
 
 
 def viseme_images(
-    vectors: list[np.ndarray], face_model: Face, *, size: int = 256
+    vectors: list[np.ndarray], face_model: Face, *, size: int = 256, framing: str = SHEET_FRAMING
 ) -> list[np.ndarray]:
-    """Each 28-FAP viseme vector rendered on the face, cropped to the lower face."""
+    """Each 28-FAP viseme vector rendered on the face (by default the lower face, ``mouth``)."""
     deformer = face.deformer(face_model)
-    fp, fapu = face_model.feature_points, face_model.fapu
-    mouth = (face_model.vertices[fp["2.2"]] + face_model.vertices[fp["2.3"]]) / 2
-    side = int(round(2.6 * fapu["MW0"]))
-    crop = (int(mouth[0] - side / 2), int(mouth[1] - side * 0.42), side)
-    renderer = render.Renderer(face_model, size=size, crop=crop)
+    renderer = render.Renderer(face_model, size=size, crop=framing_crop(face_model, framing))
     images = []
     for vec in vectors:
         values = np.zeros(68)
@@ -357,15 +385,26 @@ def viseme_images(
 
 
 def write_viseme_sheet(
-    path: str | Path, table: Mapping[str, np.ndarray], face_model: Face, *, size: int = 256
+    path: str | Path,
+    table: Mapping[str, np.ndarray],
+    face_model: Face,
+    *,
+    size: int = 256,
+    framing: str = SHEET_FRAMING,
 ) -> None:
     """A labelled contact sheet of the visemes rendered on the face."""
-    images = viseme_images(list(table.values()), face_model, size=size)
+    images = viseme_images(list(table.values()), face_model, size=size, framing=framing)
     export.write_sheet(path, images, list(table), title="ttvs: the 26 Mandarin visemes")
 
 
 def write_text_sheet(
-    path: str | Path, anim: Animation, face_model: Face, *, size: int = 256, columns: int = 8
+    path: str | Path,
+    anim: Animation,
+    face_model: Face,
+    *,
+    size: int = 256,
+    columns: int = 8,
+    framing: str = SHEET_FRAMING,
 ) -> None:
     """The mouth shapes of an utterance, one labelled cell per keyframe (rests left out).
 
@@ -382,7 +421,7 @@ def write_text_sheet(
         else k.viseme
         for k in kfs
     ]
-    images = viseme_images([k.faps for k in kfs], face_model, size=size)
+    images = viseme_images([k.faps for k in kfs], face_model, size=size, framing=framing)
     pinyin = " ".join(s.pinyin for s in sylls)
     export.write_sheet(path, images, labels, columns=columns, title=f"ttvs: {pinyin}")
 

@@ -41,3 +41,22 @@ def rotate_face(face: Face, degrees: float) -> Face:
         contours=face.contours,
         photo=None,
     )
+
+
+def to_upright_frame(frame: np.ndarray, face: Face, degrees: float, r_up, r_tilted) -> np.ndarray:
+    """A frame rendered on ``rotate_face(face, degrees)`` by ``r_tilted``, resampled onto the
+    output pixels of ``r_up`` (the upright face's renderer): what the tilted render shows at each
+    point of the upright face."""
+    m = rotation_on_screen(face, degrees)
+    a, t = m[:, :2], m[:, 2]
+    s0, s1 = r_up.scale, r_tilted.scale
+    o0, o1 = np.array(r_up.crop[:2], float), np.array(r_tilted.crop[:2], float)
+    # upright output q -> photo p0 = (q + 0.5) / s0 + o0 - 0.5 -> rotated photo a p0 + t
+    # -> tilted output (p1 - o1 + 0.5) s1 - 0.5
+    lin = a * (s1 / s0)
+    off = (a @ (0.5 / s0 + o0 - 0.5) + t - o1 + 0.5) * s1 - 0.5
+    size = frame.shape[1], frame.shape[0]
+    return cv2.warpAffine(
+        frame, np.hstack([lin, off[:, None]]), size,
+        flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE,
+    )  # fmt: skip

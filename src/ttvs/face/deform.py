@@ -74,12 +74,12 @@ def _dirs() -> np.ndarray:
 class _Acc:
     """Accumulates W[v, axis, fap] (pixels per FAP unit)."""
 
-    def __init__(self, face: Face, *, upright: bool = True) -> None:
-        # upright: the rules see the face in its own axes (the mesh turned about its centroid by
-        # the head's roll), so "down", "sideways" and every profile along x follow the face, not
-        # the photo; build_matrix turns the displacements back into image axes.
+    def __init__(self, face: Face) -> None:
+        # The rules see the face in its own axes (the mesh turned about its centroid by the
+        # head's roll), so "down", "sideways" and every profile along x follow the face, not the
+        # photo; build_matrix turns the displacements back into image axes.
         v = np.asarray(face.vertices, dtype=np.float64)
-        self.axes = face.axes if upright else np.eye(2)
+        self.axes = face.axes
         self.v = (v - v.mean(axis=0)) @ self.axes + v.mean(axis=0)
         self.W = np.zeros((len(self.v), 2, N_FAPS))
         self.unit = _fap_units(face)
@@ -293,12 +293,29 @@ def _eyes(acc: _Acc, face: Face, cfg: dict[str, Any]) -> None:
             return np.clip(lower - np.interp(x, ux, uy), 0, None)
 
         ui, li = up[1:-1], lo[1:-1]
-        acc.along(up_fap, ui, np.nan_to_num(gap_at(acc.v[ui, 0])) / irisd0)
-        acc.along(lo_fap, li, np.nan_to_num(gap_at(acc.v[li, 0])) / irisd0)
         pupil = np.asarray(c[f"eye_{side}_pupil"])
-        px, py = acc.v[pupil, 0], acc.v[pupil, 1]
-        acc.along(up_fap, pupil, np.clip(np.interp(px, lx, ly) - py, 0, None) / irisd0)
-        acc.along(lo_fap, pupil, np.clip(py - np.interp(px, ux, uy), 0, None) / irisd0)
+        if len(up) == len(lo):
+            # The fit puts both lids on shared columns through the pupil
+            # (mesh.align_lid_columns): each lid vertex closes onto its partner across the eye
+            # and meets it exactly at 1024, along the columns whatever their direction (on a
+            # tilted head, its own vertical), so a blink folds no triangle.
+            down = acc.v[li] - acc.v[ui]
+            down[down[:, 1] < 0] = 0.0
+            acc.vector(up_fap, ui, down * acc.dirs[up_fap - 1, 1] / irisd0)
+            acc.vector(lo_fap, li, -down * acc.dirs[lo_fap - 1, 1] / irisd0)
+            m = (len(up) - 1) // 2  # the pupil's column
+            to_lo = acc.v[[lo[m]]] - acc.v[pupil]
+            to_up = acc.v[[up[m]]] - acc.v[pupil]
+            acc.vector(up_fap, pupil, to_lo * (to_lo[:, 1:] > 0) * acc.dirs[up_fap - 1, 1] / irisd0)
+            acc.vector(
+                lo_fap, pupil, -to_up * (to_up[:, 1:] < 0) * acc.dirs[lo_fap - 1, 1] / irisd0
+            )
+        else:  # lids without shared columns: straight down/up the face by the gap
+            acc.along(up_fap, ui, np.nan_to_num(gap_at(acc.v[ui, 0])) / irisd0)
+            acc.along(lo_fap, li, np.nan_to_num(gap_at(acc.v[li, 0])) / irisd0)
+            px, py = acc.v[pupil, 0], acc.v[pupil, 1]
+            acc.along(up_fap, pupil, np.clip(np.interp(px, lx, ly) - py, 0, None) / irisd0)
+            acc.along(lo_fap, pupil, np.clip(py - np.interp(px, ux, uy), 0, None) / irisd0)
         for ring, fap, gain in (
             ("above", up_fap, cfg["above_gain"]),
             ("below", lo_fap, cfg["below_gain"]),
@@ -339,13 +356,10 @@ def build_matrix(face: Face) -> sp.csr_matrix:
     _lips(acc, face, rules["lips"])
     _jaw(acc, face, rules["jaw"])
     _cheeks(acc, face, rules["cheeks"], rules["lips"])
+    _eyes(acc, face, rules["eyes"])
     _brows(acc, face, rules["brows"])
-    # The lids close along the mesh's lid columns, which the fit places on image columns
-    # (mesh.align_lid_columns): evaluated in image axes, a blink folds no eye triangle.
-    eyes = _Acc(face, upright=False)
-    _eyes(eyes, face, rules["eyes"])
     # face axes -> image axes: a tilted head opens its jaw along its own vertical
-    W = np.einsum("ij,vjf->vif", acc.axes, acc.W) + eyes.W
+    W = np.einsum("ij,vjf->vif", acc.axes, acc.W)
     # Static vertices never move, whatever a rule above computed for them.
     W[np.asarray(face.regions) == REGIONS["static"]] = 0.0
     W = W.reshape(2 * len(acc.v), N_FAPS)

@@ -320,7 +320,28 @@ def align_lid_columns(vertices: np.ndarray, contours: Mapping[str, Sequence[int]
     corners; each lid keeps its shape (re-sampled along its own polyline). Vertex ``k`` of the
     upper lid then lies straight above vertex ``k`` of the lower lid and the pupil between the
     middle pair, so a blink (lids moving vertically) never folds a triangle of the eye.
+    The columns are vertical in the face's own axes (perpendicular to the eye line), so a tilted
+    head's lids close along its own vertical.
     """
+    fp = {"3.5": contours["eye_l_pupil"][0], "3.6": contours["eye_r_pupil"][0]}
+    axes = rotation(roll_of(vertices, fp))
+    centre = vertices.mean(axis=0)
+    upright = (vertices - centre) @ axes + centre
+    _align_lid_columns(upright, contours)
+    moved = np.unique(
+        np.concatenate(
+            [
+                np.asarray(contours[f"eye_{s}_{p}"])
+                for s in ("r", "l")
+                for p in ("upper", "lower", "pupil")
+            ]
+        )
+    )
+    vertices[moved] = (upright[moved] - centre) @ axes.T + centre
+
+
+def _align_lid_columns(vertices: np.ndarray, contours: Mapping[str, Sequence[int]]) -> None:
+    """:func:`align_lid_columns` on an upright face (image columns), in place."""
     for side in ("r", "l"):
         up = np.asarray(contours[f"eye_{side}_upper"])
         lo = np.asarray(contours[f"eye_{side}_lower"])

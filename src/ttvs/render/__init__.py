@@ -4,6 +4,7 @@
 only the moving region) and draws the mouth interior in the lips' opening.
 """
 
+from ttvs.render.framing import DEFAULT_FRAMING, FRAMINGS, framing_crop
 from ttvs.render.mouth import MouthModel, find_inner_lips, opening_area
 from ttvs.render.renderer import Renderer, default_crop
 from ttvs.render.warp import TriangleWarper, affine_to_source, rasterize
@@ -11,6 +12,9 @@ from ttvs.render.warp import TriangleWarper, affine_to_source, rasterize
 __all__ = [
     "Renderer",
     "default_crop",
+    "FRAMINGS",
+    "DEFAULT_FRAMING",
+    "framing_crop",
     "MouthModel",
     "find_inner_lips",
     "opening_area",
