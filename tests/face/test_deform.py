@@ -177,14 +177,15 @@ PAIRS = [(6, 7), (8, 9), (10, 11), (12, 13), (53, 54), (55, 56), (57, 58), (59, 
 
 @pytest.mark.parametrize("left,right", PAIRS)
 def test_symmetric_pairs_mirror(face, deform, left, right):
-    dl = deform(single(left, 400)) - face.vertices
-    dr = deform(single(right, 400)) - face.vertices
-    if left not in (19, 21):  # the lids close along the fit's image columns, the rest face axes
-        dl, dr = in_face(face, dl), in_face(face, dr)
+    dl = in_face(face, deform(single(left, 400)) - face.vertices)
+    dr = in_face(face, deform(single(right, 400)) - face.vertices)
     info_l, info_r = resources.fap_table()[left - 1], resources.fap_table()[right - 1]
     # Feature points: exact mirror images (the same FAPU on both sides), up to the eyelid profile.
     pl, pr = face.feature_points[info_l.fdp], face.feature_points[info_r.fdp]
-    assert dl[pl, 0] == pytest.approx(-dr[pr, 0], abs=0.1 * max(abs(dl[pl, 0]), 1e-9) + 1e-9)
+    # (the lids close along their columns, perpendicular to the eye line to within the 1/1000 px
+    # precision of the stored mesh: a sideways component of that size)
+    floor = 1e-3 if left in (19, 21) else 1e-9
+    assert dl[pl, 0] == pytest.approx(-dr[pr, 0], abs=0.1 * max(abs(dl[pl, 0]), 1e-9) + floor)
     assert dl[pl, 1] == pytest.approx(dr[pr, 1], rel=0.25, abs=1e-9)
     # Whole mesh: as much motion on each side, mirrored about the face's midline.
     ml, mr = np.hypot(*dl.T), np.hypot(*dr.T)
