@@ -36,6 +36,7 @@ import numpy as np
 
 from ttvs import resources
 from ttvs.errors import FaceError
+from ttvs.types import roll_of, rotation
 
 log = logging.getLogger(__name__)
 
@@ -319,7 +320,28 @@ def align_lid_columns(vertices: np.ndarray, contours: Mapping[str, Sequence[int]
     corners; each lid keeps its shape (re-sampled along its own polyline). Vertex ``k`` of the
     upper lid then lies straight above vertex ``k`` of the lower lid and the pupil between the
     middle pair, so a blink (lids moving vertically) never folds a triangle of the eye.
+    The columns are vertical in the face's own axes (perpendicular to the eye line), so a tilted
+    head's lids close along its own vertical.
     """
+    fp = {"3.5": contours["eye_l_pupil"][0], "3.6": contours["eye_r_pupil"][0]}
+    axes = rotation(roll_of(vertices, fp))
+    centre = vertices.mean(axis=0)
+    upright = (vertices - centre) @ axes + centre
+    _align_lid_columns(upright, contours)
+    moved = np.unique(
+        np.concatenate(
+            [
+                np.asarray(contours[f"eye_{s}_{p}"])
+                for s in ("r", "l")
+                for p in ("upper", "lower", "pupil")
+            ]
+        )
+    )
+    vertices[moved] = (upright[moved] - centre) @ axes.T + centre
+
+
+def _align_lid_columns(vertices: np.ndarray, contours: Mapping[str, Sequence[int]]) -> None:
+    """:func:`align_lid_columns` on an upright face (image columns), in place."""
     for side in ("r", "l"):
         up = np.asarray(contours[f"eye_{side}_upper"])
         lo = np.asarray(contours[f"eye_{side}_lower"])
@@ -488,9 +510,13 @@ def measure_fapu(vertices: np.ndarray, fp: Mapping[str, int]) -> dict[str, float
 
     ``MNS0 = y(2.2) - y(9.15)``, ``MW0 = x(8.3) - x(8.4)``, ``ES0 = x(3.5) - x(3.6)``,
     ``ENS0 = y(9.15) - mean y(3.5, 3.6)``, ``IRISD0`` = mean of ``y(3.3) - y(3.1)`` and
-    ``y(3.4) - y(3.2)``. Raises :class:`FaceError` if one is not positive.
+    ``y(3.4) - y(3.2)``, with x and y in the face's own axes (x along the eye line, see
+    :func:`ttvs.types.roll_of`). Raises :class:`FaceError` if one is not positive.
     """
-    p = {k: vertices[i] for k, i in fp.items()}
+    # measured in the face's own axes (the eye line), so a tilted photo gets the FAPU it would
+    # have upright
+    axes = rotation(roll_of(vertices, fp))
+    p = {k: axes.T @ vertices[i] for k, i in fp.items()}
     fapu = {
         "MNS0": float(p["2.2"][1] - p["9.15"][1]),
         "MW0": float(p["8.3"][0] - p["8.4"][0]),
