@@ -26,6 +26,8 @@ SENTENCES = {
 def build(name: str) -> ttvs.Animation:
     spec = SENTENCES[name]
     speech = ttvs.speak(spec.get("text"), pinyin=spec.get("pinyin"), engine="silent")
+    # paper mode (which is also still): the goldens pin the paper's viseme track; tests/motion
+    # measures the motion layers and tests/test_visual_timing.py the default mode's timing
     return ttvs.animate(speech, ttvs.AnimationParams(blink=False, paper=True))
 
 
