@@ -20,6 +20,7 @@ import pytest
 import ttvs
 from ttvs import face as face_mod
 from ttvs import fap, timebase, viseme
+from ttvs.errors import UsageError
 from ttvs.pipeline import AnimationParams, animate, track_keyframes, viseme_table
 from ttvs.render import mouth
 from ttvs.types import VISEME_COLUMNS, Phone, Speech, Timeline
@@ -267,8 +268,24 @@ def test_render_of_the_timeline_json_rebuilds_the_track(tmp_path, params):
     write_outputs(anim, visemes=tmp_path / "t.json")
     back = animation_from_file(tmp_path / "t.json", blink=False)
     assert back.params == anim.params
-    # the JSON keeps FAP values to 0.01 units: the rebuilt track is that close
-    np.testing.assert_allclose(back.track.values, anim.track.values, atol=0.01)
+    # the JSON keeps FAP values to 0.01 units: the rebuilt viseme track is that close (the head
+    # motion, which also follows the audio, is not what the timeline file pins)
+    cols = VISEME_COLUMNS
+    np.testing.assert_allclose(back.track.values[:, cols], anim.track.values[:, cols], atol=0.01)
     # another frame rate re-places the holds on its own frames
     at30 = animation_from_file(tmp_path / "t.json", blink=False, fps=30.0)
     assert at30.params.lead_ms == anim.params.lead_ms and at30.track.fps == 30.0
+
+
+def test_paper_mode_has_no_motion_or_expression_but_blinks():
+    sp = ttvs.speak("我们一起学习普通话吧！你觉得怎么样？", engine="silent")
+    paper = animate(sp, AnimationParams(paper=True, seed=2))
+    v = paper.track.values
+    assert paper.params.still and paper.gestures == ()
+    assert not v[:, 47:50].any() and not v[:, 22:26].any() and not v[:, 30:42].any()
+    assert v[:, 18:22].max() > 700  # the blinks stay
+    default = animate(sp, AnimationParams(seed=2)).track.values
+    assert default[:, 47:50].any()  # while the default mode moves the head
+    assert not animate(sp, AnimationParams(paper=True, blink=False)).track.values[:, 18:22].any()
+    with pytest.raises(UsageError, match="paper"):
+        AnimationParams(paper=True, expression="joy").validate()

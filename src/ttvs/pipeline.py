@@ -65,7 +65,7 @@ class AnimationParams:
     blink: bool = True  #: add natural eye blinks (FAPs 19-22)
     seed: int = 0  #: seed of the blinks and of the head, brow and gaze motion
     #: no head, brow or gaze motion and no expression (blinks stay unless ``blink`` is False):
-    #: exactly the animation of the paper's method plus blinks
+    #: the viseme track alone (the paper's exactly with ``paper``, which implies still)
     still: bool = False
     #: the utterance's expression, ``NAME[:INTENSITY]`` (joy, sadness, anger, fear, disgust,
     #: surprise, neutral; intensity 0-2, default 1); inline ``[joy]...[/joy]`` spans override it

@@ -64,12 +64,18 @@ def test_still_is_todays_output(speech):
     assert not v[:, 47:50].any() and not v[:, 22:26].any() and not v[:, 30:42].any()
     assert not still.track.mask[47:50].any()
     assert still.gestures == ()
-    # exactly the viseme track plus today's blinks
+    # paper mode (still too): exactly the paper's viseme track plus today's blinks
     from ttvs import fap, viseme
 
+    paper = _anim(speech, paper=True, seed=3)
+    assert paper.params.still and paper.gestures == ()
     kfs = fap.coarticulate(viseme.keyframes(speech.timeline, viseme.load_visemes()), 0.3)
     base = fap.interpolate(kfs, speech.timeline.duration_s, 25.0, kind="quadratic")
-    np.testing.assert_array_equal(v, fap.add_blinks(base, seed=3).values)
+    np.testing.assert_array_equal(paper.track.values, fap.add_blinks(base, seed=3).values)
+    # still alone keeps the default mode's viseme timing (lead, holds) and moves nothing else
+    visemes = np.asarray(pipeline.VISEME_FAPS) - 1
+    moving = _anim(speech, seed=3).track.values
+    np.testing.assert_array_equal(v[:, visemes], moving[:, visemes])
     # and still + expression: no expression either
     assert not _anim(speech, still=True, expression="joy").track.values[:, 40].any()
 
