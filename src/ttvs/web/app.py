@@ -25,9 +25,16 @@ _LOGGER = logging.getLogger("ttvs.web")
 
 
 def create_app(
-    *, cache_dir: str | Path | None = None, fit_available: bool | None = None, **limits: Any
+    *,
+    cache_dir: str | Path | None = None,
+    fit_available: bool | None = None,
+    secret: bytes | None = None,
+    **limits: Any,
 ) -> FastAPI:
     """The FastAPI app; ``limits`` override fields of :class:`Limits` (e.g. ``max_jobs=1``).
+
+    ``secret`` keys the result and face ids (random per app when None; give one only to share
+    a ``cache_dir`` between processes).
 
     >>> app = create_app(max_text_chars=100)
     >>> app.state.service.limits.max_text_chars
@@ -38,7 +45,10 @@ def create_app(
         raise UsageError(f"unknown server limit(s): {', '.join(sorted(unknown))}")
     lim = replace(Limits(), **limits)
     svc = Service(
-        lim, cache_dir=Path(cache_dir) if cache_dir else None, fit_available=fit_available
+        lim,
+        cache_dir=Path(cache_dir) if cache_dir else None,
+        fit_available=fit_available,
+        secret=secret,
     )
     models = build_models(lim)
 

@@ -28,6 +28,8 @@ class Limits:
     timeout_s: float = 60.0
     video_timeout_s: float = 120.0
     max_video_s: float = 60.0
-    cache_entries: int = 64
+    cache_entries: int = 4096
+    memory_bytes: int = 256 * 1024 * 1024
     cache_bytes: int = 256 * 1024 * 1024
     max_faces: int = 16
+    body_timeout_s: float = 30.0

@@ -48,3 +48,41 @@ def dict_to_toml(d: dict[str, Any], prefix: str = "") -> str:
     for name, sub in tables:
         out += dict_to_toml(sub, name)
     return out
+
+
+#: Deepest nesting of tables and lists in a profile (a real one has 2: ``[F_a]``, ``"3" = 1``).
+MAX_PROFILE_DEPTH = 8
+#: Largest magnitude of a number in a profile (FAP values are thousands at most).
+MAX_PROFILE_NUMBER = 1e9
+
+
+def check_profile(obj: Any) -> None:
+    """ApiError 422 for a profile nested over :data:`MAX_PROFILE_DEPTH` or with a number that
+    is not finite or over :data:`MAX_PROFILE_NUMBER` (a 400-digit integer); checked without
+    recursion, before anything converts the numbers.
+
+    >>> check_profile({"F_a": {"3": 10**400}})
+    Traceback (most recent call last):
+    ...
+    ttvs.web.errors.ApiError: profile: the number at F_a.3 is out of range (|x| <= 1e+09)
+    """
+    stack: list[tuple[Any, int, str]] = [(obj, 0, "")]
+    while stack:
+        o, depth, where = stack.pop()
+        if isinstance(o, dict | list):
+            if depth >= MAX_PROFILE_DEPTH:
+                raise ApiError(
+                    422, f"profile: nested deeper than {MAX_PROFILE_DEPTH} levels at {where or '.'}"
+                )
+            items = o.items() if isinstance(o, dict) else enumerate(o)
+            for k, v in items:
+                stack.append((v, depth + 1, f"{where}.{k}" if where else str(k)))
+        elif isinstance(o, bool):
+            continue
+        elif isinstance(o, int | float):
+            if not (isinstance(o, int) or math.isfinite(o)) or abs(o) > MAX_PROFILE_NUMBER:
+                raise ApiError(
+                    422,
+                    f"profile: the number at {where} is out of range "
+                    f"(|x| <= {MAX_PROFILE_NUMBER:g})",
+                )

@@ -1,30 +1,119 @@
-"""Results: one computed utterance, and the payload the page reads (track, display)."""
+"""Results: one computed utterance, kept as its animation and its payload in JSON bytes."""
 
 from __future__ import annotations
 
 import base64
-from dataclasses import dataclass, field
-from pathlib import Path
+import json
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from ttvs import pipeline
 from ttvs.types import VISEME_FAPS
+from ttvs.web.cache import deep_nbytes
 
 #: Eyelid FAPs (19-22) sent to the page beside the 28 viseme FAPs.
 EYELID_FAPS = (19, 20, 21, 22)
 
 
+def dumps(obj: Any) -> bytes:
+    """Compact UTF-8 JSON (the form every payload is kept and sent in)."""
+    return json.dumps(obj, ensure_ascii=False, separators=(",", ":")).encode("utf-8")
+
+
 @dataclass(eq=False)
 class Result:
-    """One computed utterance: the pipeline's animation and its JSON payload."""
+    """One computed utterance: the pipeline's animation and its payload as JSON bytes.
+
+    The payload is kept serialized (a fraction of the memory of the dicts, and nothing to
+    encode on the event loop when it is sent again); ``doc`` is the timeline JSON of
+    ``ttvs fap`` plus the result URLs, ``track`` and ``display`` what the page draws.
+    """
 
     id: str
     body: dict
     anim: pipeline.Animation
-    payload: dict
-    files: dict[str, Path] = field(default_factory=dict)
+    doc: bytes
+    track: bytes
+    display: bytes
+    has_audio: bool = False
+    nbytes: int = 0  #: memory held (the cache's byte budget counts it)
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.anim.speech.timeline.duration_s)
+
+    def payload(self) -> bytes:
+        """The ``/speak`` answer: ``doc`` with ``track`` and ``display`` added."""
+        return b"".join(
+            (self.doc[:-1], b',"track":', self.track, b',"display":', self.display, b"}")
+        )
+
+    def stream_line(self, index: int, text: str, offset_s: float, audio_b64: str | None) -> bytes:
+        """One NDJSON line of ``/speak/stream`` for this result as chunk ``index``."""
+        head = dumps(
+            {
+                "index": index,
+                "text": text,
+                "offset_s": offset_s,
+                "id": self.id,
+                "duration_s": self.duration_s,
+            }
+        )
+        tail = dumps(
+            {
+                "audio_wav_base64": audio_b64,
+                "sample_rate": int(self.anim.speech.sample_rate) if self.has_audio else None,
+            }
+        )
+        return b"".join(
+            (
+                head[:-1],
+                b',"timeline":',
+                self.doc,
+                b',"display":',
+                self.display,
+                b',"track":',
+                self.track,
+                b",",
+                tail[1:],
+                b"\n",
+            )
+        )
+
+
+def build_result(rid: str, body: dict, anim: pipeline.Animation, base_url: str) -> Result:
+    """The result of ``anim`` under id ``rid`` (runs in a worker: all the encoding is here)."""
+    doc = pipeline.timeline_dict(anim)
+    if isinstance(doc.get("params"), dict) and doc["params"].get("profile"):
+        doc["params"]["profile"] = "inline"  # never show the server's temp path
+    sp = anim.speech
+    has_audio = bool(sp.audio is not None and sp.sample_rate)
+    base = f"{base_url}/{rid}"
+    doc.update(
+        {
+            "id": rid,
+            "audio_url": f"{base}.wav" if has_audio else None,
+            "sample_rate": int(sp.sample_rate) if has_audio else None,
+            "video_url": f"{base}.mp4",
+            "webm_url": f"{base}.webm",
+            "fap_url": f"{base}.fap",
+            "textgrid_url": f"{base}.TextGrid",
+            "json_url": f"{base}.json",
+        }
+    )
+    res = Result(
+        id=rid,
+        body=body,
+        anim=anim,
+        doc=dumps(doc),
+        track=dumps(encode_track(anim.track)),
+        display=dumps(display_dict(anim)),
+        has_audio=has_audio,
+    )
+    res.nbytes = deep_nbytes(res)
+    return res
 
 
 def encode_track(track: Any, faps: tuple[int, ...] | None = None) -> dict:

@@ -4,9 +4,9 @@ New code imports from the modules themselves (``ttvs.web.app``, ``ttvs.web.servi
 """
 
 from ttvs.web.app import create_app, serve
-from ttvs.web.cache import LRU, FileCache, cache_key
+from ttvs.web.cache import LRU, FileCache, deep_nbytes
 from ttvs.web.errors import ApiError
-from ttvs.web.ids import ID_RE, MEDIA_TYPES, RESULT_RE
+from ttvs.web.ids import ID_RE, MEDIA_TYPES, RESULT_RE, Ids
 from ttvs.web.jobs import JobLimiter
 from ttvs.web.limits import API, NOT_OVER_HTTP, STATIC_DIR, Limits
 from ttvs.web.middleware import BodyGuard
@@ -29,13 +29,14 @@ __all__ = [
     "ApiError",
     "BodyGuard",
     "FileCache",
+    "Ids",
     "JobLimiter",
     "Limits",
     "Result",
     "Service",
     "SpeakRequest",
     "VideoRequest",
-    "cache_key",
+    "deep_nbytes",
     "create_app",
     "dict_to_toml",
     "display_dict",

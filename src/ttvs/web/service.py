@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import asyncio
 import concurrent.futures
-import hashlib
 import importlib.util
 import json
 import logging
@@ -24,12 +23,13 @@ import numpy as np
 from ttvs import export, pipeline, resources
 from ttvs.errors import TtvsError
 from ttvs.types import SpeechOptions
-from ttvs.web.cache import LRU, FileCache, cache_key
+from ttvs.web.cache import LRU, FileCache, deep_nbytes
 from ttvs.web.errors import ApiError, one_line
+from ttvs.web.ids import Ids
 from ttvs.web.jobs import JobLimiter
 from ttvs.web.limits import API, NOT_OVER_HTTP, Limits
-from ttvs.web.profiles import dict_to_toml
-from ttvs.web.results import Result, display_dict, encode_track
+from ttvs.web.profiles import check_profile, dict_to_toml
+from ttvs.web.results import Result, build_result, dumps
 
 _LOGGER = logging.getLogger("ttvs.web")
 
@@ -39,16 +39,46 @@ def web_engines() -> list[str]:
     return [e for e in pipeline.engine_names() if e not in NOT_OVER_HTTP]
 
 
+class Space:
+    """One kind of entry (``prefix``) in the shared memory :class:`LRU`."""
+
+    def __init__(self, lru: LRU, prefix: str) -> None:
+        self.lru = lru
+        self.prefix = prefix
+
+    def get(self, key: str) -> Any:
+        return self.lru.get(self.prefix + key)
+
+    def put(self, key: str, value: Any, nbytes: int) -> bool:
+        return self.lru.put(self.prefix + key, value, nbytes)
+
+
 class Service:
-    """Caches, job limiter, faces; the endpoints are thin wrappers over its methods."""
+    """Caches, job limiter, faces; the endpoints are thin wrappers over its methods.
+
+    Memory: results (animation + payload bytes), uploaded faces (their photo dominates) and
+    face documents share one LRU of ``limits.memory_bytes`` (sizes measured by
+    :func:`deep_nbytes`); the request bodies that let an evicted result be recomputed have a
+    sixteenth of it. The default face is kept outside the budget. Everything else is on disk.
+    """
 
     def __init__(
-        self, limits: Limits, *, cache_dir: Path | None = None, fit_available: bool | None = None
+        self,
+        limits: Limits,
+        *,
+        cache_dir: Path | None = None,
+        fit_available: bool | None = None,
+        secret: bytes | None = None,
     ) -> None:
         self.limits = limits
+        self.ids = Ids(secret)
         self.jobs = JobLimiter(limits.max_jobs, limits.max_queue)
-        self.results = LRU(limits.cache_entries)
-        self.bodies = LRU(limits.cache_entries * 64)  # small: lets evicted results be redone
+        self.memory = LRU(limits.cache_entries, limits.memory_bytes)
+        self.results = Space(self.memory, "result:")
+        self.faces = Space(self.memory, "face:")
+        self._face_docs = Space(self.memory, "face.json:")
+        # small: lets evicted results be redone from their id
+        self.bodies = LRU(limits.cache_entries * 16, max(1 << 20, limits.memory_bytes // 16))
         self._own_dir = cache_dir is None
         self.dir = Path(cache_dir) if cache_dir else Path(tempfile.mkdtemp(prefix="ttvs-web-"))
         self.files = FileCache(self.dir / "results", limits.cache_bytes)
@@ -56,13 +86,11 @@ class Service:
         self.uploads = self.dir / "uploads"
         # uploads (photo + fitted face JSON) and inline profiles are capped on disk as well
         self.upload_files = FileCache(
-            self.uploads, limits.max_faces * (limits.max_upload_bytes + (1 << 20))
+            self.uploads, limits.max_faces * (2 * limits.max_upload_bytes + (1 << 20))
         )
         self.profile_files = FileCache(self.profiles, 16 << 20)
-        self._photos = LRU(4)
-        self.faces = LRU(limits.max_faces)
         self._default_face: Any = None
-        self._face_json: dict[str, dict] = {}
+        self._default_doc: bytes | None = None
         self._inflight: dict[str, concurrent.futures.Future] = {}
         self._lock = threading.RLock()
         self.fit_available = (
@@ -122,6 +150,8 @@ class Service:
     def _profile_path(self, profile: str | dict | None) -> str | None:
         if profile is None:
             return None
+        if not isinstance(profile, str):
+            check_profile(profile)  # before dict_to_toml, which recurses
         src = profile if isinstance(profile, str) else dict_to_toml(profile)
         if len(src) > self.limits.max_profile_chars:
             raise ApiError(
@@ -129,10 +159,12 @@ class Service:
                 f"profile has {len(src)} characters; the limit is {self.limits.max_profile_chars}",
             )
         try:
-            tomllib.loads(src)
+            check_profile(tomllib.loads(src))
         except tomllib.TOMLDecodeError as exc:
             raise ApiError(422, f"profile is not valid TOML: {one_line(exc)}") from None
-        digest = hashlib.sha256(src.encode("utf-8")).hexdigest()[:24]
+        except RecursionError:
+            raise ApiError(422, "profile: nested too deeply") from None
+        digest = self.ids.of("profile", src)
         path = self.profiles / f"{digest}.toml"
         if not path.exists():
             tmp = self.profiles / f".tmp-{threading.get_ident()}-{digest}.toml"
@@ -167,32 +199,14 @@ class Service:
         )
         params = pipeline.AnimationParams.from_mapping(body, profile=profile)
         anim = pipeline.animate(sp, params)
-        doc = pipeline.timeline_dict(anim)
-        if isinstance(doc.get("params"), dict) and doc["params"].get("profile"):
-            doc["params"]["profile"] = "inline"  # never show the server's temp path
-        base = f"{API}/results/{rid}"
-        has_audio = sp.audio is not None and sp.sample_rate
-        payload = {
-            **doc,
-            "id": rid,
-            "audio_url": f"{base}.wav" if has_audio else None,
-            "sample_rate": int(sp.sample_rate) if has_audio else None,
-            "video_url": f"{base}.mp4",
-            "webm_url": f"{base}.webm",
-            "fap_url": f"{base}.fap",
-            "textgrid_url": f"{base}.TextGrid",
-            "json_url": f"{base}.json",
-            "track": encode_track(anim.track),
-            "display": display_dict(anim),
-        }
-        result = Result(id=rid, body=body, anim=anim, payload=payload)
-        self.results.put(rid, result)
-        self.bodies.put(rid, body)
+        result = build_result(rid, body, anim, f"{API}/results")
+        self.results.put(rid, result, result.nbytes)
+        self.bodies.put(rid, body, len(dumps(body)) + 512)
         return result
 
     async def result(self, body: dict, timeout_s: float | None = None) -> Result:
         """The cached result of ``body`` or a new one."""
-        rid = cache_key("speak", body)
+        rid = self.ids.of("speak", body)
         hit = self.results.get(rid)
         if hit is not None:
             return hit
@@ -211,14 +225,14 @@ class Service:
 
     # -- files -------------------------------------------------------------------------------
 
-    def _write_file(
+    def write_file(
         self, res: Result, ext: str, face_id: str | None = None, size: int = 512
     ) -> Path:
         """Write one result file (runs in a worker for video)."""
         name = (
             f"{res.id}.{ext}"
             if face_id is None and size == 512
-            else f"{cache_key('video', {'id': res.id, 'face': face_id, 'size': size})}.{ext}"
+            else f"{self.ids.of('video', {'id': res.id, 'face': face_id, 'size': size})}.{ext}"
         )
         final = self.files.path(name)
         if final.exists():
@@ -236,14 +250,8 @@ class Service:
             elif ext == "fap":
                 export.write_fap(anim.track, tmp, name="ttvs")
             elif ext == "json":
-                tmp.write_text(
-                    json.dumps(
-                        {k: v for k, v in res.payload.items() if k not in ("track", "display")},
-                        ensure_ascii=False,
-                        indent=1,
-                    ),
-                    encoding="utf-8",
-                )
+                doc = json.loads(res.doc)
+                tmp.write_text(json.dumps(doc, ensure_ascii=False, indent=1), encoding="utf-8")
             elif ext == "TextGrid":
                 export.write_textgrid(tmp, anim.speech.timeline, anim.keyframes)
             elif ext in ("mp4", "webm"):
@@ -272,13 +280,14 @@ class Service:
                 )
             key = f"file:{res.id}:{ext}:{face_id}:{size}"
             return await self.run(
-                key, lambda: self._write_file(res, ext, face_id, size), self.limits.video_timeout_s
+                key, lambda: self.write_file(res, ext, face_id, size), self.limits.video_timeout_s
             )
-        return await asyncio.to_thread(self._write_file, res, ext)
+        return await asyncio.to_thread(self.write_file, res, ext)
 
     # -- faces -------------------------------------------------------------------------------
 
     def face(self, face_id: str | None) -> Any:
+        """The default face, or an uploaded one (from memory, else from its files on disk)."""
         if face_id in (None, "default"):
             if self._default_face is None:
                 self._default_face = pipeline.load_face(None)
@@ -289,14 +298,16 @@ class Service:
         saved = self.uploads / f"{face_id}.json"
         if saved.exists():
             f = pipeline.load_face(str(saved))
-            self.faces.put(face_id, f)
+            self.faces.put(face_id, f, deep_nbytes(f))
             return f
         raise ApiError(404, f"no face {face_id}; upload the photo again (POST /api/v1/faces)")
 
-    def face_json(self, face_id: str | None) -> dict:
+    def face_json(self, face_id: str | None) -> bytes:
+        """The face document for the page (mesh, deformation, feature points), JSON bytes."""
         key = face_id or "default"
-        if key in self._face_json:
-            return self._face_json[key]
+        hit = self._default_doc if key == "default" else self._face_docs.get(key)
+        if hit is not None:
+            return hit
         f = self.face(face_id)
         doc = dict(pipeline.face_dict(f))
         h, w = f.image.shape[:2]
@@ -312,34 +323,44 @@ class Service:
             doc["mouth"] = resources.load_toml("render/mouth.toml")
         except (OSError, ValueError, TtvsError):
             _LOGGER.info("no render/mouth.toml: the page uses its built-in mouth model")
-        if len(self._face_json) < 4 * self.limits.max_faces:
-            self._face_json[key] = doc
-        return doc
+        data = dumps(doc)
+        if key == "default":
+            self._default_doc = data
+        else:
+            self._face_docs.put(key, data, len(data))
+        return data
 
-    def face_photo(self, face_id: str | None) -> bytes:
+    def face_photo(self, face_id: str | None) -> Path:
+        """The face's photo as a JPEG file (encoded once, kept on disk, not in memory)."""
         import cv2
 
         key = face_id or "default"
-        hit = self._photos.get(key)
-        if hit is not None:
-            return hit
+        folder = self.dir if key == "default" else self.uploads
+        path = folder / f"{key}.photo.jpg"
+        if path.exists():
+            return path
         f = self.face(face_id)
         ok, buf = cv2.imencode(
             ".jpg", np.ascontiguousarray(f.image[:, :, ::-1]), [cv2.IMWRITE_JPEG_QUALITY, 92]
         )
         if not ok:  # pragma: no cover
             raise ApiError(500, "could not encode the face photo")
-        self._photos.put(key, buf.tobytes())
-        return buf.tobytes()
+        tmp = folder / f".tmp-{threading.get_ident()}-{path.name}"
+        tmp.write_bytes(buf.tobytes())
+        tmp.replace(path)
+        return path
 
-    def fit(self, data: bytes, ext: str) -> str:
-        """Store an upload under a generated name and fit the mesh to it (runs in a worker)."""
-        face_id = hashlib.sha256(data).hexdigest()[:24]
-        if self.faces.get(face_id) is not None:
-            return face_id
-        photo = self.uploads / f"{face_id}.{ext}"
-        photo.write_bytes(data)
+    def fit(self, upload: Path, ext: str, face_id: str) -> str:
+        """Fit the mesh to an upload already on disk (runs in a worker); returns ``face_id``.
+
+        The upload is renamed to its generated name; a photo that does not fit is deleted.
+        """
         saved = self.uploads / f"{face_id}.json"
+        photo = self.uploads / f"{face_id}.{ext}"
+        if saved.exists() and photo.exists():
+            upload.unlink(missing_ok=True)
+            return face_id
+        upload.replace(photo)
         try:
             fitted = pipeline.fit_face(str(photo), str(saved))
         except BaseException:
@@ -347,5 +368,9 @@ class Service:
             raise
         finally:
             self.upload_files.trim(keep=saved if saved.exists() else None)
-        self.faces.put(face_id, fitted)
+        self.faces.put(face_id, fitted, deep_nbytes(fitted))
         return face_id
+
+    def upload_path(self) -> Path:
+        """A fresh temporary file name in the uploads folder (for a photo being received)."""
+        return self.uploads / f".tmp-{threading.get_ident()}-{time.monotonic_ns()}.upload"

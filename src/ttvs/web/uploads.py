@@ -3,26 +3,34 @@
 from __future__ import annotations
 
 import io
+from pathlib import Path
+from typing import Any
 
 from ttvs.web.errors import ApiError, one_line
 
 
-def sniff_image(data: bytes) -> tuple[str, int, int]:
-    """``(ext, width, height)`` of a JPEG or PNG from its header; ApiError otherwise.
+def sniff_image(data: bytes | Path) -> tuple[str, int, int]:
+    """``(ext, width, height)`` of a JPEG or PNG (bytes, or a file) from its header.
 
     Pillow's ``Image.open`` reads only the header, so a 100,000 x 100,000 "bomb" of a few
-    kilobytes is measured, not decoded.
+    kilobytes is measured, not decoded. ApiError 415 for anything else.
     """
     from PIL import Image
 
-    if data[:3] == b"\xff\xd8\xff":
+    if isinstance(data, Path):
+        with data.open("rb") as f:
+            head = f.read(16)
+        source: Any = data
+    else:
+        head, source = data[:16], io.BytesIO(data)
+    if head[:3] == b"\xff\xd8\xff":
         ext = "jpg"
-    elif data[:8] == b"\x89PNG\r\n\x1a\n":
+    elif head[:8] == b"\x89PNG\r\n\x1a\n":
         ext = "png"
     else:
         raise ApiError(415, "the upload is not a JPEG or PNG image")
     try:
-        with Image.open(io.BytesIO(data)) as im:
+        with Image.open(source) as im:
             w, h = im.size
     except Image.DecompressionBombError:
         raise ApiError(413, "the image has too many pixels (decompression bomb)") from None

@@ -1,16 +1,15 @@
 """``/visemes``, ``/face``, ``/face/photo`` and the photo upload ``/faces``."""
 
 import asyncio
-import hashlib
 
 import numpy as np
 from fastapi import APIRouter, Query
-from fastapi.responses import JSONResponse, Response
+from fastapi.responses import FileResponse, JSONResponse, Response
 
 from ttvs import pipeline
 from ttvs.types import VISEME_FAPS
 from ttvs.web.errors import ApiError
-from ttvs.web.ids import ID_RE
+from ttvs.web.ids import ID_HEX, ID_RE
 from ttvs.web.limits import API
 from ttvs.web.routes import ERRORS
 from ttvs.web.schemas import ErrorBody, Models, Photo
@@ -31,8 +30,9 @@ def router(svc: Service, models: Models) -> APIRouter:
         }
 
     @r.get(f"{API}/face", summary="Mesh, deformation matrix, feature points of a face")
-    async def face_doc(face_id: str | None = Query(None, pattern=ID_RE.pattern)) -> JSONResponse:
-        return JSONResponse(await asyncio.to_thread(svc.face_json, face_id))
+    async def face_doc(face_id: str | None = Query(None, pattern=ID_RE.pattern)) -> Response:
+        data = await asyncio.to_thread(svc.face_json, face_id)
+        return Response(data, media_type="application/json")
 
     @r.get(
         f"{API}/face/photo",
@@ -41,8 +41,10 @@ def router(svc: Service, models: Models) -> APIRouter:
         responses={200: {"content": {"image/jpeg": {}}}},
     )
     async def face_photo(face_id: str | None = Query(None, pattern=ID_RE.pattern)) -> Response:
-        data = await asyncio.to_thread(svc.face_photo, face_id)
-        return Response(data, media_type="image/jpeg", headers={"Cache-Control": "max-age=3600"})
+        path = await asyncio.to_thread(svc.face_photo, face_id)
+        return FileResponse(
+            path, media_type="image/jpeg", headers={"Cache-Control": "max-age=3600"}
+        )
 
     @r.post(
         f"{API}/faces",
@@ -62,17 +64,37 @@ def router(svc: Service, models: Models) -> APIRouter:
                 f"file content type {ctype or 'none'!r} is not accepted; "
                 "upload image/jpeg or image/png",
             )
-        data = await photo.read(lim.max_upload_bytes + 1)
-        if len(data) > lim.max_upload_bytes:
-            raise ApiError(413, f"the photo is over the limit of {lim.max_upload_bytes} bytes")
-        ext, w, h = sniff_image(data)
-        if w * h > lim.max_upload_pixels:
-            raise ApiError(
-                413, f"the photo has {w}x{h} = {w * h} pixels; the limit is {lim.max_upload_pixels}"
-            )
-        face_id = await svc.run(
-            "face:" + hashlib.sha256(data).hexdigest(), lambda: svc.fit(data, ext), lim.timeout_s
-        )
+        # to disk in chunks (never the whole photo in memory), hashed for its id on the way
+        tmp = svc.upload_path()
+        hasher = svc.ids.hasher("face")
+        owned = []  # set once the fitting job has taken the file over
+        try:
+            n = 0
+            with tmp.open("wb") as out:
+                while chunk := await photo.read(1 << 20):
+                    n += len(chunk)
+                    if n > lim.max_upload_bytes:
+                        raise ApiError(
+                            413, f"the photo is over the limit of {lim.max_upload_bytes} bytes"
+                        )
+                    hasher.update(chunk)
+                    await asyncio.to_thread(out.write, chunk)
+            ext, w, h = await asyncio.to_thread(sniff_image, tmp)
+            if w * h > lim.max_upload_pixels:
+                raise ApiError(
+                    413,
+                    f"the photo has {w}x{h} = {w * h} pixels; the limit is {lim.max_upload_pixels}",
+                )
+            face_id = hasher.hexdigest()[:ID_HEX]
+
+            def fit() -> str:
+                owned.append(True)
+                return svc.fit(tmp, ext, face_id)
+
+            face_id = await svc.run("face:" + face_id, fit, lim.timeout_s)
+        finally:
+            if not owned:
+                tmp.unlink(missing_ok=True)
         return JSONResponse(
             {
                 "face_id": face_id,

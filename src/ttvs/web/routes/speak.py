@@ -1,10 +1,12 @@
 """``/speak``, ``/speak/stream`` and ``/video``: text in, a result (or its video) out."""
 
+import asyncio
 import base64
+import logging
 from collections.abc import AsyncIterator
 
 from fastapi import APIRouter
-from fastapi.responses import FileResponse, JSONResponse, StreamingResponse
+from fastapi.responses import FileResponse, Response, StreamingResponse
 
 from ttvs.errors import InputError, TtvsError
 from ttvs.web.errors import ApiError, ttvs_status
@@ -16,6 +18,8 @@ from ttvs.web.schemas import Models
 from ttvs.web.service import Service
 from ttvs.web.stream import ndjson, split_sentences
 
+_LOGGER = logging.getLogger("ttvs.web")
+
 
 def router(svc: Service, models: Models) -> APIRouter:
     r = APIRouter()
@@ -26,10 +30,10 @@ def router(svc: Service, models: Models) -> APIRouter:
     @r.post(
         f"{API}/speak", summary="Text -> timeline JSON, FAP track and result URLs", responses=ERRORS
     )
-    async def speak(req: SpeakRequest) -> JSONResponse:
+    async def speak(req: SpeakRequest) -> Response:
         svc.check_length(req, lim.max_text_chars)
         res = await svc.result(req.key_body())
-        return JSONResponse(res.payload)
+        return Response(res.payload(), media_type="application/json")
 
     @r.post(
         f"{API}/speak/stream",
@@ -57,6 +61,8 @@ def router(svc: Service, models: Models) -> APIRouter:
                     raise
 
         async def lines() -> AsyncIterator[bytes]:
+            # Every line is built in a worker thread: the event loop only passes bytes on, so
+            # long streams of cached results never hold up other requests.
             offset = 0.0
             for line in skipped:
                 yield ndjson(line)
@@ -64,7 +70,7 @@ def router(svc: Service, models: Models) -> APIRouter:
                 piece = chunks[i]
                 try:
                     res = first if i == start else await _chunk(body, src_key, piece)
-                    yield ndjson(await _stream_line(res, i, piece, offset))
+                    line = await asyncio.to_thread(_stream_line, res, i, piece, offset)
                 except InputError as exc:
                     yield ndjson({"index": i, "skipped": svc.message(exc)})
                     continue
@@ -72,11 +78,21 @@ def router(svc: Service, models: Models) -> APIRouter:
                     yield ndjson({"index": i, "error": exc.message, "status": exc.status})
                     return
                 except TtvsError as exc:
+                    status = ttvs_status(exc)
+                    yield ndjson({"index": i, "error": svc.message(exc), "status": status})
+                    return
+                except Exception as exc:  # noqa: BLE001 - a JSON line, never a cut stream
+                    _LOGGER.exception("unexpected error in a stream")
                     yield ndjson(
-                        {"index": i, "error": svc.message(exc), "status": ttvs_status(exc)}
+                        {
+                            "index": i,
+                            "error": f"internal error ({type(exc).__name__}); see the server log",
+                            "status": 500,
+                        }
                     )
                     return
-                offset += float(res.anim.speech.timeline.duration_s)
+                yield line
+                offset += res.duration_s
             yield ndjson({"done": True, "n_chunks": len(chunks), "duration_s": offset})
 
         return StreamingResponse(
@@ -86,23 +102,12 @@ def router(svc: Service, models: Models) -> APIRouter:
     async def _chunk(body: dict, src_key: str, piece: str) -> Result:
         return await svc.result({**body, src_key: piece})
 
-    async def _stream_line(res: Result, i: int, piece: str, offset: float) -> dict:
+    def _stream_line(res: Result, i: int, piece: str, offset: float) -> bytes:
         audio_b64 = None
-        if res.payload.get("audio_url"):
-            wav = await svc.result_file(res, "wav")
+        if res.has_audio:
+            wav = svc.write_file(res, "wav")
             audio_b64 = base64.b64encode(wav.read_bytes()).decode("ascii")
-        return {
-            "index": i,
-            "text": piece,
-            "offset_s": offset,
-            "id": res.id,
-            "duration_s": float(res.anim.speech.timeline.duration_s),
-            "timeline": {k: v for k, v in res.payload.items() if k not in ("track", "display")},
-            "display": res.payload["display"],
-            "track": res.payload["track"],
-            "audio_wav_base64": audio_b64,
-            "sample_rate": res.payload.get("sample_rate"),
-        }
+        return res.stream_line(i, piece, offset, audio_b64)
 
     @r.post(
         f"{API}/video",
