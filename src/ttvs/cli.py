@@ -280,7 +280,14 @@ def get_parser() -> argparse.ArgumentParser:
         "the HTTP API (OpenAPI docs at /docs).",
     )
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
-    p.add_argument("--port", type=int, default=8000, help="port (default 8000)")
+    p.add_argument("--port", type=int, default=8000, help="port, 0-65535 (default 8000)")
+    p.add_argument(
+        "--allowed-host",
+        action="append",
+        metavar="HOST",
+        help="accept only requests whose Host header is HOST (a name or *.domain; repeat for "
+        "more); others get 400. Default: any host",
+    )
     p.set_defaults(func=cmd_serve)
     return parser
 
@@ -499,7 +506,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
 def cmd_serve(args: argparse.Namespace) -> int:
     from ttvs.web import serve
 
-    serve(host=args.host, port=args.port)
+    serve(host=args.host, port=args.port, allowed_hosts=args.allowed_host)
     return 0
 
 

@@ -79,6 +79,22 @@ def page(tmp_path):
             errors: list[str] = []
             pg.on("pageerror", lambda e: errors.append(str(e)))
             pg.errors = errors
+            # The page's CSP refuses eval, which Playwright uses for a predicate given as an
+            # expression: pass expressions as functions (evaluated by the debugger protocol).
+            wait = pg.wait_for_function
+
+            def wait_for_function(expr: str, **kw):
+                if not expr.lstrip().startswith(("(", "async ", "function")):
+                    expr = f"() => ({expr})"
+                return wait(expr, **kw)
+
+            pg.wait_for_function = wait_for_function
+            # anything the Content-Security-Policy blocks is reported here
+            pg.csp_violations = []
+            pg.on(
+                "console",
+                lambda m: "Content Security Policy" in m.text and pg.csp_violations.append(m.text),
+            )
             yield pg
         finally:
             ctx.close()
@@ -268,3 +284,34 @@ def test_page_clock_falls_back_when_audio_cannot_play(server, page):
     assert len(set(seen)) >= 3 and seen == sorted(seen), obs["syl"]
     assert len({round(s, 1) for s in obs["sums"]}) >= 3
     assert not page.errors, page.errors
+
+
+def test_page_works_under_its_content_security_policy(server, page):
+    resp = page.goto(server + "/")
+    csp = resp.headers["content-security-policy"]
+    assert "script-src 'self'" in csp and "frame-ancestors 'none'" in csp
+    page.wait_for_function("window.ttvs && window.ttvs.ready && window.ttvs.face", timeout=30000)
+    # the neural voice: its audio is played from a blob: URL
+    page.fill("#text", "你好。")
+    page.click("#speak")
+    page.wait_for_function("window.ttvs.playing || window.ttvs.error", timeout=60000)
+    assert page.evaluate("window.ttvs.error") is None
+    obs = page.evaluate(_WATCH)
+    assert obs["error"] is None and len({round(s, 1) for s in obs["sums"]}) >= 3
+    # a streamed text, and the offline API reader
+    page.select_option("#engine", "silent")
+    page.fill("#text", LONG)
+    page.click("#speak")
+    page.wait_for_function("window.ttvs.streamDone && !window.ttvs.error", timeout=60000)
+    page.goto(server + "/docs")
+    page.wait_for_function("document.body.innerText.includes('/api/v1/speak')", timeout=30000)
+    assert not page.csp_violations, page.csp_violations
+    assert not page.errors, page.errors
+    # and the policy is enforced: an inline script is refused
+    page.goto(server + "/")
+    page.evaluate(
+        """() => { const s = document.createElement('script');
+                   s.textContent = 'window.inlineRan = true'; document.body.appendChild(s); }"""
+    )
+    assert page.evaluate("window.inlineRan") is None
+    assert page.csp_violations

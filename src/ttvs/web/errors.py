@@ -105,6 +105,13 @@ def install_handlers(app: FastAPI, svc: Service, json_posts: frozenset[str]) -> 
         return error_response(422, msg or "invalid request", details=details)
 
     @app.exception_handler(Exception)
-    async def _unexpected(_req: Request, exc: Exception) -> JSONResponse:
+    async def _unexpected(req: Request, exc: Exception) -> JSONResponse:
+        # Starlette answers this one outside the app's middleware: add the security headers
+        from ttvs.web.security import HEADERS, PAGE_CSP
+
         _LOGGER.exception("unexpected error")
-        return error_response(500, f"internal error ({type(exc).__name__}); see the server log")
+        headers = {k.decode(): v.decode() for k, v in HEADERS}
+        headers["content-security-policy"] = PAGE_CSP
+        return error_response(
+            500, f"internal error ({type(exc).__name__}); see the server log", headers
+        )

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import asyncio
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -22,8 +24,17 @@ class _TooLarge(StarletteHTTPException):
         super().__init__(413, f"the request body is over the limit of {limit} bytes")
 
 
+class _SlowBody(StarletteHTTPException):
+    """Raised by the guarded ``receive`` when the body does not arrive in time."""
+
+    def __init__(self, timeout_s: float) -> None:
+        super().__init__(408, f"the request body did not arrive within {timeout_s:g} s")
+
+
 class BodyGuard:
-    """ASGI middleware: 415 for a wrong Content-Type, 413 for a body over its limit."""
+    """ASGI middleware: 415 for a wrong Content-Type, 413 for a body over its limit, 408 for a
+    body that does not arrive within ``body_timeout_s`` (slow clients hold no worker forever).
+    """
 
     def __init__(self, app: Any, limits: Limits) -> None:
         self.app = app
@@ -67,14 +78,23 @@ class BodyGuard:
             return
         seen = 0
         started = False
+        body_done = False
+        timeout_s = self.limits.body_timeout_s
+        deadline = time.monotonic() + timeout_s
 
         async def guarded_receive() -> dict:
-            nonlocal seen
-            msg = await receive()
+            nonlocal seen, body_done
+            if body_done:  # later calls wait for a disconnect (streams): no deadline then
+                return await receive()
+            try:
+                msg = await asyncio.wait_for(receive(), max(0.0, deadline - time.monotonic()))
+            except TimeoutError:
+                raise _SlowBody(timeout_s) from None
             if msg["type"] == "http.request":
                 seen += len(msg.get("body", b""))
                 if seen > limit:
                     raise _TooLarge(limit)
+                body_done = not msg.get("more_body", False)
             return msg
 
         async def tracking_send(msg: dict) -> None:
@@ -90,3 +110,6 @@ class BodyGuard:
                 await _error(413, f"the request body is over the limit of {limit} bytes")(
                     scope, receive, send
                 )
+        except _SlowBody as exc:
+            if not started:
+                await _error(408, exc.detail, {"Connection": "close"})(scope, receive, send)
