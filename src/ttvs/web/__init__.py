@@ -21,7 +21,9 @@ Endpoints
 - ``POST /api/v1/faces``: a photo upload (multipart field ``photo``) -> a fitted face id; needs
   the ``[fit]`` extra (mediapipe), else 501.
 - ``GET /api/v1/results/{id}.{wav,fap,json,TextGrid,mp4,webm}``: result files under generated
-  ids (a regex checks them; no client-supplied path ever reaches the file system).
+  ids (a regex checks them; no client-supplied path ever reaches the file system). Ids are
+  HMAC-SHA256 of the request under a per-server secret (:mod:`ttvs.web.ids`): stable for the
+  cache, not computable offline.
 - ``GET /api/v1/info``: engines, interpolators, defaults and the limits below.
 
 Limits (defaults; every one is a keyword of :func:`create_app`)
@@ -40,8 +42,12 @@ Limits (defaults; every one is a keyword of :func:`create_app`)
   job finishes in the background and is cached; its slot stays taken until then). 2,000
   characters take about 23 s with fastspeech2 here (412 s of speech), 3 s with silent.
 - ``max_video_s`` = 60 s of speech for a video (422 above).
-- ``cache_entries`` = 64 results in memory (LRU), ``cache_bytes`` = 256 MiB of result files in a
-  temporary folder (oldest deleted first), ``max_faces`` = 16 uploaded faces.
+- ``memory_bytes`` = 256 MiB of memory for cached results, uploaded faces and face documents
+  together (measured sizes, least recently used first; ``cache_entries`` = 4096 entries at
+  most), ``cache_bytes`` = 256 MiB of result files in a temporary folder (oldest deleted
+  first), ``max_faces`` = 16 uploaded faces on disk.
+- ``body_timeout_s`` = 30 s for a request body to arrive (408 after it); ``serve`` also closes
+  connections whose request head takes over 10 s (:mod:`ttvs.web.timeouts`).
 - ``fps`` 1-60, ``rate`` 0.5-2, ``size`` 64-1024 (even), ``beta0*`` in (0, 1), ``alpha`` in
   [0, 0.5): schema constraints (422).
 
@@ -51,15 +57,17 @@ Errors are always JSON ``{"error": "one line"}`` (validation errors add ``"detai
 malformed JSON 400, unknown route or result 404, wrong method 405, body too large 413, wrong
 content type 415, usage/input/profile/face errors 422 (an unknown engine, non-Chinese text, a
 photo without a face), fitting without the extra 501, engine errors and a full queue 503, time
-limit 504, anything unexpected 500 (logged, no traceback to the client). The server keeps
-serving after each of them (tested).
+limit 504, anything unexpected 500 (logged, no traceback to the client); a stream that fails
+after it started ends with a JSON error line. The server keeps serving after each of them
+(tested). Every response carries the security headers of :mod:`ttvs.web.security`.
 
 Modules
 -------
 ``app`` (:func:`create_app`, :func:`serve`), ``limits`` (:class:`~ttvs.web.limits.Limits`, fixed
 names), ``schemas`` (request models), ``errors`` (JSON errors and their handlers), ``middleware``
 (content types, body sizes), ``jobs`` (job slots and queue), ``cache`` (memory and file caches),
-``ids`` (result ids and file names), ``service`` (what the endpoints do), ``results`` (the payload:
+``ids`` (keyed result ids, file names), ``security`` (headers, allowed hosts), ``timeouts``
+(slow clients), ``service`` (what the endpoints do), ``results`` (the payload:
 track, display), ``stream`` (sentence chunks, NDJSON), ``profiles`` (inline profiles), ``uploads``
 (photo checks), ``routes/`` (the endpoints, one module per group). ``server`` re-exports the
 names of the former single module.
