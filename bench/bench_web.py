@@ -149,6 +149,57 @@ def first_chunk_s(base: str, text: str, engine: str) -> tuple[float, float, int]
     return first or float("nan"), time.perf_counter() - t0, n
 
 
+def info_while_streaming(base: str, streams: int = 4, probes: int = 20) -> dict:
+    """/info latency alone, then while ``streams`` clients read a cached 20,000-character
+    stream (silent engine); the streams' wall time too."""
+    text = ("我们一起学习普通话，今天天气很好。" * 1200)[:20_000]
+    body = {"text": text, "engine": "silent"}
+    with httpx.Client(base_url=base, timeout=600) as c:
+        c.post("/api/v1/speak/stream", json=body)  # compute once: the streams below are cached
+        alone = []
+        for _ in range(probes):
+            t0 = time.perf_counter()
+            c.get("/api/v1/info")
+            alone.append(time.perf_counter() - t0)
+    started = threading.Barrier(streams + 1)
+    walls: list[float] = []
+
+    def reader() -> None:
+        t0 = time.perf_counter()
+        with (
+            httpx.Client(base_url=base, timeout=600) as c,
+            c.stream("POST", "/api/v1/speak/stream", json=body) as r,
+        ):
+            first = True
+            for _line in r.iter_lines():
+                if first:
+                    started.wait(60)
+                    first = False
+        walls.append(time.perf_counter() - t0)
+
+    ths = [threading.Thread(target=reader) for _ in range(streams)]
+    for t in ths:
+        t.start()
+    started.wait(120)
+    during = []
+    with httpx.Client(base_url=base, timeout=600) as c:
+        for _ in range(probes):
+            if len(walls) == streams:
+                break
+            t0 = time.perf_counter()
+            c.get("/api/v1/info")
+            during.append(time.perf_counter() - t0)
+    for t in ths:
+        t.join()
+    return {
+        "alone_p50_ms": 1000 * statistics.median(alone),
+        "during_p50_ms": 1000 * statistics.median(during) if during else float("nan"),
+        "during_max_ms": 1000 * max(during) if during else float("nan"),
+        "n_during": len(during),
+        "stream_s": max(walls),
+    }
+
+
 def distinct_texts(n: int, seed: int) -> list[str]:
     rng = random.Random(seed)
     return ["".join(rng.choice(POOL) for _ in range(rng.randint(8, 16))) + "。" for _ in range(n)]
@@ -209,6 +260,25 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"stream, fastspeech2, {len(long_text)} chars: first chunk after {first:.2f} s, "
             f"all {chunks} chunks after {last:.2f} s"
+        )
+        inf = info_while_streaming(base)
+        print(
+            f"/info alone p50 {inf['alone_p50_ms']:.1f} ms; while 4 clients stream a cached "
+            f"20,000-character text: p50 {inf['during_p50_ms']:.1f} ms, max "
+            f"{inf['during_max_ms']:.1f} ms ({inf['n_during']} probes; streams took "
+            f"{inf['stream_s']:.1f} s)"
+        )
+        n_long = 6 if args.quick else 30
+        before = rss_mb(proc.pid)
+        long_bodies = [
+            {"text": "".join(distinct_texts(160, 100 + k))[:2000], "engine": "silent"}
+            for k in range(n_long)
+        ]
+        res = run_scenario(base, long_bodies, 2)
+        total_errors += sum(res["errors"].values())
+        print(
+            f"{n_long} distinct 2,000-character texts (silent): p50 {res['p50_ms'] / 1000:.1f} s; "
+            f"RSS {before:.0f} -> {rss_mb(proc.pid):.0f} MiB (memory budget 256 MiB)"
         )
         rss1 = rss_mb(proc.pid)
         print(f"RSS at end {rss1:.0f} MiB (start {rss0:.0f}); errors in all: {total_errors}")
