@@ -28,10 +28,11 @@ def test_golden_fap_and_timeline(name, tmp_path):
     assert json.loads(js.read_text()) == json.loads((GOLDEN / f"{name}.json").read_text())
 
 
+@pytest.mark.parametrize("paper", [True, False])
 @pytest.mark.parametrize("fps", [25, 30, 60, 12.5])
-def test_frame_count_and_hold(fps, tmp_path):
+def test_frame_count_and_hold(fps, paper, tmp_path):
     speech = ttvs.speak("你好", engine="silent")
-    anim = ttvs.animate(speech, ttvs.AnimationParams(fps=fps, blink=False))
+    anim = ttvs.animate(speech, ttvs.AnimationParams(fps=fps, blink=False, paper=paper))
     dur = speech.timeline.duration_s
     assert anim.track.n_frames == math.floor(dur * fps + 1e-9) + 1
     out = tmp_path / "x.fap"
@@ -44,10 +45,13 @@ def test_frame_count_and_hold(fps, tmp_path):
     assert np.allclose(anim.track.values[0], 0) and np.allclose(anim.track.values[-1], 0)
 
 
-def test_interpolation_kinds_differ_and_agree_at_keyframes():
+@pytest.mark.parametrize("paper", [True, False])
+def test_interpolation_kinds_differ_and_agree_at_keyframes(paper):
     speech = ttvs.speak("大家好", engine="silent")
     tracks = {
-        k: ttvs.animate(speech, ttvs.AnimationParams(interp=k, fps=100, blink=False)).track
+        k: ttvs.animate(
+            speech, ttvs.AnimationParams(interp=k, fps=100, blink=False, paper=paper)
+        ).track
         for k in ("linear", "hermite", "quadratic")
     }
     assert not np.allclose(tracks["linear"].values, tracks["hermite"].values)
