@@ -289,3 +289,26 @@ def test_paper_mode_has_no_motion_or_expression_but_blinks():
     assert not animate(sp, AnimationParams(paper=True, blink=False)).track.values[:, 18:22].any()
     with pytest.raises(UsageError, match="paper"):
         AnimationParams(paper=True, expression="joy").validate()
+
+
+def test_textgrid_visemes_show_the_face_timing(tmp_path):
+    """The TextGrid's viseme tier is the face's (led, held); its phone tier stays the audio's."""
+    from ttvs.pipeline import write_outputs
+
+    sp = ttvs.speak(None, pinyin="ma1 ma1", engine="silent")
+    for paper in (True, False):
+        anim = animate(sp, AnimationParams(blink=False, paper=paper))
+        out = tmp_path / f"{paper}.TextGrid"
+        write_outputs(anim, textgrid=out)
+        text = out.read_text(encoding="utf-8")
+        starts = [
+            float(block.split("xmin = ")[1].split()[0])
+            for block in text.split("intervals [")[1:]
+            if '"I_bpm"' in block
+        ]
+        m2 = [p for p in sp.timeline.phones if p.kind == "initial"][1]
+        if paper:  # the keyframe in the middle of the phone
+            assert any(abs(s - 0.5 * (m2.start_s + m2.end_s)) < 1e-6 for s in starts)
+        else:  # the closure starts before the acoustic m, by at least the lead
+            lead = anim.params.lead_ms / 1000.0
+            assert any(m2.start_s - 0.2 < s <= m2.start_s - lead + 1e-6 for s in starts), starts

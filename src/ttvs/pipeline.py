@@ -145,6 +145,14 @@ class Animation:
     params: AnimationParams = field(default_factory=AnimationParams)
     #: the motion stage's nods, brow raises, gaze shifts, blinks and expression spans
     gestures: tuple[Gesture, ...] = ()
+    #: the keyframes the track interpolates (:func:`track_keyframes`): ``keyframes`` themselves
+    #: in paper mode, else led and with closure/contact holds; () means ``keyframes``
+    track_keyframes: tuple[Keyframe, ...] = ()
+
+    @property
+    def visual_keyframes(self) -> tuple[Keyframe, ...]:
+        """The keyframes as the face shows them (TextGrid viseme tier, plot markers)."""
+        return self.track_keyframes or self.keyframes
 
 
 def engine_names() -> tuple[str, ...]:
@@ -273,8 +281,9 @@ def animate(sp: Speech, params: AnimationParams | None = None) -> Animation:
     # the improved mode also keeps the contacts' FAPs (f's lower lip) out of formula 5's pull
     keep = None if params.paper else {**fap.timing_rules().keep(), **_SPEC_KEEP}
     kfs = fap.coarticulate(raw, params.alpha, keep=keep)
-    track, gestures = _track(kfs, sp.timeline, params, sp)
-    return Animation(speech=sp, keyframes=kfs, track=track, params=params, gestures=gestures)
+    timed = track_keyframes(kfs, sp.timeline, params)
+    track, gestures = _track(timed, sp.timeline.duration_s, params, sp)
+    return Animation(sp, kfs, track, params, gestures, timed)
 
 
 #: Formula 5's exemptions of the spec (section 6), in every mode.
@@ -295,12 +304,12 @@ def track_keyframes(
 
 
 def _track(
-    kfs, timeline: Timeline, params: AnimationParams, sp: Speech | None = None
+    timed, duration_s: float, params: AnimationParams, sp: Speech | None = None
 ) -> tuple[FapTrack, tuple[Gesture, ...]]:
-    """Viseme track + motion layers (unless still) + blinks; and the motion's gestures."""
-    duration_s = timeline.duration_s
+    """Viseme track of the keyframes ``timed`` (:func:`track_keyframes`) + motion layers (unless
+    still) + blinks; and the motion's gestures."""
     track = fap.interpolate(
-        track_keyframes(kfs, timeline, params),
+        timed,
         duration_s,
         params.fps,
         kind=params.interp,
@@ -369,12 +378,12 @@ def write_outputs(
         export.write_timeline_json(
             visemes, tl, anim.keyframes, fps=anim.params.fps, params=anim.params.to_dict()
         )
-    if textgrid:
-        export.write_textgrid(textgrid, tl, anim.keyframes)
+    if textgrid:  # the viseme tier as the face shows it (led, with holds); phones are the audio's
+        export.write_textgrid(textgrid, tl, anim.visual_keyframes)
     if csv:
         export.write_csv(csv, anim.track)
     if plot:
-        export.write_plot(plot, anim.track, anim.keyframes, tl)
+        export.write_plot(plot, anim.track, anim.visual_keyframes, tl)
 
 
 def timeline_dict(anim: Animation) -> dict:
@@ -617,7 +626,7 @@ def animation_from_file(
             _LOGGER.warning("%s is a finished track; --paper and --lead-ms are ignored", path)
         duration_s = track.duration_s
         params = AnimationParams(fps=track.fps, blink=False).validate()
-        kfs: tuple[Keyframe, ...] = ()
+        kfs = timed = ()
         gestures: tuple[Gesture, ...] = ()
     else:
         doc = export.read_timeline_json(path)
@@ -635,11 +644,12 @@ def animation_from_file(
         ).validate()
         duration_s = float(doc["duration_s"])
         timeline = export.timeline_from_dict(doc)
-        track, gestures = _track(kfs, timeline, params, Speech(timeline, samples, sr))
+        timed = track_keyframes(kfs, timeline, params)
+        track, gestures = _track(timed, duration_s, params, Speech(timeline, samples, sr))
     if samples is not None:
         duration_s = max(duration_s, timebase.samples_to_seconds(len(samples), sr))
     sp = Speech(Timeline((), (), duration_s, "file"), samples, sr)
-    return Animation(speech=sp, keyframes=kfs, track=track, params=params, gestures=gestures)
+    return Animation(sp, kfs, track, params, gestures, timed)
 
 
 __all__ = [
