@@ -3,12 +3,25 @@
 The format comes from the path:
 
 ======================  ==================================================================
-``OUT.mp4``             H.264 (libx264, yuv420p, preset veryfast, CRF 20) + AAC audio
-``OUT.webm``            VP9 (libvpx-vp9, realtime) + Opus audio (resampled to 48 kHz)
+``OUT.mp4``             H.264 High (libx264, yuv420p BT.709 limited range, preset veryfast,
+                        CRF 20, chroma QP offset -4) + AAC audio
+``OUT.webm``            VP9 (libvpx-vp9, realtime, yuv420p BT.709) + Opus audio (48 kHz)
 ``OUT.gif``             animated GIF (no audio)
 ``OUT/``, ``OUT``       a folder of ``frame_00000.png`` ... (a directory, a path ending in
                         ``/`` or without extension); the audio, if any, as ``audio.wav``
 ======================  ==================================================================
+
+Colour: MP4 and WebM stay 4:2:0 (``yuv420p``), the only chroma format every browser and phone
+plays (H.264 High 4:4:4 and VP9 profile 1 are refused by Firefox and Safari and by most hardware
+decoders). Subsampled chroma tints a sharp red/white or red/dark edge (the lips against the
+teeth and the cavity): a lip pixel shares its chroma with its neighbours in a 2 x 2 block and
+turns grey-green. :func:`rgb_to_yuv420p` does the conversion itself instead of swscale's
+default (BT.601 matrix, untagged): BT.709 coefficients, tagged in the stream, and a "sharp YUV"
+refinement (as libwebp's): the 2 x 2 chroma is corrected for what a decoder's bilinear upsampling
+will spread back, and each pixel's luma is chosen so its decoded RGB is closest to the frame's.
+With x264's chroma quantizer 4 steps finer than luma's, the decoded lip edge's shift toward green
+is about 40 % lower than with the default path (p99 of ``G - (R + B) / 2``, measured on F_a in
+``tests/export/test_video.py``).
 
 Frame ``k`` is shown at ``k / fps`` (any positive fps, non-integer rates as a Fraction time base);
 the audio starts at 0. When the frames run out before the audio, the last frame is held so the
@@ -41,7 +54,7 @@ from .atomic import TMP_MARK, atomic_output, check_writable
 
 log = logging.getLogger(__name__)
 
-__all__ = ["VIDEO_FORMATS", "video_format", "write_video", "read_video_info"]
+__all__ = ["VIDEO_FORMATS", "video_format", "write_video", "read_video_info", "rgb_to_yuv420p"]
 
 #: Output formats by suffix (``""``: a folder of PNG frames).
 VIDEO_FORMATS: dict[str, str] = {".mp4": "mp4", ".webm": "webm", ".gif": "gif", "": "png"}
@@ -83,6 +96,75 @@ def _progress(total: int | None, enabled: bool, desc: str):
     return tqdm(
         total=total, file=sys.stderr, disable=not show, unit="frame", desc=desc, leave=False
     )
+
+
+# BT.709 luma coefficients (HD video; what browsers assume for untagged HD and what we tag)
+_KR, _KB = 0.2126, 0.0722
+_KG = 1.0 - _KR - _KB
+_SHARP_ITERATIONS = 3
+
+
+def _upsample2(c: np.ndarray) -> np.ndarray:
+    """Bilinear 2x upsampling, centre-sited: what a decoder's chroma upsampler does."""
+    import cv2
+
+    h, w = c.shape
+    return cv2.resize(c, (2 * w, 2 * h), interpolation=cv2.INTER_LINEAR)
+
+
+def rgb_to_yuv420p(rgb: np.ndarray, *, iterations: int = _SHARP_ITERATIONS) -> np.ndarray:
+    """RGB -> planar 4:2:0 YUV, BT.709 limited range, with sharp-YUV chroma and luma.
+
+    Parameters
+    ----------
+    rgb : ndarray, uint8, shape (H, W, 3)
+        H and W even.
+    iterations : int
+        Refinements of the 2 x 2 chroma against the bilinear upsampling a decoder applies
+        (0: plain box average).
+
+    Returns
+    -------
+    ndarray, uint8, shape (H * 3 // 2, W)
+        The Y plane, then U and V (each (H/2, W/2), row-major), as ``av.VideoFrame`` wants it.
+
+    Examples
+    --------
+    >>> grey = np.full((4, 4, 3), 128, np.uint8)
+    >>> out = rgb_to_yuv420p(grey)
+    >>> out.shape, int(out[0, 0]), int(out[4, 0]), int(out[5, 0])
+    ((6, 4), 126, 128, 128)
+    """
+    x = np.asarray(rgb, dtype=np.float32)
+    h, w = x.shape[:2]
+    luma = _KR * x[..., 0] + _KG * x[..., 1] + _KB * x[..., 2]
+    cb = (x[..., 2] - luma) * (0.5 / (1.0 - _KB))
+    cr = (x[..., 0] - luma) * (0.5 / (1.0 - _KR))
+
+    def box(c: np.ndarray) -> np.ndarray:
+        return c.reshape(h // 2, 2, w // 2, 2).mean(axis=(1, 3))
+
+    cb_s, cr_s = box(cb), box(cr)
+    if iterations > 0:
+        for _ in range(int(iterations)):
+            # push each block by what the upsampled chroma still misses around it
+            cb_s = cb_s + box(cb - _upsample2(cb_s))
+            cr_s = cr_s + box(cr - _upsample2(cr_s))
+        ub, ur = _upsample2(cb_s), _upsample2(cr_s)
+        # decoded RGB = Y + (chroma part); the Y closest to the frame's RGB (least squares)
+        chroma_r = 2.0 * (1.0 - _KR) * ur
+        chroma_b = 2.0 * (1.0 - _KB) * ub
+        chroma_g = -(2.0 * _KB * (1.0 - _KB) / _KG) * ub - (2.0 * _KR * (1.0 - _KR) / _KG) * ur
+        luma = (x[..., 0] - chroma_r + x[..., 1] - chroma_g + x[..., 2] - chroma_b) / 3.0
+    out = np.empty((h * 3 // 2, w), dtype=np.uint8)
+    # limited ("tv") range: Y 16-235, chroma 16-240 around 128 (full range is ignored by some
+    # players, which then show crushed blacks and washed-out whites)
+    out[:h] = np.clip(16.0 + luma * (219.0 / 255.0) + 0.5, 0, 255)
+    n = (h // 2) * (w // 2)
+    flat = out[h:].reshape(-1)
+    flat[:n] = np.clip(128.0 + cb_s.ravel() * (224.0 / 255.0) + 0.5, 0, 255)
+    flat[n:] = np.clip(128.0 + cr_s.ravel() * (224.0 / 255.0) + 0.5, 0, 255)
+    return out
 
 
 def _check_frame(frame: np.ndarray, k: int, shape: tuple[int, ...] | None) -> np.ndarray:
@@ -242,9 +324,11 @@ def _encode(
             arr = first if k == 0 else _check_frame(arr, k, first.shape)
             if pad_h or pad_w:
                 arr = np.pad(arr, ((0, pad_h), (0, pad_w), (0, 0)), mode="edge")
-            vf = av.VideoFrame.from_ndarray(arr, format="rgb24")
             if fmt == "gif":
-                vf = vf.reformat(format="rgb8")
+                vf = av.VideoFrame.from_ndarray(arr, format="rgb24").reformat(format="rgb8")
+            else:
+                vf = av.VideoFrame.from_ndarray(rgb_to_yuv420p(arr), format="yuv420p")
+                _tag_bt709(vf)
             vf.pts = k
             vf.time_base = 1 / rate
             container.mux(vs.encode(vf))
@@ -273,11 +357,21 @@ def _chain(first: np.ndarray, rest: Iterator[np.ndarray]) -> Iterator[np.ndarray
     yield from rest
 
 
+def _tag_bt709(obj) -> None:
+    """Mark a frame or codec context as BT.709, limited range (what rgb_to_yuv420p makes)."""
+    # libavutil enum values: AVCOL_PRI_BT709 = AVCOL_TRC_BT709 = AVCOL_SPC_BT709 = 1, MPEG = 1
+    obj.colorspace = 1
+    obj.color_range = 1
+    obj.color_primaries = 1
+    obj.color_trc = 1
+
+
 def _video_stream(container, fmt: str, rate: Fraction, width: int, height: int):
     if fmt == "mp4":
         vs = container.add_stream("libx264", rate=rate)
         vs.pix_fmt = "yuv420p"
-        vs.options = {"crf": "20", "preset": "veryfast"}
+        # chroma quantized 4 steps finer than luma: the red lips' edge keeps its hue
+        vs.options = {"crf": "20", "preset": "veryfast", "x264-params": "chroma-qp-offset=-4"}
     elif fmt == "webm":
         vs = container.add_stream("libvpx-vp9", rate=rate)
         vs.pix_fmt = "yuv420p"
@@ -289,6 +383,8 @@ def _video_stream(container, fmt: str, rate: Fraction, width: int, height: int):
         vs.pix_fmt = "rgb8"
     vs.width, vs.height = width, height
     vs.time_base = 1 / rate
+    if fmt != "gif":
+        _tag_bt709(vs.codec_context)
     return vs
 
 
