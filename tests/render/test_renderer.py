@@ -176,9 +176,11 @@ def test_tongue_tip_rises_with_fap44(renderer, syn_face, syn_deformer):
         renderer.mouth.draw(img, v, f)
         cx = int(round(renderer.mouth.center_x))
         col = img[:, cx - 1 : cx + 2].astype(float).mean(1)
-        # tongue pixels: clearly red, not dark cavity, not white teeth
+        # tongue pixels: clearly red, not dark cavity, not white teeth; below the red wet inner
+        # surface of the upper lip (at most inner_lip.upper_max MNS0 under its edge)
         red = (col[:, 0] > 110) & (col[:, 0] - col[:, 1] > 45)
-        rows = np.flatnonzero(red[int(up[:, 1].min()) : int(lo[:, 1].max()) + 1])
+        y_top = int(np.ceil(np.interp(cx, up[:, 0], up[:, 1]) + 0.10 * renderer.mouth.mns)) + 1
+        rows = np.flatnonzero(red[y_top : int(lo[:, 1].max()) + 1])
         return rows.min() if rows.size else 10**6
 
     low, high = tongue_top(base + faps(f44=-400, f46=-300)), tongue_top(base + faps(f44=800))
@@ -192,17 +194,21 @@ def test_lower_teeth_follow_the_jaw(renderer, syn_face):
     yu = np.full(xs.shape, 200.0, np.float32)
     yl = np.full(xs.shape, 359.0, np.float32)
 
+    def layers(f):
+        out = {}
+        m.shade(xs, ys, yu, yl, f, out)
+        return out
+
     def lower_teeth_rows(jaw):
-        w = m._weights(xs, ys, yu, yl, faps(f3=jaw))
-        return np.flatnonzero(w[:, 3, 4] > 0.05)
+        return np.flatnonzero(layers(faps(f3=jaw))["lower_teeth"][:, 3] > 0.05)
 
     r0, r1 = lower_teeth_rows(0), lower_teeth_rows(512)
     shift = r1.max() - r0.max()  # the bottom edge (the top one hides behind the upper teeth)
     assert shift == pytest.approx(512 / 1024 * m.mns, abs=1.0)
     # the upper teeth stay put
-    w0 = m._weights(xs, ys, yu, yl, faps(f3=0))
-    w1 = m._weights(xs, ys, yu, yl, faps(f3=512))
-    np.testing.assert_array_equal(w0[..., 6] > 0.05, w1[..., 6] > 0.05)
+    w0 = layers(faps(f3=0))["upper_teeth"]
+    w1 = layers(faps(f3=512))["upper_teeth"]
+    np.testing.assert_array_equal(w0 > 0.05, w1 > 0.05)
 
 
 def test_renderer_size_and_crop(syn_face, syn_deformer):

@@ -135,35 +135,44 @@ def rgb_to_yuv420p(rgb: np.ndarray, *, iterations: int = _SHARP_ITERATIONS) -> n
     >>> out.shape, int(out[0, 0]), int(out[4, 0]), int(out[5, 0])
     ((6, 4), 126, 128, 128)
     """
+    import cv2
+
     x = np.asarray(rgb, dtype=np.float32)
     h, w = x.shape[:2]
-    luma = _KR * x[..., 0] + _KG * x[..., 1] + _KB * x[..., 2]
-    cb = (x[..., 2] - luma) * (0.5 / (1.0 - _KB))
-    cr = (x[..., 0] - luma) * (0.5 / (1.0 - _KR))
-
-    def box(c: np.ndarray) -> np.ndarray:
-        return c.reshape(h // 2, 2, w // 2, 2).mean(axis=(1, 3))
-
-    cb_s, cr_s = box(cb), box(cr)
+    half = (w // 2, h // 2)
+    # chroma is linear in RGB: the 2 x 2 means of the chroma are the chroma of the 2 x 2 means
+    cb_w = np.array([-_KR, -_KG, 1.0 - _KB]) * (0.5 / (1.0 - _KB))
+    cr_w = np.array([1.0 - _KR, -_KG, -_KB]) * (0.5 / (1.0 - _KR))
+    box_rgb = cv2.resize(x, half, interpolation=cv2.INTER_AREA)
+    cb_box = cv2.transform(box_rgb, cb_w[None].astype(np.float32))
+    cr_box = cv2.transform(box_rgb, cr_w[None].astype(np.float32))
+    cb_s, cr_s = cb_box, cr_box
     if iterations > 0:
+
+        def box(c: np.ndarray) -> np.ndarray:  # the mean of each 2 x 2 block
+            return cv2.resize(c, half, interpolation=cv2.INTER_AREA)
+
         for _ in range(int(iterations)):
             # push each block by what the upsampled chroma still misses around it
-            cb_s = cb_s + box(cb - _upsample2(cb_s))
-            cr_s = cr_s + box(cr - _upsample2(cr_s))
-        ub, ur = _upsample2(cb_s), _upsample2(cr_s)
-        # decoded RGB = Y + (chroma part); the Y closest to the frame's RGB (least squares)
-        chroma_r = 2.0 * (1.0 - _KR) * ur
-        chroma_b = 2.0 * (1.0 - _KB) * ub
-        chroma_g = -(2.0 * _KB * (1.0 - _KB) / _KG) * ub - (2.0 * _KR * (1.0 - _KR) / _KG) * ur
-        luma = (x[..., 0] - chroma_r + x[..., 1] - chroma_g + x[..., 2] - chroma_b) / 3.0
+            cb_s = cb_s + (cb_box - box(_upsample2(cb_s)))
+            cr_s = cr_s + (cr_box - box(_upsample2(cr_s)))
+        # decoded RGB = Y + (chroma part); the Y closest to the frame's RGB (least squares):
+        # the mean of R, G and B minus the mean of their chroma terms
+        k_b = (2.0 * (1.0 - _KB) - 2.0 * _KB * (1.0 - _KB) / _KG) / 3.0
+        k_r = (2.0 * (1.0 - _KR) - 2.0 * _KR * (1.0 - _KR) / _KG) / 3.0
+        luma = cv2.transform(x, np.full((1, 3), 1.0 / 3.0, np.float32))
+        luma -= np.float32(k_b) * _upsample2(cb_s) + np.float32(k_r) * _upsample2(cr_s)
+    else:
+        luma = cv2.transform(x, np.array([[_KR, _KG, _KB]], np.float32))
     out = np.empty((h * 3 // 2, w), dtype=np.uint8)
     # limited ("tv") range: Y 16-235, chroma 16-240 around 128 (full range is ignored by some
     # players, which then show crushed blacks and washed-out whites)
-    out[:h] = np.clip(16.0 + luma * (219.0 / 255.0) + 0.5, 0, 255)
+    # (cv2.convertScaleAbs would fold negatives up; saturate_cast via astype after clipping)
+    out[:h] = np.clip(luma * np.float32(219.0 / 255.0) + np.float32(16.5), 0, 255)
     n = (h // 2) * (w // 2)
     flat = out[h:].reshape(-1)
-    flat[:n] = np.clip(128.0 + cb_s.ravel() * (224.0 / 255.0) + 0.5, 0, 255)
-    flat[n:] = np.clip(128.0 + cr_s.ravel() * (224.0 / 255.0) + 0.5, 0, 255)
+    flat[:n] = np.clip(cb_s.ravel() * np.float32(224.0 / 255.0) + np.float32(128.5), 0, 255)
+    flat[n:] = np.clip(cr_s.ravel() * np.float32(224.0 / 255.0) + np.float32(128.5), 0, 255)
     return out
 
 

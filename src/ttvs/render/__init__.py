@@ -4,7 +4,13 @@
 only the moving region) and draws the mouth interior in the lips' opening.
 """
 
-from ttvs.render.mouth import MouthModel, find_inner_lips, opening_area
+from ttvs.render.mouth import (
+    MouthModel,
+    face_colors,
+    find_inner_lips,
+    mouth_document,
+    opening_area,
+)
 from ttvs.render.renderer import Renderer, default_crop
 from ttvs.render.warp import TriangleWarper, affine_to_source, rasterize
 
@@ -12,6 +18,8 @@ __all__ = [
     "Renderer",
     "default_crop",
     "MouthModel",
+    "face_colors",
+    "mouth_document",
     "find_inner_lips",
     "opening_area",
     "TriangleWarper",

@@ -1,14 +1,22 @@
 """The mouth interior drawn inside the lips' opening (paper section 3).
 
-A fixed model in the opening between the deformed inner upper and inner lower lip contours: a dark
-cavity, the upper teeth fixed to the skull (a band hanging from the *neutral* upper inner lip line),
-the lower teeth moving with the jaw (FAP 3 displacement, FAP 15 sideways), a tongue riding on the
-jaw whose tip and body follow FAPs 44 (tip up), 45 (tip forward), 46 (body up) and 47 (roll), all
-lit by a brightness that rises with the opening and falls with lip protrusion (FAPs 16/17).
+A fixed model in the opening between the deformed inner upper and inner lower lip contours: a
+cavity that darkens away from the lips, the tongue riding on the jaw (tip and body follow FAPs 44,
+45, 46, 47), the lower teeth moving with the jaw (FAP 3 displacement, FAP 15 sideways), the upper
+teeth and gum fixed to the skull (hanging from the *neutral* upper inner lip line), and in front
+of everything the lips' wet inner surface, which covers the top of the upper teeth and the bottom
+of the lower ones as the lips part.
+
+Light is the photo's: the teeth are the sclera's colour (sampled in the eye contours when the
+face is loaded, :func:`face_colors`) times the enamel's albedo and tint, dimmed by the mouth's
+aperture, the upper lip's shadow, the arch turning away and lip protrusion; the inner lip is the
+photo's lip colour, darker and wetter. Teeth are shaded one by one (a smooth convex profile and
+rounded biting corners), never outlined.
 
 Everything is clipped to the opening, with an exact per-column vertical coverage as anti-aliasing:
 nothing is drawn outside the lips and nothing at all when the lips touch. The layer is computed
-on the opening's bounding box only (a few thousand pixels) with numpy.
+on the opening's bounding box only (a few thousand pixels) with numpy. The web page draws the
+same model with the same numbers (``mouth_document`` in the face document; app.js drawMouth).
 
 All lengths below are in units of the face's MNS0 or MW0 (mouth-nose separation, mouth width), so
 the model scales with the face and the output size.
@@ -19,6 +27,7 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from ttvs import resources
@@ -26,19 +35,22 @@ from ttvs.types import Face
 
 log = logging.getLogger(__name__)
 
-__all__ = ["MouthModel", "InnerLips", "find_inner_lips", "opening_area"]
+__all__ = [
+    "MouthModel",
+    "InnerLips",
+    "find_inner_lips",
+    "opening_area",
+    "face_colors",
+    "mouth_document",
+]
 
 # The model's numbers (colours, dental geometry, light) and their provenance: data/render/mouth.toml
 _P = resources.load_toml("render/mouth.toml")
 _C = {k: np.array(v, dtype=np.float32) for k, v in _P["colors"].items()}
 _G = _P["geometry"]
 _L = _P["light"]
-_CAVITY_DEEP, _CAVITY_EDGE, _TEETH = _C["cavity_deep"], _C["cavity_edge"], _C["teeth"]
-_GUM, _TONGUE, _TONGUE_DARK, _SHADOW = _C["gum"], _C["tongue"], _C["tongue_dark"], _C["shadow"]
-#: the colours the interior is a per-pixel weighted sum of (see ``MouthModel._weights``)
-_PALETTE = np.stack(
-    [_CAVITY_DEEP, _CAVITY_EDGE, _TONGUE_DARK, _TONGUE, _TEETH, _GUM, _TEETH, _SHADOW]
-).astype(np.float32)
+_T = _P["teeth"]
+_W = _P["inner_lip"]
 
 # geometry, in MNS0 (vertical) and MW0 (horizontal) of the face
 UPPER_TEETH_TOP = float(_G["upper_teeth_top"])
@@ -49,7 +61,6 @@ UPPER_TEETH_HALF_WIDTH = float(_G["upper_teeth_half_width"])
 LOWER_TEETH_HALF_WIDTH = float(_G["lower_teeth_half_width"])
 TOOTH_BOUNDARIES = tuple(float(x) for x in _G["tooth_boundaries"])
 TONGUE_HALF_WIDTH = float(_G["tongue_half_width"])
-DORSUM_REST = float(_G["dorsum_rest"])
 TIP_GAIN = float(_G["tip_gain"])
 BODY_GAIN = float(_G["body_gain"])
 MIN_OPENING_PX2 = float(_L["min_opening_px2"])
@@ -190,12 +201,94 @@ _SUBCOLUMNS = np.array([-0.375, -0.125, 0.125, 0.375])
 
 
 def _clip(a, lo, hi):
-    """``np.clip`` without its per-call overhead (this runs ~40 times per frame)."""
+    """``np.clip`` without its per-call overhead (this runs ~60 times per frame)."""
     return np.minimum(np.maximum(a, lo), hi)
 
 
 def _monotone(x: np.ndarray) -> np.ndarray:
     return np.maximum.accumulate(x)
+
+
+def _luma(rgb: np.ndarray) -> np.ndarray:
+    return rgb[..., 0] * 0.299 + rgb[..., 1] * 0.587 + rgb[..., 2] * 0.114
+
+
+def _polygon_pixels(image: np.ndarray, poly: np.ndarray, erode: int = 0) -> np.ndarray:
+    """RGB pixels (n, 3) inside a polygon of photo-pixel points (optionally eroded)."""
+    h, w = image.shape[:2]
+    lo = np.maximum(np.floor(poly.min(axis=0)).astype(int) - 2, 0)
+    hi = np.minimum(np.ceil(poly.max(axis=0)).astype(int) + 3, [w, h])
+    if np.any(hi - lo < 3):
+        return np.zeros((0, 3), np.float32)
+    mask = np.zeros((hi[1] - lo[1], hi[0] - lo[0]), np.uint8)
+    cv2.fillPoly(mask, [np.round((poly - lo) * 4).astype(np.int32)], 1, cv2.LINE_8, 2)
+    if erode:
+        mask = cv2.erode(mask, np.ones((2 * erode + 1,) * 2, np.uint8))
+    region = image[lo[1] : hi[1], lo[0] : hi[0]]
+    return region[mask > 0].astype(np.float32)
+
+
+def _closed(face: Face, upper: str, lower: str) -> np.ndarray | None:
+    c = face.contours
+    if upper not in c or lower not in c or len(c[upper]) < 3 or len(c[lower]) < 3:
+        return None
+    v = np.asarray(face.vertices, dtype=np.float64)
+    return np.concatenate([v[list(c[upper])], v[list(c[lower])][::-1]])
+
+
+def face_colors(face: Face) -> dict[str, list[float]]:
+    """The photo's own eye-white and lip colours, which light the mouth interior.
+
+    ``sclera``: inside both eye contours (eroded by 1 px off the lashes), the pixels of low
+    saturation (not iris, skin or lashes) in the top tenth of luma; the brighter eye wins (the
+    lit side of the face). ``lip``: the median of the upper and lower vermilion (between the
+    inner and outer lip contours). The data table's defaults stand in for a face without those
+    contours or with too few such pixels.
+
+    Returns
+    -------
+    dict
+        ``{"sclera": [r, g, b], "lip": [r, g, b]}``, floats 0..255.
+    """
+    img = face.image
+    sclera = None
+    best = -1.0
+    for eye in ("r", "l"):
+        poly = _closed(face, f"eye_{eye}_upper", f"eye_{eye}_lower")
+        if poly is None:
+            continue
+        px = _polygon_pixels(img, poly, erode=1)
+        if len(px) < 20:
+            continue
+        mx, mn = px.max(axis=1), px.min(axis=1)
+        grey = px[(mx - mn) < 0.28 * np.maximum(mx, 1.0)]
+        if len(grey) < 8:
+            continue
+        lum = _luma(grey)
+        top = grey[lum >= np.percentile(lum, 90)]
+        val = float(_luma(top.mean(axis=0)))
+        if val > best:
+            best, sclera = val, top.mean(axis=0)
+    lips = []
+    for side in ("upper", "lower"):
+        poly = _closed(face, f"lip_outer_{side}", f"lip_inner_{side}")
+        if poly is not None:
+            lips.append(_polygon_pixels(img, poly))
+    lip_px = np.concatenate(lips) if lips else np.zeros((0, 3), np.float32)
+    lip = np.median(lip_px, axis=0) if len(lip_px) >= 20 else _C["lip_default"]
+    if sclera is None:
+        sclera = _C["sclera_default"]
+    return {
+        "sclera": [round(float(x), 2) for x in sclera],
+        "lip": [round(float(x), 2) for x in lip],
+    }
+
+
+def mouth_document(face: Face) -> dict:
+    """The mouth model for a browser renderer: the data table plus this face's colours."""
+    doc = {k: (dict(v) if isinstance(v, dict) else v) for k, v in _P.items()}
+    doc["face"] = face_colors(face)
+    return doc
 
 
 class MouthModel:
@@ -209,9 +302,18 @@ class MouthModel:
         Neutral vertex positions in output pixels.
     mns_px, mw_px : float
         MNS0 and MW0 of the face in output pixels.
+    colors : dict, optional
+        The face's sampled colours (:func:`face_colors`); the table's defaults if omitted.
     """
 
-    def __init__(self, lips: InnerLips, neutral: np.ndarray, mns_px: float, mw_px: float) -> None:
+    def __init__(
+        self,
+        lips: InnerLips,
+        neutral: np.ndarray,
+        mns_px: float,
+        mw_px: float,
+        colors: dict | None = None,
+    ) -> None:
         self.lips = lips
         self.mns = float(mns_px)
         self.mw = float(mw_px)
@@ -220,11 +322,17 @@ class MouthModel:
         self._nu_x, self._nu_y = _monotone(up[:, 0]), up[:, 1].copy()
         self._nl_x, self._nl_y = _monotone(lo[:, 0]), lo[:, 1].copy()
         self.center_x = 0.5 * (up[0, 0] + up[-1, 0])  # the skull's midline at the mouth
-        # the dark lines between teeth, tabulated once over the mouth's width at 1/4 px
-        half = 0.6 * self.mw + 4.0
-        self._gap_dx = np.arange(-half, half, 0.25)
-        self._gap_upper = self._gaps(self._gap_dx, 1.0).astype(np.float32)
-        self._gap_lower = self._gaps(self._gap_dx, 0.8).astype(np.float32)
+        colors = colors or {}
+        sclera = np.asarray(colors.get("sclera", _C["sclera_default"]), dtype=np.float32)
+        lip = np.asarray(colors.get("lip", _C["lip_default"]), dtype=np.float32)
+        #: the teeth's colour in full light: the sclera's, times enamel albedo and ivory tint
+        self.sclera_luma = float(_luma(sclera))
+        k = float(_T["neutral"])
+        white = k * self.sclera_luma + (1.0 - k) * sclera
+        self.teeth_rgb = (white * float(_T["albedo"]) * np.asarray(_T["tint"])).astype(np.float32)
+        self.inner_lip_rgb = (lip * np.asarray(_W["gain"], dtype=np.float32)).astype(np.float32)
+        bounds = np.asarray(TOOTH_BOUNDARIES, dtype=np.float64) * self.mw
+        self._tooth_at = (bounds, np.arange(bounds.size, dtype=np.float64))
 
     def opening(self, vertices: np.ndarray) -> float:
         """Area of the lips' opening in px^2 for deformed output-pixel ``vertices``."""
@@ -275,126 +383,167 @@ class MouthModel:
         xs32 = xs.astype(np.float32)
         yu32 = yu_s32.reshape(-1, _SUBCOLUMNS.size).mean(axis=1)
         yl32 = yl_s32.reshape(-1, _SUBCOLUMNS.size).mean(axis=1)
-        weights = self._weights(xs32, ys, yu32, yl32, fap_values)  # (h, w, K)
-        weights *= cov[..., None]
+        rgb = self.shade(xs32, ys, yu32, yl32, fap_values)  # (h, w, 3)
         region = out[y0:y1, x0:x1]
-        h, w = cov.shape
-        layer = (weights.reshape(-1, weights.shape[-1]) @ _PALETTE).reshape(h, w, 3)
-        layer += region * (1.0 - cov)[..., None]
+        c = cov[..., None]
+        layer = rgb * c + region * (1.0 - c)
         np.copyto(region, _clip(layer + 0.5, 0, 255).astype(np.uint8))
         return True
 
-    def _weights(
+    def shade(
         self,
         xs: np.ndarray,
         ys: np.ndarray,
         yu: np.ndarray,
         yl: np.ndarray,
         f: np.ndarray,
+        layers: dict | None = None,
     ) -> np.ndarray:
-        """Per-pixel weights ``(len(ys), len(xs), K)`` of the colours of :data:`_PALETTE`.
+        """The interior's colour ``(len(ys), len(xs), 3)`` (float32, 0..255) before clipping.
 
-        The interior is painted back to front (cavity, tongue, lower teeth, gum, upper teeth),
-        each element an alpha over what is behind, then lit; the result is a weighted sum of a few
-        fixed colours, evaluated as one small matrix product.
+        Painted back to front, each element an alpha over what is behind: cavity, tongue,
+        lower teeth, gum, upper teeth, then the inner lip surfaces. ``layers``, when given, is
+        filled with each element's visibility (same shape as the picture, for tests).
+
+        Parameters
+        ----------
+        xs : ndarray, float32, shape (w,)
+            Pixel columns (output px).
+        ys : ndarray, float32, shape (h, 1)
+            Pixel rows.
+        yu, yl : ndarray, float32, shape (w,)
+            The inner upper and lower lip's y in each column.
+        f : ndarray, shape (68,)
+            FAP values.
         """
         mns, mw = self.mns, self.mw
         fapu_mns, fapu_mw = mns / 1024.0, mw / 1024.0
         jaw_dy = max(float(f[2]), 0.0) * fapu_mns  # FAP 3 open_jaw, down
         jaw_dx = -float(f[14]) * fapu_mw  # FAP 15 shift_jaw, positive to the face's right (-x)
-        open_h = float(np.max(yl - yu))
+        open_h = max(float(np.max(yl - yu)), 0.0)
         protrusion = max(float(f[15]), 0.0) + max(float(f[16]), 0.0)  # FAPs 16, 17 forward
-        brightness = float(
-            _clip(_L["base"] + _L["per_opening"] * open_h / mns, _L["base"], _L["max"])
-            * (1.0 - _L["protrusion_drop"] * _clip(protrusion / _L["protrusion_full"], 0.0, 1.0))
-        )
+        exposure = min(max(_L["base"] + _L["per_opening"] * open_h / mns, _L["base"]), _L["max"])
+        exposure *= 1.0 - _L["protrusion_drop"] * min(protrusion / _L["protrusion_full"], 1.0)
 
         line_y = np.interp(xs, self._nu_x, self._nu_y).astype(np.float32)  # skull reference
         cx = self.center_x
-        ux = _clip((xs - cx) / (UPPER_TEETH_HALF_WIDTH * mw), -1.5, 1.5)
-        lx = _clip((xs - cx - jaw_dx) / (LOWER_TEETH_HALF_WIDTH * mw), -1.5, 1.5)
-        mid_y = 0.5 * (yu + yl)
-        half_h = np.maximum(0.5 * (yl - yu), 0.5)
+        dx = xs - cx
+        ux = _clip(dx / (UPPER_TEETH_HALF_WIDTH * mw), -1.5, 1.5)
+        lx = _clip((dx - jaw_dx) / (LOWER_TEETH_HALF_WIDTH * mw), -1.5, 1.5)
+        h_loc = np.maximum(yl - yu, 0.0)  # the local opening of each column
 
-        # cavity: dark at the back and middle, redder toward the lips and the corners
-        span_x = max(float(xs[-1] - xs[0]) * 0.5, 1.0)
-        ox = (xs - 0.5 * (xs[0] + xs[-1])) / span_x
-        r2 = ox**2 + ((ys - mid_y) / (half_h + 0.25 * mns)) ** 2
-        t_cav = np.minimum(r2, 1.0) ** 0.7
+        # light on everything behind the lips: aperture, the upper lip's shadow, dark corners
+        half_span = max(0.5 * float(xs[-1] - xs[0]), 1.0)
+        ox = (xs - 0.5 * float(xs[0] + xs[-1])) / half_span
+        light = (
+            exposure
+            * (
+                1.0
+                - _L["lip_shadow"]
+                * np.exp(-np.maximum(ys - yu, 0.0) / (_L["lip_shadow_len"] * mns))
+            )
+            * (1.0 - _L["corner_dark"] * np.minimum(np.abs(ox), 1.0) ** 3)
+        )
 
-        # tongue: rides on the jaw; at rest its tip touches where the teeth meet. Seen from the
-        # front, its outline is the higher of the body's wide dome and the tip's narrow one.
-        rest_y = line_y + (UPPER_TEETH_EDGE - 0.5 * TEETH_OVERLAP) * mns + jaw_dy
-        tip_y = rest_y - TIP_GAIN * float(f[43]) * fapu_mns  # FAP 44 up
-        # the dorsum, seen behind the tip, rises above the teeth line when the jaw is closed
-        body_y = rest_y - DORSUM_REST * mns - BODY_GAIN * float(f[45]) * fapu_mns  # FAP 46 up
-        thrust = float(_clip(float(f[44]) / 600.0, -1.0, 1.0))  # FAP 45 forward (MW)
-        roll = float(f[46]) / 512.0  # FAP 47 (AU; 512 is a clear U)
-        tx = (xs - cx - jaw_dx) / (TONGUE_HALF_WIDTH * mw)
-        tip_w = 0.40 + 0.12 * thrust
-        body_top = body_y + (0.28 - 0.2 * roll) * mns * tx**2
-        tip_top = tip_y + 0.45 * mns * (tx / tip_w) ** 2
-        top = np.minimum(body_top, tip_top)
-        side = _clip((1.0 - np.abs(tx)) * 6.0, 0.0, 1.0)
-        a_t = _clip((ys - top) * 0.6 + 0.5, 0.0, 1.0) * side  # a soft, rounded edge
-        depth = _clip((ys - top) / (0.5 * mns), 0.0, 1.0)  # lit on top, darker lower down
-        t_light = (1.0 - 0.65 * depth) * (1.0 - 0.5 * np.minimum(tx**2, 1.0)) * (1.0 + 0.1 * thrust)
+        # cavity: the deep colour away from the lips and the corners (wider: darker)
+        dist = np.minimum(
+            np.minimum(ys - yu, yl - ys), _L["corner_depth"] * half_span * (1.0 - np.abs(ox))
+        )
+        deep = 1.0 - np.exp(-np.maximum(dist, 0.0) / (_L["cavity_depth"] * mns))
+        rgb = _C["cavity_edge"] + deep[..., None] * (_C["cavity_deep"] - _C["cavity_edge"])
 
-        # lower teeth: move with the jaw; their edge dips a little toward the sides
+        # tongue: rides on the jaw; its tip (narrow) rises with FAP 44 behind the upper teeth,
+        # its body (wide) with FAP 46; seen from the front, the higher of the two outlines
         lt_top = line_y + (UPPER_TEETH_EDGE - TEETH_OVERLAP) * mns + jaw_dy + 0.10 * mns * lx**2
+        rest_y = (
+            line_y
+            + (UPPER_TEETH_EDGE - TEETH_OVERLAP + float(_G["tongue_rest"])) * mns
+            + float(_G["tongue_jaw"]) * jaw_dy
+        )
+        tx = (dx - jaw_dx) / (TONGUE_HALF_WIDTH * mw)
+        thrust = min(max(float(f[44]) / 600.0, -1.0), 1.0)  # FAP 45 forward
+        roll = float(f[46]) / 512.0  # FAP 47 (AU; 512 is a clear U)
+        tip_w = float(_G["tip_half_width"]) / TONGUE_HALF_WIDTH * (1.0 + 0.25 * thrust)
+        tip_top = rest_y - TIP_GAIN * float(f[43]) * fapu_mns + 0.45 * mns * (tx / tip_w) ** 2
+        body_top = (
+            rest_y
+            + float(_G["body_drop"]) * mns
+            - BODY_GAIN * float(f[45]) * fapu_mns
+            + (0.28 - 0.2 * roll) * mns * tx**2
+        )
+        top = np.minimum(tip_top, body_top)
+        a_t = _clip((ys - top) * 0.7 + 0.5, 0.0, 1.0) * _clip((1.0 - np.abs(tx)) * 6.0, 0.0, 1.0)
+        # lit where it shows first (its top, or the tip's front just under the upper teeth),
+        # darker lower down
+        ut_edge0 = line_y + UPPER_TEETH_EDGE * mns * (
+            1.0 - float(_G["arch"]) * np.minimum(ux**2, 1.0)
+        )
+        depth = _clip((ys - np.maximum(top, ut_edge0)) / (0.5 * mns), 0.0, 1.0)
+        t_lit = (1.0 - depth) * (1.0 - 0.5 * np.minimum(tx**2, 1.0))
+        tongue = _C["tongue_dark"] + t_lit[..., None] * (_C["tongue"] - _C["tongue_dark"])
+        rgb += a_t[..., None] * (tongue * light[..., None] - rgb)
+        behind = rgb  # what shows through the incisal edge
+
+        # teeth: one by one along the arch, convex (darker at their sides, smoothly)
+        bounds, idx = self._tooth_at
+        tooth = np.interp(np.abs(dx), bounds, idx)
+        ring = 0.5 + 0.5 * np.cos(2.0 * np.pi * tooth)  # 1 between two teeth, 0 mid-tooth
+        shade = 1.0 - float(_T["tooth_shade"]) * ring
+        corner = ring**4 * float(_T["notch"]) * mns  # rounded biting corners
+
+        # lower teeth: with the jaw
         lt_bot = lt_top + LOWER_TEETH_HEIGHT * mns
         a_lt = (
-            _clip(ys - lt_top + 0.5, 0.0, 1.0)
+            _clip(ys - (lt_top + corner) + 0.5, 0.0, 1.0)
             * _clip(lt_bot - ys + 0.5, 0.0, 1.0)
             * _clip((1.0 - np.abs(lx)) * 4.0, 0.0, 1.0)
         )
-        shade_lt = (
-            0.72
-            * (1.0 - 0.7 * np.minimum(lx**2, 1.0))
-            * np.interp(xs - cx - jaw_dx, self._gap_dx, self._gap_lower)
+        lt_lit = (
+            float(_T["lower_gain"])
+            * shade
+            * (1.0 - float(_T["side_dark"]) * np.minimum(lx**2, 1.0))
         )
+        rgb = rgb + a_lt[..., None] * ((light * lt_lit)[..., None] * self.teeth_rgb - rgb)
 
-        # upper teeth: fixed to the skull, from the gum line to the biting edge (which curves up
-        # at the sides, where the arch turns away), gum above
+        # gum and upper teeth: fixed to the skull; the biting edge rises at the arch's sides
         ut_top = line_y + UPPER_TEETH_TOP * mns
-        ut_edge = line_y + UPPER_TEETH_EDGE * mns * (1.0 - 0.35 * np.minimum(ux**2, 1.0))
+        ut_edge = ut_edge0 - corner
         side_u = _clip((1.0 - np.abs(ux)) * 4.0, 0.0, 1.0)
         a_gum = _clip(ut_top - ys + 0.5, 0.0, 1.0) * side_u
         a_ut = _clip(ys - ut_top + 0.5, 0.0, 1.0) * _clip(ut_edge - ys + 0.5, 0.0, 1.0) * side_u
-        edge_d = _clip((ut_edge - ys) / (0.12 * mns), 0.0, 1.0)  # translucent, greyer edge
-        shade_ut = (1.0 - 0.7 * np.minimum(ux**2, 1.0)) * np.interp(
-            xs - cx, self._gap_dx, self._gap_upper
+        rgb = rgb + a_gum[..., None] * ((light[..., None] * _C["gum"]) - rgb)
+        ut_lit = shade * (1.0 - float(_T["side_dark"]) * np.minimum(ux**2, 1.0))
+        ut_rgb = (light * ut_lit)[..., None] * self.teeth_rgb
+        # the incisal edge is translucent: the cavity or the tongue behind shows through
+        tr = float(_T["translucency"]) * _clip(
+            1.0 - (ut_edge - ys) / (float(_T["translucent_len"]) * mns), 0.0, 1.0
         )
+        ut_rgb = ut_rgb + tr[..., None] * (behind - ut_rgb)
+        rgb = rgb + a_ut[..., None] * (ut_rgb - rgb)
 
-        # light: the upper lip shades the top of the opening, the corners are in shadow
-        light = (
-            brightness
-            * (1.0 - 0.5 * np.exp(-np.maximum(ys - yu, 0.0) / (0.10 * mns)))
-            * (1.0 - 0.25 * np.exp(-np.maximum(yl - ys, 0.0) / (0.08 * mns)))
-            * (1.0 - 0.6 * np.minimum(np.abs(ox), 1.0) ** 3)
+        # the lips' wet inner surface: grows as they part, covers the top of the upper teeth
+        wu = np.minimum(float(_W["upper_max"]) * mns, float(_W["frac"]) * h_loc) + 0.3
+        wl = np.minimum(float(_W["lower_max"]) * mns, float(_W["frac"]) * h_loc) + 0.3
+        su = (ys - yu) / wu  # 0 at the lip's edge, 1 where it turns inward
+        sl = (yl - ys) / wl
+        a_wu = _clip((1.0 - su) * wu, 0.0, 1.0)
+        a_wl = _clip((1.0 - sl) * wl, 0.0, 1.0)
+        gloss = float(_W["gloss"])
+        wet_u = (
+            1.0
+            - float(_W["inward_dark"]) * _clip(su, 0.0, 1.0)
+            + gloss * np.exp(-(((su - 0.3) / 0.25) ** 2))
         )
-        # back to front: each element's visibility is its alpha times what covers it
-        v_ut = a_ut
-        v_gum = a_gum * (1.0 - a_ut)
-        v_lt = a_lt * (1.0 - v_ut - v_gum)
-        v_t = a_t * (1.0 - v_ut - v_gum - v_lt)
-        v_cav = 1.0 - v_ut - v_gum - v_lt - v_t
-        wts = np.empty(ys.shape[:1] + xs.shape + (len(_PALETTE),), dtype=np.float32)
-        wts[..., 0] = v_cav * (1.0 - t_cav) * light
-        wts[..., 1] = v_cav * t_cav * light
-        wts[..., 2] = v_t * (1.0 - t_light) * light
-        wts[..., 3] = v_t * t_light * light
-        wts[..., 4] = v_lt * shade_lt * light
-        wts[..., 5] = v_gum * light
-        wts[..., 6] = v_ut * (shade_ut * (0.85 + 0.15 * edge_d)) * light
-        wts[..., 7] = (1.0 - light) * (1.0 - v_cav)  # shadows are warm, not grey
-        return wts
-
-    def _gaps(self, dx: np.ndarray, scale: float) -> np.ndarray:
-        """Dark lines between teeth, shape (len(dx),): 1 on a tooth, darker at a boundary."""
-        g = np.ones_like(dx)
-        w = max(0.010 * self.mw, 0.5)
-        for b in TOOTH_BOUNDARIES:
-            for s in (-1.0, 1.0) if b else (1.0,):
-                g *= 1.0 - 0.16 * np.exp(-(((dx - s * b * scale * self.mw) / w) ** 2))
-        return g
+        wet_l = (
+            1.0
+            - float(_W["inward_dark"]) * _clip(sl, 0.0, 1.0)
+            + gloss * np.exp(-(((sl - 0.35) / 0.25) ** 2))
+        )
+        rgb = rgb + a_wl[..., None] * (wet_l[..., None] * self.inner_lip_rgb - rgb)
+        rgb = rgb + a_wu[..., None] * (wet_u[..., None] * self.inner_lip_rgb - rgb)
+        if layers is not None:
+            layers.update(
+                tongue=a_t, lower_teeth=a_lt, gum=a_gum, upper_teeth=a_ut, inner_upper=a_wu,
+                inner_lower=a_wl, deep=deep, light=light, translucent=tr,
+            )  # fmt: skip
+        return rgb

@@ -7,7 +7,7 @@ import logging
 import cv2
 import numpy as np
 
-from ttvs.render.mouth import MouthModel, find_inner_lips
+from ttvs.render.mouth import MouthModel, face_colors, find_inner_lips
 from ttvs.render.warp import TriangleWarper
 from ttvs.types import N_FAPS, Face
 
@@ -71,7 +71,9 @@ class Renderer:
         mns = float(face.fapu.get("MNS0", 0.0)) * self.scale
         mw = float(face.fapu.get("MW0", 0.0)) * self.scale
         self.mouth = (
-            MouthModel(lips, self.neutral, mns, mw) if lips and mns > 0 and mw > 0 else None
+            MouthModel(lips, self.neutral, mns, mw, face_colors(face))
+            if lips and mns > 0 and mw > 0
+            else None
         )
         self._tris = np.asarray(face.triangles, dtype=np.intp)
 
