@@ -481,7 +481,8 @@ class MouthModel:
         depth = _clip((ys - np.maximum(top, ut_edge0)) / (0.5 * mns), 0.0, 1.0)
         t_lit = (1.0 - depth) * (1.0 - 0.5 * np.minimum(tx**2, 1.0))
         tongue = _C["tongue_dark"] + t_lit[..., None] * (_C["tongue"] - _C["tongue_dark"])
-        rgb += a_t[..., None] * (tongue * light[..., None] - rgb)
+        bounce = _C["shadow"] * (1.0 - light)[..., None]  # shadows are warm (lips, tongue)
+        rgb += a_t[..., None] * (tongue * light[..., None] + bounce - rgb)
         behind = rgb  # what shows through the incisal edge
 
         # teeth: one by one along the arch, convex (darker at their sides, smoothly)
@@ -503,7 +504,8 @@ class MouthModel:
             * shade
             * (1.0 - float(_T["side_dark"]) * np.minimum(lx**2, 1.0))
         )
-        rgb = rgb + a_lt[..., None] * ((light * lt_lit)[..., None] * self.teeth_rgb - rgb)
+        lt_rgb = (light * lt_lit)[..., None] * self.teeth_rgb + bounce
+        rgb = rgb + a_lt[..., None] * (lt_rgb - rgb)
 
         # gum and upper teeth: fixed to the skull; the biting edge rises at the arch's sides
         ut_top = line_y + UPPER_TEETH_TOP * mns
@@ -511,9 +513,9 @@ class MouthModel:
         side_u = _clip((1.0 - np.abs(ux)) * 4.0, 0.0, 1.0)
         a_gum = _clip(ut_top - ys + 0.5, 0.0, 1.0) * side_u
         a_ut = _clip(ys - ut_top + 0.5, 0.0, 1.0) * _clip(ut_edge - ys + 0.5, 0.0, 1.0) * side_u
-        rgb = rgb + a_gum[..., None] * ((light[..., None] * _C["gum"]) - rgb)
+        rgb = rgb + a_gum[..., None] * ((light[..., None] * _C["gum"]) + bounce - rgb)
         ut_lit = shade * (1.0 - float(_T["side_dark"]) * np.minimum(ux**2, 1.0))
-        ut_rgb = (light * ut_lit)[..., None] * self.teeth_rgb
+        ut_rgb = (light * ut_lit)[..., None] * self.teeth_rgb + bounce
         # the incisal edge is translucent: the cavity or the tongue behind shows through
         tr = float(_T["translucency"]) * _clip(
             1.0 - (ut_edge - ys) / (float(_T["translucent_len"]) * mns), 0.0, 1.0
