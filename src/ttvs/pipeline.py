@@ -238,8 +238,14 @@ def load_face(spec: str | Path | None = None) -> Face:
 
 
 def face_dict(face_model: Face) -> dict:
-    """JSON-able mesh, deformation matrix, feature points and FAPUs for a browser renderer."""
-    return face.deformer(face_model).to_dict()
+    """JSON-able mesh, deformation matrix, feature points and FAPUs for a browser renderer.
+
+    ``mouth`` is the renderer's mouth model (data/render/mouth.toml) with this face's sampled
+    colours (``mouth["face"]``: sclera, lip), so the page draws the same interior.
+    """
+    doc = face.deformer(face_model).to_dict()
+    doc["mouth"] = render.mouth_document(face_model)
+    return doc
 
 
 def fit_face(

@@ -840,7 +840,7 @@ class Service:
         doc["feature_points"] = {str(k): int(v) for k, v in f.feature_points.items()}
         doc["fapu"] = {str(k): float(v) for k, v in f.fapu.items()}
         try:  # the renderer's mouth model (a data table), so the page draws the same interior
-            doc["mouth"] = resources.load_toml("render/mouth.toml")
+            doc.setdefault("mouth", resources.load_toml("render/mouth.toml"))
         except (OSError, ValueError, TtvsError):
             _LOGGER.info("no render/mouth.toml: the page uses its built-in mouth model")
         if len(self._face_json) < 4 * self.limits.max_faces:
