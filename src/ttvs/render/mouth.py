@@ -285,9 +285,14 @@ def face_colors(face: Face) -> dict[str, list[float]]:
 
 
 def mouth_document(face: Face) -> dict:
-    """The mouth model for a browser renderer: the data table plus this face's colours."""
+    """The mouth model for a browser renderer: the data table, this face's colours (``face``)
+    and the inner lip's vertex chains (``upper``, ``lower``) the renderer uses."""
     doc = {k: (dict(v) if isinstance(v, dict) else v) for k, v in _P.items()}
     doc["face"] = face_colors(face)
+    lips = find_inner_lips(face)
+    if lips is not None:  # the renderer's own inner-lip chains (vertex indices, by neutral x)
+        doc["upper"] = [int(i) for i in lips.upper]
+        doc["lower"] = [int(i) for i in lips.lower]
     return doc
 
 

@@ -38,6 +38,13 @@ const state = {
   error: null,
 };
 window.ttvs = state;  // for the end-to-end test and for curious users
+/* Draw the face at one FAP vector (68 values, FAP 1..68): for tests and tools. */
+state.renderFaps = (vals) => {
+  state.fap.fill(0);
+  vals.forEach((v, j) => { state.fap[j + 1] = v; });
+  deform();
+  draw();
+};
 
 /* ---------------------------------------------------------------------------------------- */
 /* HTTP                                                                                        */
@@ -104,7 +111,7 @@ function normalizeFace(doc) {
     id: doc.id, width: size[0], height: size[1], nV, neutral, tri,
     mRows: Int32Array.from(rows), mCols: Int32Array.from(cols), mVals: Float64Array.from(vals),
     fp, fapu: doc.fapu || {}, inner, outer, photoUrl: doc.photo_url,
-    innerUpper, centerX, mouth: doc.mouth || MOUTH_DEFAULT,
+    innerUpper, centerX, contours, mouth: doc.mouth || null, mouthModel: null,
   };
 }
 
@@ -217,131 +224,215 @@ function warpTriangle(ctx, img, s, s0x, s0y, s1x, s1y, s2x, s2y, d0x, d0y, d1x, 
   ctx.restore();
 }
 
-/* The mouth model of the server's renderer (data/render/mouth.toml, sent with the face; these
- * are its values as a fall-back): lengths in MNS0 (vertical) and MW0 (horizontal) from the
+/* The mouth interior: the same model as the server's renderer (ttvs/render/mouth.py), with the
+ * same numbers (data/render/mouth.toml) and the face's colours sampled by the server (sclera,
+ * lip) and its inner-lip vertex chains, all in the face document's "mouth". Computed per pixel
+ * over the opening's bounding box with the same formulas, then blended into the canvas with
+ * the same per-column coverage, so the page and the video show the same mouth (tests/web/
+ * test_browser.py compares them). Lengths in MNS0 (vertical) and MW0 (horizontal) from the
  * NEUTRAL inner upper lip line. */
-const MOUTH_DEFAULT = {
-  colors: { cavity_deep: [22, 6, 8], cavity_edge: [98, 36, 40], teeth: [206, 198, 184],
-            gum: [149, 74, 77], tongue: [172, 84, 86], tongue_dark: [96, 34, 38],
-            shadow: [46, 16, 16] },
-  geometry: { upper_teeth_top: -0.35, upper_teeth_edge: 0.16, teeth_overlap: 0.05,
-              lower_teeth_height: 0.34, upper_teeth_half_width: 0.35, lower_teeth_half_width: 0.30,
-              tooth_boundaries: [0.0, 0.13, 0.235, 0.32], tongue_half_width: 0.36,
-              dorsum_rest: 0.35, tip_gain: 0.75, body_gain: 0.5 },
-  light: { base: 0.3, per_opening: 0.9, max: 1.0, protrusion_drop: 0.35, protrusion_full: 500.0 },
-};
 
 const clamp = (x, lo, hi) => Math.max(lo, Math.min(hi, x));
 
-/* Inside the inner lip contour: a dark cavity, the tongue riding on the jaw (FAPs 44, 46), the
- * lower teeth moving with the jaw (FAP 3), the gum and upper teeth fixed to the skull, all lit by
- * a brightness that rises with the opening and falls with protrusion (FAPs 16/17). */
+/* np.interp: xp non-decreasing, clamped at both ends. */
+function interp(x, xp, fp) {
+  const n = xp.length;
+  if (x <= xp[0]) return fp[0];
+  if (x >= xp[n - 1]) return fp[n - 1];
+  let lo = 0, hi = n - 1;
+  while (hi - lo > 1) {
+    const mid = (lo + hi) >> 1;
+    if (xp[mid] <= x) lo = mid; else hi = mid;
+  }
+  const d = xp[hi] - xp[lo];
+  return d > 0 ? fp[lo] + (fp[hi] - fp[lo]) * (x - xp[lo]) / d : fp[hi];
+}
+
+const cummax = (a) => { const o = a.slice(); for (let i = 1; i < o.length; i++) o[i] = Math.max(o[i], o[i - 1]); return o; };
+const luma = (c) => 0.299 * c[0] + 0.587 * c[1] + 0.114 * c[2];
+
+/* Per face and canvas scale: the chains, the neutral lines and the colours (MouthModel.__init__). */
+function mouthModel(face, s, off) {
+  const M = face.mouth;
+  if (!M || !M.geometry || !M.teeth || !M.inner_lip) return null;
+  let upper = M.upper, lower = M.lower;
+  if (!(Array.isArray(upper) && Array.isArray(lower) && upper.length >= 2 && lower.length >= 2)) {
+    const c = face.contours || {};
+    upper = c.lip_inner_upper; lower = c.lip_inner_lower;
+    if (!(Array.isArray(upper) && Array.isArray(lower) && upper.length >= 2)) return null;
+  }
+  const N = face.neutral;
+  const px = (i) => [(N[2 * i] + 0.5 - off[0]) * s - 0.5, (N[2 * i + 1] + 0.5 - off[1]) * s - 0.5];
+  const byX = (ch) => (px(ch[0])[0] <= px(ch[ch.length - 1])[0] ? ch : ch.slice().reverse());
+  upper = byX(upper); lower = byX(lower);
+  const nu = upper.map(px), nl = lower.map(px);
+  const mw = (face.fapu.MW0 || 0) * s, mns = (face.fapu.MNS0 || 0) * s;
+  if (!(mw > 0 && mns > 0)) return null;
+  const C = M.colors, T = M.teeth, W = M.inner_lip, fc = M.face || {};
+  const sclera = fc.sclera || C.sclera_default, lip = fc.lip || C.lip_default;
+  const L = luma(sclera), k = T.neutral;
+  const teeth = sclera.map((v, i) => (k * L + (1 - k) * v) * T.albedo * T.tint[i]);
+  return {
+    M, upper, lower, mw, mns, s, off, teeth, scleraLuma: L,
+    innerLip: lip.map((v, i) => v * W.gain[i]),
+    nuX: cummax(nu.map((p) => p[0])), nuY: nu.map((p) => p[1]),
+    nlX: cummax(nl.map((p) => p[0])), nlY: nl.map((p) => p[1]),
+    centerX: 0.5 * (nu[0][0] + nu[nu.length - 1][0]),
+    bounds: M.geometry.tooth_boundaries.map((b) => b * mw),
+  };
+}
+
+const SUBCOLUMNS = [-0.375, -0.125, 0.125, 0.375];
+
 function drawMouth(ctx, s) {
   const f = state.face;
-  if (!f.inner) return;
-  const V = state.verts, N = f.neutral, fap = state.fap;
-  const pts = f.inner.map((i) => [V[2 * i] * s, V[2 * i + 1] * s]);
+  const off = state.viewOffset || [0, 0];  // photo px at the canvas origin (framing)
+  const key = `${s},${off[0]},${off[1]}`;
+  if (f.mouthKey !== key) { f.mouthModel = mouthModel(f, s, off); f.mouthKey = key; }
+  const m = f.mouthModel;
+  if (!m) return;
+  const V = state.verts, fap = state.fap;
+  const pos = (i) => [(V[2 * i] + 0.5 - off[0]) * s - 0.5, (V[2 * i + 1] + 0.5 - off[1]) * s - 0.5];
+  const up = m.upper.map(pos), lo = m.lower.map(pos);
+  // closed lips (shoelace area of upper, then lower reversed)
+  const poly = up.concat(lo.slice().reverse());
   let area = 0;
-  for (let i = 0; i < pts.length; i++) {
-    const [x0, y0] = pts[i], [x1, y1] = pts[(i + 1) % pts.length];
+  for (let i = 0; i < poly.length; i++) {
+    const [x0, y0] = poly[i], [x1, y1] = poly[(i + 1) % poly.length];
     area += x0 * y1 - x1 * y0;
   }
-  if (Math.abs(area) / 2 < 0.5) return;
-  let minX = 1e9, maxX = -1e9, minY = 1e9, maxY = -1e9;
-  for (const [x, y] of pts) {
-    minX = Math.min(minX, x); maxX = Math.max(maxX, x); minY = Math.min(minY, y); maxY = Math.max(maxY, y);
+  if (Math.max(0.5 * area, 0) < m.M.light.min_opening_px2) return;
+  const W = ctx.canvas.width, H = ctx.canvas.height;
+  let mnx = 1e9, mxx = -1e9, mny = 1e9, mxy = -1e9;
+  for (const [x, y] of poly) { mnx = Math.min(mnx, x); mxx = Math.max(mxx, x); mny = Math.min(mny, y); mxy = Math.max(mxy, y); }
+  const x0 = Math.max(Math.floor(mnx), 0), x1 = Math.min(Math.ceil(mxx) + 1, W);
+  const y0 = Math.max(Math.floor(mny) - 1, 0), y1 = Math.min(Math.ceil(mxy) + 2, H);
+  const w = x1 - x0, h = y1 - y0;
+  if (w < 2 || h < 2) return;
+  const uX = cummax(up.map((p) => p[0])), uY = up.map((p) => p[1]);
+  const lX = cummax(lo.map((p) => p[0])), lY = lo.map((p) => p[1]);
+  const nsub = SUBCOLUMNS.length;
+  const yuS = new Float64Array(w * nsub), ylS = new Float64Array(w * nsub);
+  let maxOpen = -1e9;
+  for (let i = 0; i < w; i++) {
+    for (let k = 0; k < nsub; k++) {
+      const x = x0 + i + SUBCOLUMNS[k], j = i * nsub + k;
+      const gap = Math.max(interp(x, m.nlX, m.nlY) - interp(x, m.nuX, m.nuY), 0);
+      yuS[j] = interp(x, uX, uY);
+      ylS[j] = interp(x, lX, lY) - gap;
+      maxOpen = Math.max(maxOpen, ylS[j] - yuS[j]);
+    }
   }
-  const M = f.mouth, G = M.geometry, L = M.light, C = M.colors;
-  const mw = (f.fapu.MW0 || (maxX - minX) / s) * s;
-  const mns = (f.fapu.MNS0 || 0.43 * mw / s) * s;
-  const jaw = Math.max(0, fap[3] || 0) * mns / 1024;  // FAP 3 open_jaw: the chin goes down
-  const protrusion = Math.max(0, fap[16] || 0) + Math.max(0, fap[17] || 0);
-  const open = maxY - minY;
-  const light = clamp(L.base + L.per_opening * open / mns, L.base, L.max)
-    * (1 - L.protrusion_drop * clamp(protrusion / L.protrusion_full, 0, 1));
-  const col = (c, k = 1) => {  // lit colour: c x light, the rest bounced light off the walls
-    const sh = C.shadow, l = light * k;
-    return `rgb(${c.map((v, i) => Math.round(v * l + sh[i] * (1 - l))).join(",")})`;
-  };
-  // the neutral inner upper lip line y(x): the skull's reference for the teeth
-  const line = f.innerUpper.map((i) => [N[2 * i] * s, N[2 * i + 1] * s]).sort((a, b) => a[0] - b[0]);
-  const lineY = (x) => {
-    if (x <= line[0][0]) return line[0][1];
-    for (let i = 1; i < line.length; i++) {
-      if (x <= line[i][0]) {
-        const [x0, y0] = line[i - 1], [x1, y1] = line[i], w = (x - x0) / ((x1 - x0) || 1);
-        return y0 + w * (y1 - y0);
+  if (maxOpen <= 0.02) return;
+  const cov = new Float64Array(w * h);
+  let any = false;
+  const yu = new Float64Array(w), yl = new Float64Array(w);
+  for (let i = 0; i < w; i++) {
+    let su = 0, sl = 0;
+    for (let k = 0; k < nsub; k++) { su += yuS[i * nsub + k]; sl += ylS[i * nsub + k]; }
+    yu[i] = su / nsub; yl[i] = sl / nsub;
+    for (let r = 0; r < h; r++) {
+      const y = y0 + r;
+      let c = 0;
+      for (let k = 0; k < nsub; k++) {
+        c += clamp(Math.min(y + 0.5, ylS[i * nsub + k]) - Math.max(y - 0.5, yuS[i * nsub + k]), 0, 1);
       }
-    }
-    return line[line.length - 1][1];
-  };
-  const cx = f.centerX * s;
-  ctx.save();
-  ctx.beginPath();
-  pts.forEach(([x, y], i) => (i ? ctx.lineTo(x, y) : ctx.moveTo(x, y)));
-  ctx.closePath();
-  ctx.clip();
-  // cavity: dark at the back, redder toward the lips and corners
-  const midY = (minY + maxY) / 2, rx = Math.max(1, (maxX - minX) / 2);
-  const grad = ctx.createRadialGradient(cx, midY, 0, cx, midY, rx);
-  grad.addColorStop(0, col(C.cavity_deep));
-  grad.addColorStop(1, col(C.cavity_edge));
-  ctx.fillStyle = grad;
-  ctx.fillRect(minX - 2, minY - 2, maxX - minX + 4, maxY - minY + 4);
-  // a filled outline between top(x) and bottom(x) for x in [x0, x1]
-  const shape = (x0, x1, top, bottom, fill) => {
-    const n = 24, xs = [];
-    for (let k = 0; k <= n; k++) xs.push(x0 + (k / n) * (x1 - x0));
-    ctx.beginPath();
-    xs.forEach((x, k) => (k ? ctx.lineTo(x, top(x)) : ctx.moveTo(x, top(x))));
-    for (let k = n; k >= 0; k--) ctx.lineTo(xs[k], bottom(xs[k]));
-    ctx.closePath();
-    ctx.fillStyle = fill;
-    ctx.fill();
-  };
-  const deep = maxY + mns;
-  // tongue: rests where the teeth meet; its tip follows FAP 44, its dorsum FAP 46
-  const restY = (x) => lineY(x) + (G.upper_teeth_edge - 0.5 * G.teeth_overlap) * mns + jaw;
-  const thw = G.tongue_half_width * mw;
-  const tongueTop = (x) => {
-    const tx = (x - cx) / thw, r = restY(x);
-    const body = r - G.dorsum_rest * mns - G.body_gain * (fap[46] || 0) * mns / 1024 + 0.28 * mns * tx * tx;
-    const tip = r - G.tip_gain * (fap[44] || 0) * mns / 1024 + 0.45 * mns * (tx / 0.4) ** 2;
-    return Math.min(body, tip);
-  };
-  const tg = ctx.createLinearGradient(0, restY(cx) - 0.4 * mns, 0, restY(cx) + 0.5 * mns);
-  tg.addColorStop(0, col(C.tongue));
-  tg.addColorStop(1, col(C.tongue_dark));
-  shape(cx - thw, cx + thw, tongueTop, () => deep, tg);
-  // lower teeth: with the jaw; the edge dips toward the sides
-  const lhw = G.lower_teeth_half_width * mw;
-  const ltTop = (x) => lineY(x) + (G.upper_teeth_edge - G.teeth_overlap) * mns + jaw
-    + 0.10 * mns * ((x - cx) / lhw) ** 2;
-  shape(cx - lhw, cx + lhw, ltTop, (x) => ltTop(x) + G.lower_teeth_height * mns, col(C.teeth, 0.72));
-  // gum and upper teeth: fixed to the skull; the biting edge curves up at the sides
-  const uhw = G.upper_teeth_half_width * mw;
-  const utTop = (x) => lineY(x) + G.upper_teeth_top * mns;
-  const utEdge = (x) => lineY(x) + G.upper_teeth_edge * mns * (1 - 0.35 * Math.min(((x - cx) / uhw) ** 2, 1));
-  shape(cx - uhw, cx + uhw, (x) => utTop(x) - mns, utTop, col(C.gum));
-  shape(cx - uhw, cx + uhw, utTop, utEdge, col(C.teeth));
-  // gaps between the upper teeth
-  ctx.strokeStyle = "rgba(60, 40, 36, 0.35)";
-  ctx.lineWidth = Math.max(0.6, 0.012 * mw);
-  ctx.beginPath();
-  for (const b of G.tooth_boundaries) {
-    for (const side of b === 0 ? [0] : [-1, 1]) {
-      const x = cx + side * b * mw;
-      ctx.moveTo(x, utTop(x)); ctx.lineTo(x, utEdge(x));
+      cov[r * w + i] = c / nsub;
+      if (c > 0) any = true;
     }
   }
-  ctx.stroke();
-  // the upper lip shades the top of the opening
-  const sh = ctx.createLinearGradient(0, minY, 0, minY + 0.25 * mns);
-  sh.addColorStop(0, "rgba(30, 8, 10, 0.55)");
-  sh.addColorStop(1, "rgba(30, 8, 10, 0)");
-  ctx.fillStyle = sh;
-  ctx.fillRect(minX - 2, minY - 2, maxX - minX + 4, 0.25 * mns + 2);
-  ctx.restore();
+  if (!any) return;
+  const img = ctx.getImageData(x0, y0, w, h), d = img.data;
+  shadeMouth(m, x0, y0, w, h, yu, yl, fap, (r, i, rgb) => {
+    const c = cov[r * w + i];
+    if (c <= 0) return;
+    const p = 4 * (r * w + i);
+    for (let ch = 0; ch < 3; ch++) d[p + ch] = clamp(Math.floor(rgb[ch] * c + d[p + ch] * (1 - c) + 0.5), 0, 255);
+  });
+  ctx.putImageData(img, x0, y0);
+}
+
+/* MouthModel.shade, pixel by pixel: cavity, tongue, lower teeth, gum, upper teeth, inner lips. */
+function shadeMouth(m, x0, y0, w, h, yuA, ylA, fap, put) {
+  const M = m.M, G = M.geometry, Lt = M.light, T = M.teeth, Wl = M.inner_lip, C = M.colors;
+  const mns = m.mns, mw = m.mw, fm = mns / 1024, fw = mw / 1024;
+  const F = (n) => fap[n] || 0;
+  const jawDy = Math.max(F(3), 0) * fm, jawDx = -F(15) * fw;
+  let openH = 0;
+  for (let i = 0; i < w; i++) openH = Math.max(openH, ylA[i] - yuA[i]);
+  const prot = Math.max(F(16), 0) + Math.max(F(17), 0);
+  let exposure = Math.min(Math.max(Lt.base + Lt.per_opening * openH / mns, Lt.base), Lt.max);
+  exposure *= 1 - Lt.protrusion_drop * Math.min(prot / Lt.protrusion_full, 1);
+  const halfSpan = Math.max(0.5 * (w - 1), 1), midX = x0 + 0.5 * (w - 1);
+  const UTE = G.upper_teeth_edge, OV = G.teeth_overlap;
+  const thrust = clamp(F(45) / 600, -1, 1), roll = F(47) / 512;
+  const tipW = G.tip_half_width / G.tongue_half_width * (1 + 0.25 * thrust);
+  const idx = m.bounds.map((_, i) => i);
+  const rgb = [0, 0, 0], behind = [0, 0, 0];
+  for (let i = 0; i < w; i++) {
+    const x = x0 + i, yu = yuA[i], yl = ylA[i];
+    const lineY = interp(x, m.nuX, m.nuY), dx = x - m.centerX;
+    const ux = clamp(dx / (G.upper_teeth_half_width * mw), -1.5, 1.5);
+    const lx = clamp((dx - jawDx) / (G.lower_teeth_half_width * mw), -1.5, 1.5);
+    const hLoc = Math.max(yl - yu, 0);
+    const ox = (x - midX) / halfSpan;
+    const cornerLight = 1 - Lt.corner_dark * Math.min(Math.abs(ox), 1) ** 3;
+    const ltTop = lineY + (UTE - OV) * mns + jawDy + 0.10 * mns * lx * lx;
+    const restY = lineY + (UTE - OV + G.tongue_rest) * mns + G.tongue_jaw * jawDy;
+    const tx = (dx - jawDx) / (G.tongue_half_width * mw);
+    const tipTop = restY - G.tip_gain * F(44) * fm + 0.45 * mns * (tx / tipW) ** 2;
+    const bodyTop = restY + G.body_drop * mns - G.body_gain * F(46) * fm + (0.28 - 0.2 * roll) * mns * tx * tx;
+    const top = Math.min(tipTop, bodyTop);
+    const tSide = clamp((1 - Math.abs(tx)) * 6, 0, 1);
+    const utEdge0 = lineY + UTE * mns * (1 - G.arch * Math.min(ux * ux, 1));
+    const tLitX = 1 - 0.5 * Math.min(tx * tx, 1);
+    const tooth = interp(Math.abs(dx), m.bounds, idx);
+    const ring = 0.5 + 0.5 * Math.cos(2 * Math.PI * tooth);
+    const shade = 1 - T.tooth_shade * ring;
+    const corner = ring ** 4 * T.notch * mns;
+    const ltBot = ltTop + G.lower_teeth_height * mns;
+    const ltSide = clamp((1 - Math.abs(lx)) * 4, 0, 1);
+    const ltLit = T.lower_gain * shade * (1 - T.side_dark * Math.min(lx * lx, 1));
+    const utTop = lineY + G.upper_teeth_top * mns, utEdge = utEdge0 - corner;
+    const sideU = clamp((1 - Math.abs(ux)) * 4, 0, 1);
+    const utLit = shade * (1 - T.side_dark * Math.min(ux * ux, 1));
+    const wu = Math.min(Wl.upper_max * mns, Wl.frac * hLoc) + 0.3;
+    const wl = Math.min(Wl.lower_max * mns, Wl.frac * hLoc) + 0.3;
+    const cornerDist = Lt.corner_depth * halfSpan * (1 - Math.abs(ox));
+    for (let r = 0; r < h; r++) {
+      const y = y0 + r;
+      const light = exposure * (1 - Lt.lip_shadow * Math.exp(-Math.max(y - yu, 0) / (Lt.lip_shadow_len * mns))) * cornerLight;
+      const dist = Math.min(Math.min(y - yu, yl - y), cornerDist);
+      const deep = 1 - Math.exp(-Math.max(dist, 0) / (Lt.cavity_depth * mns));
+      const aT = clamp((y - top) * 0.7 + 0.5, 0, 1) * tSide;
+      const depth = clamp((y - Math.max(top, utEdge0)) / (0.5 * mns), 0, 1);
+      const tLit = (1 - depth) * tLitX;
+      const aLt = clamp(y - (ltTop + corner) + 0.5, 0, 1) * clamp(ltBot - y + 0.5, 0, 1) * ltSide;
+      const aGum = clamp(utTop - y + 0.5, 0, 1) * sideU;
+      const aUt = clamp(y - utTop + 0.5, 0, 1) * clamp(utEdge - y + 0.5, 0, 1) * sideU;
+      const tr = T.translucency * clamp(1 - (utEdge - y) / (T.translucent_len * mns), 0, 1);
+      const su = (y - yu) / wu, sl = (yl - y) / wl;
+      const aWu = clamp((1 - su) * wu, 0, 1), aWl = clamp((1 - sl) * wl, 0, 1);
+      const wetU = 1 - Wl.inward_dark * clamp(su, 0, 1) + Wl.gloss * Math.exp(-(((su - 0.3) / 0.25) ** 2));
+      const wetL = 1 - Wl.inward_dark * clamp(sl, 0, 1) + Wl.gloss * Math.exp(-(((sl - 0.35) / 0.25) ** 2));
+      for (let c = 0; c < 3; c++) {
+        const bounce = C.shadow[c] * (1 - light);
+        let v = C.cavity_edge[c] + deep * (C.cavity_deep[c] - C.cavity_edge[c]);
+        const tongue = C.tongue_dark[c] + tLit * (C.tongue[c] - C.tongue_dark[c]);
+        v += aT * (tongue * light + bounce - v);
+        const back = v;
+        v += aLt * (light * ltLit * m.teeth[c] + bounce - v);
+        v += aGum * (light * C.gum[c] + bounce - v);
+        let ut = light * utLit * m.teeth[c] + bounce;
+        ut += tr * (back - ut);
+        v += aUt * (ut - v);
+        v += aWl * (wetL * m.innerLip[c] - v);
+        v += aWu * (wetU * m.innerLip[c] - v);
+        rgb[c] = v;
+      }
+      put(r, i, rgb);
+    }
+  }
 }
 
 /* ---------------------------------------------------------------------------------------- */

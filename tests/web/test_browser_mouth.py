@@ -1,0 +1,115 @@
+"""The page's mouth is the renderer's mouth: the same FAP frames drawn by Chromium (app.js
+drawMouth) and by Python (ttvs.render), compared on the mouth box (issue 8 item 8).
+
+Both sides get the same data: the face document's ``mouth`` (data/render/mouth.toml, the face's
+sampled sclera and lip colours, the inner-lip vertex chains), and app.js evaluates the same
+formulas per pixel as :meth:`ttvs.render.mouth.MouthModel.shade`, with the same coverage. What
+may still differ, and sets the tolerances: the photo reaches the page as a JPEG (quality 92,
+~1-2 levels), the lips and skin around the opening are warped by canvas ``drawImage`` with
+per-triangle clips rather than by ``cv2.remap`` (bilinear sampling at other sub-pixel positions
+and 0.7 px seam overlaps), and JS computes in float64 where numpy uses float32. Measured on the
+default face (F_a ... I_zcs): inside the opening (the interior only, eroded by 1 px) mean
+absolute RGB difference 0.00-0.02 levels, 99 % of pixels exact; over the whole box (lips and
+skin, warped) 1.1-1.6 levels, SSIM of the luma 0.996-0.999. The tolerances leave room for a
+rounding flip or another Chromium's image decoder, not for a different model: inside <= 1 level
+on average with 99 % within 4, the box <= 4 on average, SSIM >= 0.97 (the old page's gradients
+and strokes differed from the renderer by tens of levels inside the opening).
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from .test_browser import CHROMIUM, FLAGS, ROOT, page, server  # noqa: F401
+
+pytestmark = [
+    pytest.mark.browser,
+    pytest.mark.slow,
+    pytest.mark.skipif(not CHROMIUM.exists(), reason="Debian chromium is not installed"),
+]
+
+VISEMES = ("F_a", "F_ai", "F_i", "F_u", "I_dtn", "I_zcs", "I_bpm")
+
+
+def _ssim(a: np.ndarray, b: np.ndarray) -> float:
+    """Global SSIM of two luma images (one window: the whole box)."""
+    c1, c2 = (0.01 * 255) ** 2, (0.03 * 255) ** 2
+    ma, mb = a.mean(), b.mean()
+    va, vb = a.var(), b.var()
+    cov = ((a - ma) * (b - mb)).mean()
+    return float((2 * ma * mb + c1) * (2 * cov + c2) / ((ma**2 + mb**2 + c1) * (va + vb + c2)))
+
+
+def test_page_draws_the_renderers_mouth(server, page):  # noqa: F811
+    from ttvs import face as face_mod
+    from ttvs.render import Renderer
+    from ttvs.types import VISEME_COLUMNS
+    from ttvs.viseme import load_visemes
+
+    page.goto(server + "/")
+    page.wait_for_function("window.ttvs && window.ttvs.ready && window.ttvs.face", timeout=30000)
+    assert page.evaluate("window.ttvs.face.mouth && window.ttvs.face.mouth.face") is not None
+    face = face_mod.load_face()
+    deform = face_mod.deformer(face)
+    h, w = face.image.shape[:2]
+    side = max(h, w)
+    # the page draws the whole photo scaled to its 512 px canvas, from the origin
+    scale = page.evaluate("window.ttvs.scale")
+    assert scale == pytest.approx(512 / side)
+    r = Renderer(face, size=512, crop=(0, 0, side))
+    lips = r.mouth.lips
+    table = load_visemes()
+    cells, stats = [], {}
+    for name in VISEMES:
+        f = np.zeros(68)
+        f[VISEME_COLUMNS] = table[name]
+        py = r.frame(deform(f), f)
+        v = r.to_output(deform(f))
+        up, lo = v[lips.upper], v[lips.lower]
+        pts = np.concatenate([up, lo[::-1]])
+        x0, y0 = (np.floor(pts.min(0)) - [6, 8]).astype(int)
+        x1, y1 = (np.ceil(pts.max(0)) + [7, 9]).astype(int)
+        data = page.evaluate(
+            """([vals, x, y, w, h]) => {
+                window.ttvs.renderFaps(vals);
+                const d = document.getElementById('face').getContext('2d')
+                  .getImageData(x, y, w, h).data;
+                return Array.from(d);
+            }""",
+            [f.tolist(), int(x0), int(y0), int(x1 - x0), int(y1 - y0)],
+        )
+        js = np.array(data, np.uint8).reshape(y1 - y0, x1 - x0, 4)[..., :3]
+        pyb = py[y0:y1, x0:x1]
+        mask = np.zeros(js.shape[:2], np.uint8)
+        cv2.fillPoly(mask, [np.round((pts - [x0, y0]) * 16).astype(np.int32)], 1, cv2.LINE_8, 4)
+        inner = cv2.erode(mask, np.ones((3, 3), np.uint8)) > 0
+        diff = np.abs(js.astype(float) - pyb.astype(float))
+        luma = [0.299, 0.587, 0.114]
+        stats[name] = dict(
+            box_mae=diff.mean(),
+            ssim=_ssim(js.astype(float) @ luma, pyb.astype(float) @ luma),
+            inner_mae=diff[inner].mean() if inner.any() else 0.0,
+            inner_p99=np.percentile(diff[inner].max(axis=1), 99) if inner.any() else 0.0,
+            n_inner=int(inner.sum()),
+        )
+        z = 4
+        pair = np.hstack([pyb, np.zeros((pyb.shape[0], 2, 3), np.uint8), js])
+        cells.append(cv2.resize(pair, None, fx=z, fy=z, interpolation=cv2.INTER_NEAREST))
+    out = ROOT / "out"
+    out.mkdir(exist_ok=True)
+    width = max(c.shape[1] for c in cells)
+    sheet = np.vstack([np.pad(c, ((0, 4), (0, width - c.shape[1]), (0, 0))) for c in cells])
+    cv2.imwrite(str(out / "web-mouth-python-vs-chromium.png"), sheet[:, :, ::-1])
+    print({k: {a: round(float(b), 3) for a, b in v.items()} for k, v in stats.items()})
+    for name, s in stats.items():
+        if name == "I_bpm":
+            assert s["n_inner"] == 0  # closed: nothing drawn on either side
+        else:
+            assert s["n_inner"] > 20, name
+            assert s["inner_mae"] <= 1.0, (name, s)
+            assert s["inner_p99"] <= 4.0, (name, s)
+        assert s["box_mae"] <= 4.0, (name, s)
+        assert s["ssim"] >= 0.97, (name, s)
+    assert not page.errors, page.errors
