@@ -284,11 +284,22 @@ def face_colors(face: Face) -> dict[str, list[float]]:
     }
 
 
+def _teeth_rgb(sclera: np.ndarray) -> np.ndarray:
+    """The teeth's colour in full light, float32 (3,): the sclera's (its colour cast partly
+    neutralized), times the enamel's albedo and ivory tint."""
+    sclera = np.asarray(sclera, dtype=np.float32)
+    k = float(_T["neutral"])
+    white = k * float(_luma(sclera)) + (1.0 - k) * sclera
+    return (white * float(_T["albedo"]) * np.asarray(_T["tint"])).astype(np.float32)
+
+
 def mouth_document(face: Face) -> dict:
     """The mouth model for a browser renderer: the data table, this face's colours (``face``)
     and the inner lip's vertex chains (``upper``, ``lower``) the renderer uses."""
     doc = {k: (dict(v) if isinstance(v, dict) else v) for k, v in _P.items()}
     doc["face"] = face_colors(face)
+    # for readers of the document: the teeth's colour in full light (the page derives it too)
+    doc["colors"]["teeth"] = [round(float(x), 2) for x in _teeth_rgb(doc["face"]["sclera"])]
     lips = find_inner_lips(face)
     if lips is not None:  # the renderer's own inner-lip chains (vertex indices, by neutral x)
         doc["upper"] = [int(i) for i in lips.upper]
@@ -332,9 +343,7 @@ class MouthModel:
         lip = np.asarray(colors.get("lip", _C["lip_default"]), dtype=np.float32)
         #: the teeth's colour in full light: the sclera's, times enamel albedo and ivory tint
         self.sclera_luma = float(_luma(sclera))
-        k = float(_T["neutral"])
-        white = k * self.sclera_luma + (1.0 - k) * sclera
-        self.teeth_rgb = (white * float(_T["albedo"]) * np.asarray(_T["tint"])).astype(np.float32)
+        self.teeth_rgb = _teeth_rgb(sclera)
         self.inner_lip_rgb = (lip * np.asarray(_W["gain"], dtype=np.float32)).astype(np.float32)
         bounds = np.asarray(TOOTH_BOUNDARIES, dtype=np.float64) * self.mw
         self._tooth_at = (bounds, np.arange(bounds.size, dtype=np.float64))
