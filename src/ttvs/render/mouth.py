@@ -52,6 +52,10 @@ _L = _P["light"]
 _T = _P["teeth"]
 _W = _P["inner_lip"]
 
+_PALETTE_KEYS = (
+    "cavity_edge", "cavity_deep", "tongue_dark", "tongue", "teeth", "gum", "shadow", "inner_lip",
+)  # fmt: skip
+
 # geometry, in MNS0 (vertical) and MW0 (horizontal) of the face
 UPPER_TEETH_TOP = float(_G["upper_teeth_top"])
 UPPER_TEETH_EDGE = float(_G["upper_teeth_edge"])
@@ -345,6 +349,11 @@ class MouthModel:
         self.sclera_luma = float(_luma(sclera))
         self.teeth_rgb = _teeth_rgb(sclera)
         self.inner_lip_rgb = (lip * np.asarray(_W["gain"], dtype=np.float32)).astype(np.float32)
+        #: the colours the interior is a per-pixel weighted sum of (order: _PALETTE_KEYS)
+        self._palette = np.stack(
+            [_C["cavity_edge"], _C["cavity_deep"], _C["tongue_dark"], _C["tongue"],
+             self.teeth_rgb, _C["gum"], _C["shadow"], self.inner_lip_rgb]
+        ).astype(np.float32)  # fmt: skip
         bounds = np.asarray(TOOTH_BOUNDARIES, dtype=np.float64) * self.mw
         self._tooth_at = (bounds, np.arange(bounds.size, dtype=np.float64))
 
@@ -464,7 +473,6 @@ class MouthModel:
             np.minimum(ys - yu, yl - ys), _L["corner_depth"] * half_span * (1.0 - np.abs(ox))
         )
         deep = 1.0 - np.exp(-np.maximum(dist, 0.0) / (_L["cavity_depth"] * mns))
-        rgb = _C["cavity_edge"] + deep[..., None] * (_C["cavity_deep"] - _C["cavity_edge"])
 
         # tongue: rides on the jaw; its tip (narrow) rises with FAP 44 behind the upper teeth,
         # its body (wide) with FAP 46; seen from the front, the higher of the two outlines
@@ -494,10 +502,6 @@ class MouthModel:
         )
         depth = _clip((ys - np.maximum(top, ut_edge0)) / (0.5 * mns), 0.0, 1.0)
         t_lit = (1.0 - depth) * (1.0 - 0.5 * np.minimum(tx**2, 1.0))
-        tongue = _C["tongue_dark"] + t_lit[..., None] * (_C["tongue"] - _C["tongue_dark"])
-        bounce = _C["shadow"] * (1.0 - light)[..., None]  # shadows are warm (lips, tongue)
-        rgb += a_t[..., None] * (tongue * light[..., None] + bounce - rgb)
-        behind = rgb  # what shows through the incisal edge
 
         # teeth: one by one along the arch, convex (darker at their sides, smoothly)
         bounds, idx = self._tooth_at
@@ -518,8 +522,6 @@ class MouthModel:
             * shade
             * (1.0 - float(_T["side_dark"]) * np.minimum(lx**2, 1.0))
         )
-        lt_rgb = (light * lt_lit)[..., None] * self.teeth_rgb + bounce
-        rgb = rgb + a_lt[..., None] * (lt_rgb - rgb)
 
         # gum and upper teeth: fixed to the skull; the biting edge rises at the arch's sides
         ut_top = line_y + UPPER_TEETH_TOP * mns
@@ -527,15 +529,11 @@ class MouthModel:
         side_u = _clip((1.0 - np.abs(ux)) * 4.0, 0.0, 1.0)
         a_gum = _clip(ut_top - ys + 0.5, 0.0, 1.0) * side_u
         a_ut = _clip(ys - ut_top + 0.5, 0.0, 1.0) * _clip(ut_edge - ys + 0.5, 0.0, 1.0) * side_u
-        rgb = rgb + a_gum[..., None] * ((light[..., None] * _C["gum"]) + bounce - rgb)
         ut_lit = shade * (1.0 - float(_T["side_dark"]) * np.minimum(ux**2, 1.0))
-        ut_rgb = (light * ut_lit)[..., None] * self.teeth_rgb + bounce
         # the incisal edge is translucent: the cavity or the tongue behind shows through
         tr = float(_T["translucency"]) * _clip(
             1.0 - (ut_edge - ys) / (float(_T["translucent_len"]) * mns), 0.0, 1.0
         )
-        ut_rgb = ut_rgb + tr[..., None] * (behind - ut_rgb)
-        rgb = rgb + a_ut[..., None] * (ut_rgb - rgb)
 
         # the lips' wet inner surface: grows as they part, covers the top of the upper teeth
         wu = np.minimum(float(_W["upper_max"]) * mns, float(_W["frac"]) * h_loc) + 0.3
@@ -555,8 +553,35 @@ class MouthModel:
             - float(_W["inward_dark"]) * _clip(sl, 0.0, 1.0)
             + gloss * np.exp(-(((sl - 0.35) / 0.25) ** 2))
         )
-        rgb = rgb + a_wl[..., None] * (wet_l[..., None] * self.inner_lip_rgb - rgb)
-        rgb = rgb + a_wu[..., None] * (wet_u[..., None] * self.inner_lip_rgb - rgb)
+
+        # Painted back to front (cavity, tongue, lower teeth, gum, upper teeth through whose
+        # edge the cavity and tongue show, lower then upper inner lip), each an alpha over what
+        # is behind. Every element's colour is a scalar field times one fixed colour (lit
+        # part + warm bounce in its shadow), so the picture is a weighted sum of the palette:
+        # the visibilities are composed front to back on scalar fields, then one matrix product.
+        k_lips = 1.0 - a_wu
+        w_x = k_lips * (1.0 - a_wl)  # what the inner lips leave visible
+        w_ut = w_x * a_ut
+        w_y = w_x - w_ut
+        w_gum = w_y * a_gum
+        w_rest = w_y - w_gum
+        w_lt = w_rest * a_lt
+        w_ut_tr = w_ut * tr
+        w_ut_own = w_ut - w_ut_tr
+        w_b = w_ut_tr + (w_rest - w_lt)  # cavity + tongue, seen directly or through the edge
+        w_tg = w_b * a_t
+        w_cav = w_b - w_tg
+        wts = np.empty(light.shape + (len(_PALETTE_KEYS),), dtype=np.float32)
+        wts[..., 0] = w_cav * (1.0 - deep)
+        wts[..., 1] = w_cav * deep
+        lit_tg = w_tg * light
+        wts[..., 2] = lit_tg * (1.0 - t_lit)
+        wts[..., 3] = lit_tg * t_lit
+        wts[..., 4] = light * (w_ut_own * ut_lit + w_lt * lt_lit)
+        wts[..., 5] = w_gum * light
+        wts[..., 6] = (w_ut_own + w_lt + w_gum + w_tg) * (1.0 - light)  # shadows are warm
+        wts[..., 7] = a_wu * wet_u + k_lips * a_wl * wet_l
+        rgb = (wts.reshape(-1, wts.shape[-1]) @ self._palette).reshape(light.shape + (3,))
         if layers is not None:
             layers.update(
                 tongue=a_t, lower_teeth=a_lt, gum=a_gum, upper_teeth=a_ut, inner_upper=a_wu,
