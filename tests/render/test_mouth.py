@@ -136,6 +136,18 @@ def test_upper_lip_covers_the_top_of_the_upper_teeth(setup):
     assert px[0] - px[1] > 25 and _luma(px) < _luma(lip)
 
 
+TONGUE_COLUMNS = np.array([44, 45, 46, 47]) - 1
+
+
+def _in_context(table, name, vowel="F_a"):
+    """``name``'s tongue (FAPs 44-47) with the jaw and lips halfway to ``vowel``'s: the
+    consonant inside a syllable like 'da' or 'la' (the viseme's own target nearly closes the
+    lips: teeth together, only the upper teeth between them)."""
+    f = 0.5 * (_faps(table, name) + _faps(table, vowel))
+    f[TONGUE_COLUMNS] = _faps(table, name)[TONGUE_COLUMNS]
+    return f
+
+
 def test_tongue_tip_shows_behind_the_upper_teeth_for_dtn(setup):
     """l/d/t/n raise the tip to the alveolar ridge: under the upper incisors' edge the opening
     shows tongue (lit, red), where /a/ shows the dark cavity."""
@@ -143,7 +155,7 @@ def test_tongue_tip_shows_behind_the_upper_teeth_for_dtn(setup):
     m = r.mouth
 
     def under_teeth(name):
-        f = _faps(table, name)
+        f = _in_context(table, name) if name != "F_a" else _faps(table, name)
         img = r.frame(deform(f), f)
         xs, ys, yu, yl, _, layers, inside = _model_view(r, deform, f)
         cols = np.abs(xs - m.center_x) < 0.08 * m.mw

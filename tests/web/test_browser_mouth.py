@@ -8,9 +8,10 @@ may still differ, and sets the tolerances: the photo reaches the page as a JPEG 
 ~1-2 levels), the lips and skin around the opening are warped by canvas ``drawImage`` with
 per-triangle clips rather than by ``cv2.remap`` (bilinear sampling at other sub-pixel positions
 and 0.7 px seam overlaps), and JS computes in float64 where numpy uses float32. Measured on the
-default face (F_a ... I_zcs): inside the opening (the interior only, eroded by 1 px) mean
-absolute RGB difference 0.00-0.02 levels, 99 % of pixels exact; over the whole box (lips and
-skin, warped) 1.1-1.6 levels, SSIM of the luma 0.996-0.999. The tolerances leave room for a
+default face (F_a ... I_zcs, and 'da': I_dtn's tongue tip in an open context): inside the
+opening (the interior only, eroded by 1 px) mean absolute RGB difference 0.00-0.05 levels, 99 %
+of pixels within 1; over the whole box (lips and skin, warped) 1.1-1.8 levels, SSIM of the luma
+0.996-0.999. The tolerances leave room for a
 rounding flip or another Chromium's image decoder, not for a different model: inside <= 1 level
 on average with 99 % within 4, the box <= 4 on average, SSIM >= 0.97 (the old page's gradients
 and strokes differed from the renderer by tens of levels inside the opening).
@@ -30,7 +31,8 @@ pytestmark = [
     pytest.mark.skipif(not CHROMIUM.exists(), reason="Debian chromium is not installed"),
 ]
 
-VISEMES = ("F_a", "F_ai", "F_i", "F_u", "I_dtn", "I_zcs", "I_bpm")
+VISEMES = ("F_a", "F_ai", "F_i", "F_u", "I_dtn", "I_zcs", "I_bpm", "da")
+TONGUE_COLUMNS = [43, 44, 45, 46]  # FAPs 44-47
 
 
 def _ssim(a: np.ndarray, b: np.ndarray) -> float:
@@ -64,7 +66,13 @@ def test_page_draws_the_renderers_mouth(server, page):  # noqa: F811
     cells, stats = [], {}
     for name in VISEMES:
         f = np.zeros(68)
-        f[VISEME_COLUMNS] = table[name]
+        if name == "da":  # I_dtn's raised tongue tip, jaw and lips halfway to F_a (visible)
+            c, a = np.zeros(68), np.zeros(68)
+            c[VISEME_COLUMNS], a[VISEME_COLUMNS] = table["I_dtn"], table["F_a"]
+            f = 0.5 * (c + a)
+            f[TONGUE_COLUMNS] = c[TONGUE_COLUMNS]
+        else:
+            f[VISEME_COLUMNS] = table[name]
         py = r.frame(deform(f), f)
         v = r.to_output(deform(f))
         up, lo = v[lips.upper], v[lips.lower]

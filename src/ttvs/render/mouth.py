@@ -501,7 +501,13 @@ class MouthModel:
             1.0 - float(_G["arch"]) * np.minimum(ux**2, 1.0)
         )
         depth = _clip((ys - np.maximum(top, ut_edge0)) / (0.5 * mns), 0.0, 1.0)
-        t_lit = (1.0 - depth) * (1.0 - 0.5 * np.minimum(tx**2, 1.0))
+        # rounded across (the tip's sides and the body's turn away) and in the upper teeth's
+        # shadow right under their edge
+        t_side = (1.0 - 0.5 * np.minimum(tx**2, 1.0)) * (
+            1.0 - 0.35 * np.minimum((tx / tip_w) ** 2, 1.0)
+        )
+        t_shadow = 1.0 - 0.3 * np.exp(-np.maximum(ys - ut_edge0, 0.0) / (0.06 * mns))
+        t_lit = (1.0 - depth) * t_side * t_shadow
 
         # teeth: one by one along the arch, convex (darker at their sides, smoothly)
         bounds, idx = self._tooth_at

@@ -385,7 +385,7 @@ function shadeMouth(m, x0, y0, w, h, yuA, ylA, fap, put) {
     const top = Math.min(tipTop, bodyTop);
     const tSide = clamp((1 - Math.abs(tx)) * 6, 0, 1);
     const utEdge0 = lineY + UTE * mns * (1 - G.arch * Math.min(ux * ux, 1));
-    const tLitX = 1 - 0.5 * Math.min(tx * tx, 1);
+    const tLitX = (1 - 0.5 * Math.min(tx * tx, 1)) * (1 - 0.35 * Math.min((tx / tipW) ** 2, 1));
     const tooth = interp(Math.abs(dx), m.bounds, idx);
     const ring = 0.5 + 0.5 * Math.cos(2 * Math.PI * tooth);
     const shade = 1 - T.tooth_shade * ring;
@@ -406,7 +406,7 @@ function shadeMouth(m, x0, y0, w, h, yuA, ylA, fap, put) {
       const deep = 1 - Math.exp(-Math.max(dist, 0) / (Lt.cavity_depth * mns));
       const aT = clamp((y - top) * 0.7 + 0.5, 0, 1) * tSide;
       const depth = clamp((y - Math.max(top, utEdge0)) / (0.5 * mns), 0, 1);
-      const tLit = (1 - depth) * tLitX;
+      const tLit = (1 - depth) * tLitX * (1 - 0.3 * Math.exp(-Math.max(y - utEdge0, 0) / (0.06 * mns)));
       const aLt = clamp(y - (ltTop + corner) + 0.5, 0, 1) * clamp(ltBot - y + 0.5, 0, 1) * ltSide;
       const aGum = clamp(utTop - y + 0.5, 0, 1) * sideU;
       const aUt = clamp(y - utTop + 0.5, 0, 1) * clamp(utEdge - y + 0.5, 0, 1) * sideU;
