@@ -11,12 +11,15 @@ import difflib
 import json
 import logging
 import os
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 from pathlib import Path
 
 from ttvs import __version__, export, pipeline
 from ttvs.errors import InputError, TtvsError, UsageError
+from ttvs.kernel.paths import check_distinct
 from ttvs.types import SpeechOptions
 
 _LOGGER = logging.getLogger("ttvs")
@@ -34,6 +37,15 @@ examples:
   ttvs visemes --sheet nihao.png --text 你好
   ttvs serve
 """
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread so that every atomic write removes its temporary file
+    (exactly as on Ctrl-C)."""
+
+
+def _on_sigterm(signum, frame):  # noqa: ARG001 - signal handler API
+    raise Terminated
 
 
 class _Parser(argparse.ArgumentParser):
@@ -122,7 +134,11 @@ def _side_outputs(p: argparse.ArgumentParser, *, fap: bool) -> None:
 
 
 def _face_args(
-    p: argparse.ArgumentParser, *, size: int = 512, size_help: str = "output width and height in px"
+    p: argparse.ArgumentParser,
+    *,
+    size: int = 512,
+    size_help: str = "output width and height in px",
+    framing: str = pipeline.DEFAULT_FRAMING,
 ) -> None:
     g = p.add_argument_group("face")
     g.add_argument(
@@ -132,6 +148,13 @@ def _face_args(
         "default: the bundled face",
     )
     g.add_argument("--size", type=int, default=size, help=f"{size_help} (default {size})")
+    g.add_argument(
+        "--framing",
+        default=framing,
+        choices=pipeline.FRAMINGS,
+        help="how much of the photo to show: portrait (head and shoulders), photo (the whole "
+        f"photo) or mouth (the lower face, for lip-reading) (default {framing})",
+    )
 
 
 def get_parser() -> argparse.ArgumentParser:
@@ -256,7 +279,9 @@ def get_parser() -> argparse.ArgumentParser:
         "(a learner's view of every syllable)",
     )
     p.add_argument("--pinyin", metavar="PINYIN", help="with --sheet: like --text, from pinyin")
-    _face_args(p, size=256, size_help="size of one sheet cell in px")
+    _face_args(
+        p, size=256, size_help="size of one sheet cell in px", framing=pipeline.SHEET_FRAMING
+    )
     p.set_defaults(func=cmd_visemes)
 
     p = sub.add_parser(
@@ -286,6 +311,43 @@ def get_parser() -> argparse.ArgumentParser:
 
 
 # --- helpers ---------------------------------------------------------------------------------
+
+#: Options that name files a command writes, and how the user spelled them.
+OUTPUT_ARGS = {
+    "output": "-o",
+    "fap": "--fap",
+    "visemes": "--visemes",
+    "textgrid": "--textgrid",
+    "csv": "--csv",
+    "plot": "--plot",
+    "preview": "--preview",
+    "sheet": "--sheet",
+}
+#: Options and arguments that name files a command reads.
+INPUT_ARGS = {
+    "input": "input",
+    "photo": "PHOTO",
+    "face": "--face",
+    "points": "--points",
+    "profile": "--profile",
+    "audio": "--audio",
+    "alignment": "--alignment",
+}
+
+
+def _files(args: argparse.Namespace, names: dict[str, str]) -> dict[str, str | None]:
+    return {label: getattr(args, dest, None) for dest, label in names.items()}
+
+
+def check_files(args: argparse.Namespace, *more_inputs: tuple[str, str | None]) -> None:
+    """The one output-safety check of every subcommand: no output is an input or another output
+    (same path, symlink or hard link); :class:`UsageError` naming both otherwise."""
+    check_distinct(_files(args, OUTPUT_ARGS), {**_files(args, INPUT_ARGS), **dict(more_inputs)})
+
+
+def _check_face_photo(args: argparse.Namespace, face_model) -> None:
+    """A face JSON names its photo: that photo is an input too."""
+    check_files(args, ("photo of --face", getattr(face_model, "photo", None)))
 
 
 def _utf8(text: str, where: str) -> str:
@@ -402,7 +464,7 @@ def cmd_pinyin(args: argparse.Namespace) -> int:
 
 
 def _check_suffix(path: str, suffix: str, hint: str) -> None:
-    if Path(path).suffix.lower() != suffix.lower():
+    if Path(path).suffix.lower() != suffix.lower() and not export.is_special(path):
         raise UsageError(f"-o {path!r}: this command writes {suffix} files; {hint}")
 
 
@@ -424,8 +486,8 @@ def cmd_speak(args: argparse.Namespace) -> int:
     _check_outputs(args.output, args.visemes)
     params = _anim_params(args)
     engine, options = _speech_options(args)
-    if engine == "silent":
-        raise UsageError("the silent engine makes no audio; use 'ttvs fap' or another --engine")
+    if not pipeline.engine_capabilities(engine).makes_audio:
+        raise UsageError(f"the {engine} engine makes no audio; use 'ttvs fap' or another --engine")
     text, pinyin = _read_text_arg(args)
     sp = pipeline.speak(text, pinyin=pinyin, engine=engine, options=options)
     export.write_wav(args.output, sp.audio, sp.sample_rate)
@@ -439,8 +501,11 @@ def cmd_say(args: argparse.Namespace) -> int:
     pipeline.check_video_output(args.output, fps=args.fps, size=args.size)
     _check_outputs(*_side_paths(args))
     face_model = pipeline.load_face(args.face)
+    _check_face_photo(args, face_model)
     anim = _animation(args)
-    pipeline.write_video(anim, face_model, args.output, size=args.size, progress=True)
+    pipeline.write_video(
+        anim, face_model, args.output, size=args.size, progress=True, framing=args.framing
+    )
     _write_side_outputs(args, anim)  # after the video: a failed run leaves no side files
     return 0
 
@@ -448,11 +513,14 @@ def cmd_say(args: argparse.Namespace) -> int:
 def cmd_render(args: argparse.Namespace) -> int:
     pipeline.check_video_output(args.output, fps=args.fps, size=args.size)
     face_model = pipeline.load_face(args.face)
+    _check_face_photo(args, face_model)
     anim = pipeline.animation_from_file(
         args.input, fps=args.fps, interp=args.interp, blink=not args.no_blink, audio=args.audio
     )
     pipeline.check_video_output(args.output, fps=anim.track.fps, size=args.size)
-    pipeline.write_video(anim, face_model, args.output, size=args.size, progress=True)
+    pipeline.write_video(
+        anim, face_model, args.output, size=args.size, progress=True, framing=args.framing
+    )
     return 0
 
 
@@ -461,19 +529,25 @@ def cmd_visemes(args: argparse.Namespace) -> int:
         raise UsageError(f"--size={args.size} must be between {MIN_CELL} and {MAX_CELL}")
     if (args.text or args.pinyin) and not args.sheet:
         raise UsageError("--text and --pinyin go with --sheet OUT.png")
-    if args.sheet and Path(args.sheet).suffix.lower() != ".png":
+    if (
+        args.sheet
+        and Path(args.sheet).suffix.lower() != ".png"
+        and not export.is_special(args.sheet)
+    ):
         raise UsageError(f"--sheet {args.sheet!r}: the contact sheet is a .png image")
     if args.sheet and (args.text or args.pinyin):
         export.check_writable(args.sheet)
         speech = pipeline.speak(args.text, pinyin=args.pinyin, engine="silent")
         anim = pipeline.animate(speech, pipeline.AnimationParams(profile=args.profile, blink=False))
-        pipeline.write_text_sheet(args.sheet, anim, pipeline.load_face(args.face), size=args.size)
+        pipeline.write_text_sheet(
+            args.sheet, anim, pipeline.load_face(args.face), size=args.size, framing=args.framing
+        )
         return 0
     table = pipeline.viseme_table(args.profile)
     if args.sheet:
         export.check_writable(args.sheet)
         pipeline.write_viseme_sheet(
-            args.sheet, table, pipeline.load_face(args.face), size=args.size
+            args.sheet, table, pipeline.load_face(args.face), size=args.size, framing=args.framing
         )
         return 0
     faps = pipeline.VISEME_FAPS
@@ -527,13 +601,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         format="ttvs: %(levelname)s: %(message)s",
     )
     debug = args.debug or bool(os.environ.get("TTVS_DEBUG"))
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if in_main else None
     try:
+        check_files(args)
         return int(args.func(args) or 0)
     except TtvsError as exc:
         if debug:
             raise
         sys.stderr.write(f"ttvs: error: {exc}\n")
         return exc.exit_code
+    except Terminated:
+        sys.stderr.write("ttvs: terminated\n")
+        return 128 + signal.SIGTERM
     except KeyboardInterrupt:
         sys.stderr.write("ttvs: interrupted\n")
         return 130
@@ -546,6 +626,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"ttvs: internal error: {type(exc).__name__}: {exc} (set TTVS_DEBUG=1 for details)\n"
         )
         return 1
+    finally:
+        if in_main:
+            signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -15,6 +15,7 @@ import numpy as np
 
 from ttvs import export, face, fap, render, speech, text, timebase, viseme
 from ttvs.errors import InputError, OutputError, UsageError
+from ttvs.kernel.paths import check_distinct
 from ttvs.types import (
     VISEME_COLUMNS,
     VISEME_FAPS,
@@ -101,6 +102,17 @@ def engine_names() -> tuple[str, ...]:
     return speech.ENGINES.names()
 
 
+def engine_capabilities(name: str) -> speech.Capabilities:
+    """What the engine called ``name`` declares: ``makes_audio``, ``needs_text``,
+    ``reads_files`` / ``server_safe``; :class:`UsageError` for an unknown name."""
+    return speech.capabilities(name)
+
+
+def server_engines() -> tuple[str, ...]:
+    """Engines that may be offered to remote clients (they read no files by path)."""
+    return tuple(n for n in engine_names() if engine_capabilities(n).server_safe)
+
+
 def interpolator_names() -> tuple[str, ...]:
     """Names of the keyframe interpolators."""
     return fap.INTERPOLATORS.names()
@@ -147,10 +159,11 @@ def speak(
 ) -> Speech:
     """Text (or pinyin) -> audio and timeline with the named speech engine.
 
-    With the ``aligned`` engine and no text, the alignment file's own syllables are used.
+    With an engine that does not need text (``aligned``) and no text, the alignment file's own
+    syllables are used.
     """
     options = options or SpeechOptions()
-    if engine == "aligned" and text_in is None and pinyin is None:
+    if not engine_capabilities(engine).needs_text and text_in is None and pinyin is None:
         sylls: tuple[Syllable, ...] = ()
     else:
         sylls = syllables(text_in, pinyin=pinyin)
@@ -204,7 +217,11 @@ def write_outputs(
     csv: str | Path | None = None,
     plot: str | Path | None = None,
 ) -> None:
-    """Write whichever of the FAP file, timeline JSON, TextGrid, CSV and plot are asked for."""
+    """Write whichever of the FAP file, timeline JSON, TextGrid, CSV and plot are asked for.
+
+    Two of them naming one file is a :class:`UsageError` (before anything is written).
+    """
+    check_distinct({"fap": fap, "visemes": visemes, "textgrid": textgrid, "csv": csv, "plot": plot})
     tl = anim.speech.timeline
     if fap:
         export.write_fap(anim.track, fap, name=_fap_name(fap))
@@ -255,7 +272,11 @@ def fit_face(
     points: str | Path | None = None,
     preview: str | Path | None = None,
 ) -> Face:
-    """Fit the mesh to ``photo`` (detector, or hand-placed ``points``) and save the face JSON."""
+    """Fit the mesh to ``photo`` (detector, or hand-placed ``points``) and save the face JSON.
+
+    An output naming the photo, the points file or the other output is a :class:`UsageError`.
+    """
+    check_distinct({"output": output, "preview": preview}, {"photo": photo, "points": points})
     fitted = face.fit(photo, points)
     face.save_face(fitted, output)
     if preview:
@@ -268,11 +289,32 @@ def _check_size(size: int) -> None:
         raise UsageError(f"--size={size} must be between {MIN_SIZE} and {MAX_SIZE}")
 
 
-def frames(track: FapTrack, face_model: Face, *, size: int = 512) -> Iterator[np.ndarray]:
+#: How much of the photo a video shows (``portrait`` is the default; see ttvs.render.framing).
+FRAMINGS: tuple[str, ...] = render.FRAMINGS
+DEFAULT_FRAMING: str = render.DEFAULT_FRAMING
+#: The learner's sheets show the mouth close up unless told otherwise.
+SHEET_FRAMING = "mouth"
+
+
+def check_framing(framing: str) -> str:
+    """``framing`` if it is one of :data:`FRAMINGS`, else :class:`UsageError`."""
+    if framing not in FRAMINGS:
+        raise UsageError(f"unknown framing {framing!r}; choose one of: {', '.join(FRAMINGS)}")
+    return framing
+
+
+def framing_crop(face_model: Face, framing: str = DEFAULT_FRAMING) -> tuple[int, int, int]:
+    """The square ``(x, y, side)`` of the photo, in photo pixels, that ``framing`` shows."""
+    return render.framing_crop(face_model, check_framing(framing))
+
+
+def frames(
+    track: FapTrack, face_model: Face, *, size: int = 512, framing: str = DEFAULT_FRAMING
+) -> Iterator[np.ndarray]:
     """FAP track -> RGB frames, uint8 ``(size, size, 3)``, one per track frame."""
     _check_size(size)
     deformer = face.deformer(face_model)
-    renderer = render.Renderer(face_model, size=size)
+    renderer = render.Renderer(face_model, size=size, crop=framing_crop(face_model, framing))
     for values in track.values:
         yield renderer.frame(deformer(values), values)
 
@@ -305,14 +347,21 @@ def check_video_output(
 
 
 def write_video(
-    anim: Animation, face_model: Face, path: str | Path, *, size: int = 512, progress: bool = True
+    anim: Animation,
+    face_model: Face,
+    path: str | Path,
+    *,
+    size: int = 512,
+    progress: bool = True,
+    framing: str = DEFAULT_FRAMING,
 ) -> None:
     """Render ``anim`` on ``face_model`` and write the video (with the speech audio, if any)."""
     _check_size(size)
+    check_framing(framing)
     sp = anim.speech
     export.write_video(
         path,
-        frames(anim.track, face_model, size=size),
+        frames(anim.track, face_model, size=size, framing=framing),
         fps=anim.track.fps,
         n_frames=anim.track.n_frames,
         audio=sp.audio,
@@ -332,28 +381,28 @@ def say(
     face: str | Path | Face | None = None,
     size: int = 512,
     progress: bool = False,
+    framing: str = DEFAULT_FRAMING,
 ) -> Animation:
     """Text -> speech -> animation -> video at ``output`` (.mp4, .webm, .gif or a PNG folder/).
 
-    Returns the :class:`Animation`, so its track and timeline can be written too.
+    ``framing``: ``portrait`` (head and shoulders, the default), ``photo`` (the whole photo) or
+    ``mouth`` (the lower face). Returns the :class:`Animation`, so its track and timeline can be
+    written too.
     """
     check_video_output(output)
+    check_framing(framing)
     face_model = face if isinstance(face, Face) else load_face(face)
     anim = animate(speak(text_in, pinyin=pinyin, engine=engine, options=options), params)
-    write_video(anim, face_model, output, size=size, progress=progress)
+    write_video(anim, face_model, output, size=size, progress=progress, framing=framing)
     return anim
 
 
 def viseme_images(
-    vectors: list[np.ndarray], face_model: Face, *, size: int = 256
+    vectors: list[np.ndarray], face_model: Face, *, size: int = 256, framing: str = SHEET_FRAMING
 ) -> list[np.ndarray]:
-    """Each 28-FAP viseme vector rendered on the face, cropped to the lower face."""
+    """Each 28-FAP viseme vector rendered on the face (by default the lower face, ``mouth``)."""
     deformer = face.deformer(face_model)
-    fp, fapu = face_model.feature_points, face_model.fapu
-    mouth = (face_model.vertices[fp["2.2"]] + face_model.vertices[fp["2.3"]]) / 2
-    side = int(round(2.6 * fapu["MW0"]))
-    crop = (int(mouth[0] - side / 2), int(mouth[1] - side * 0.42), side)
-    renderer = render.Renderer(face_model, size=size, crop=crop)
+    renderer = render.Renderer(face_model, size=size, crop=framing_crop(face_model, framing))
     images = []
     for vec in vectors:
         values = np.zeros(68)
@@ -363,15 +412,26 @@ def viseme_images(
 
 
 def write_viseme_sheet(
-    path: str | Path, table: Mapping[str, np.ndarray], face_model: Face, *, size: int = 256
+    path: str | Path,
+    table: Mapping[str, np.ndarray],
+    face_model: Face,
+    *,
+    size: int = 256,
+    framing: str = SHEET_FRAMING,
 ) -> None:
     """A labelled contact sheet of the visemes rendered on the face."""
-    images = viseme_images(list(table.values()), face_model, size=size)
+    images = viseme_images(list(table.values()), face_model, size=size, framing=framing)
     export.write_sheet(path, images, list(table), title="ttvs: the 26 Mandarin visemes")
 
 
 def write_text_sheet(
-    path: str | Path, anim: Animation, face_model: Face, *, size: int = 256, columns: int = 8
+    path: str | Path,
+    anim: Animation,
+    face_model: Face,
+    *,
+    size: int = 256,
+    columns: int = 8,
+    framing: str = SHEET_FRAMING,
 ) -> None:
     """The mouth shapes of an utterance, one labelled cell per keyframe (rests left out).
 
@@ -388,7 +448,7 @@ def write_text_sheet(
         else k.viseme
         for k in kfs
     ]
-    images = viseme_images([k.faps for k in kfs], face_model, size=size)
+    images = viseme_images([k.faps for k in kfs], face_model, size=size, framing=framing)
     pinyin = " ".join(s.pinyin for s in sylls)
     export.write_sheet(path, images, labels, columns=columns, title=f"ttvs: {pinyin}")
 

@@ -38,9 +38,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
-import shutil
 import sys
-import tempfile
 from collections.abc import Iterable, Iterator
 from fractions import Fraction
 from pathlib import Path
@@ -50,7 +48,7 @@ import numpy as np
 from ttvs import timebase
 from ttvs.errors import OutputError, UsageError
 
-from .atomic import TMP_MARK, atomic_output, check_writable
+from .atomic import atomic_folder, atomic_output, check_writable, is_special
 
 log = logging.getLogger(__name__)
 
@@ -65,6 +63,8 @@ _AUDIO_CHUNK_S = 0.1  # audio is fed to the encoder in pieces interleaved with t
 def video_format(path: str | os.PathLike[str]) -> str:
     """The format name (``mp4``, ``webm``, ``gif``, ``png``) for an output path.
 
+    A special file (``/dev/null``, a FIFO) without a video extension gets MP4.
+
     Raises
     ------
     OutputError
@@ -72,6 +72,8 @@ def video_format(path: str | os.PathLike[str]) -> str:
     """
     raw = os.fspath(path)
     p = Path(raw).expanduser()
+    if is_special(p):  # /dev/null, a FIFO: written through, MP4 unless the name says otherwise
+        return VIDEO_FORMATS.get(p.suffix.lower(), "mp4") if p.suffix else "mp4"
     if raw.endswith(("/", os.sep)) or p.is_dir() or p.suffix == "":
         return "png"
     fmt = VIDEO_FORMATS.get(p.suffix.lower())
@@ -436,41 +438,28 @@ def _write_png_folder(
         target.is_dir() and not os.access(target, os.W_OK | os.X_OK)
     ):
         raise OutputError(f"cannot write {str(target)!r}: the folder is not writable")
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}{TMP_MARK}", dir=parent))
     bar = _progress(n_frames, progress, target.name)
     try:
-        shape = None
-        count = 0
-        for k, arr in enumerate(frames):
-            arr = _check_frame(arr, k, shape)
-            shape = arr.shape
-            bgr = cv2.cvtColor(arr, cv2.COLOR_RGB2BGR)
-            if not cv2.imwrite(
-                str(tmp / f"frame_{k:05d}.png"), bgr, [cv2.IMWRITE_PNG_COMPRESSION, 3]
-            ):
-                raise OutputError(f"cannot write frame {k} in {str(target)!r}")
-            count += 1
-            bar.update(1)
-        if count == 0:
-            raise OutputError("no frames to write")
-        if audio is not None and audio.size:
-            import soundfile
+        # an existing folder: its old frames are replaced, anything else the user put there stays
+        with atomic_folder(target, stale="frame_*.png") as tmp:
+            shape = None
+            count = 0
+            for k, arr in enumerate(frames):
+                arr = _check_frame(arr, k, shape)
+                shape = arr.shape
+                bgr = cv2.cvtColor(arr, cv2.COLOR_RGB2BGR)
+                if not cv2.imwrite(
+                    str(tmp / f"frame_{k:05d}.png"), bgr, [cv2.IMWRITE_PNG_COMPRESSION, 3]
+                ):
+                    raise OutputError(f"cannot write frame {k} in {str(target)!r}")
+                count += 1
+                bar.update(1)
+            if count == 0:
+                raise OutputError("no frames to write")
+            if audio is not None and audio.size:
+                import soundfile
 
-            soundfile.write(str(tmp / "audio.wav"), audio, int(sample_rate), subtype="PCM_16")
-        if target.is_dir():
-            # an existing folder: replace its old frames, keep anything else the user put there
-            for old in target.glob("frame_*.png"):
-                old.unlink()
-            for f in tmp.iterdir():
-                os.replace(f, target / f.name)
-            tmp.rmdir()
-        else:
-            os.replace(tmp, target)
-    except BaseException as e:
-        shutil.rmtree(tmp, ignore_errors=True)
-        if isinstance(e, OSError):
-            raise OutputError(f"cannot write {str(target)!r}: {e.strerror or e}") from e
-        raise
+                soundfile.write(str(tmp / "audio.wav"), audio, int(sample_rate), subtype="PCM_16")
     finally:
         bar.close()
     return target

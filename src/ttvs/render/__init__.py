@@ -4,6 +4,7 @@
 only the moving region) and draws the mouth interior in the lips' opening.
 """
 
+from ttvs.render.framing import DEFAULT_FRAMING, FRAMINGS, framing_crop
 from ttvs.render.mouth import (
     MouthModel,
     face_colors,
@@ -17,6 +18,9 @@ from ttvs.render.warp import TriangleWarper, affine_to_source, rasterize
 __all__ = [
     "Renderer",
     "default_crop",
+    "FRAMINGS",
+    "DEFAULT_FRAMING",
+    "framing_crop",
     "MouthModel",
     "face_colors",
     "mouth_document",
