@@ -98,7 +98,7 @@ def _teeth_band_profile(r, deform, f):
     img = r.frame(deform(f), f)
     xs, ys, yu, yl, _, layers, inside = _model_view(r, deform, f)
     on = (layers["upper_teeth"] > 0.98) & (layers["inner_upper"] < 0.02) & inside
-    on &= layers["translucent"] < 0.25  # the crowns, above the biting edge and its embrasures
+    on &= layers["translucent"] < 0.12  # the crowns, above the biting edge and its embrasures
     cols = np.abs(xs - m.center_x) < 0.25 * m.mw  # incisors and laterals, facing the camera
     rows = np.flatnonzero(on[:, cols].all(axis=1))
     assert rows.size >= 1, "no teeth band to measure"
