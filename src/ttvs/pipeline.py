@@ -39,9 +39,21 @@ MIN_FPS, MAX_FPS = 1.0, 240.0
 MIN_SIZE, MAX_SIZE = 64, 2048
 
 
+#: The default visual lead in ms (``data/timing.toml``); ``--paper`` has none.
+DEFAULT_LEAD_MS: float = fap.timing_rules().lead_ms
+#: Longest accepted visual lead (ms): beyond it audio and video visibly part (ITU-R BT.1359).
+MAX_LEAD_MS = 250.0
+
+
 @dataclass(frozen=True)
 class AnimationParams:
-    """How keyframes become a FAP track (spec sections 5 and 6)."""
+    """How keyframes become a FAP track (spec sections 5 and 6).
+
+    ``paper=True`` reproduces the paper exactly: keyframes at the engine's phone timing, formula 5
+    with the spec's exemptions, the chosen interpolation, no lead, no holds (blinks stay unless
+    ``blink=False``). The default is the improved mode: a visual lead of ``lead_ms`` and closure /
+    contact holds that every frame rate shows (:func:`ttvs.fap.visual_timing`).
+    """
 
     fps: float = 25.0
     interp: str = "quadratic"  #: ``quadratic``, ``hermite`` or ``linear``
@@ -53,16 +65,27 @@ class AnimationParams:
     blink: bool = True  #: add natural eye blinks (FAPs 19-22)
     seed: int = 0  #: seed of the blinks and of the head, brow and gaze motion
     #: no head, brow or gaze motion and no expression (blinks stay unless ``blink`` is False):
-    #: exactly the animation of the paper's method plus blinks
+    #: the viseme track alone (the paper's exactly with ``paper``, which implies still)
     still: bool = False
     #: the utterance's expression, ``NAME[:INTENSITY]`` (joy, sadness, anger, fear, disgust,
     #: surprise, neutral; intensity 0-2, default 1); inline ``[joy]...[/joy]`` spans override it
     expression: str = "neutral"
+    paper: bool = False  #: the paper's method exactly (no lead, no holds, no head motion)
+    #: how far the mouth moves ahead of the sound, ms (0 with paper)
+    lead_ms: float = DEFAULT_LEAD_MS
+
+    def __post_init__(self) -> None:
+        if self.paper:
+            # the paper has no lead and no motion: the defaults become 0 and still (so to_dict()
+            # records what is used); any other lead with paper is refused by validate()
+            if self.lead_ms == DEFAULT_LEAD_MS:
+                object.__setattr__(self, "lead_ms", 0.0)
+            object.__setattr__(self, "still", True)
 
     @property
     def moving(self) -> bool:
-        """Whether the motion stage runs (not ``still``, and not the paper mode if it exists)."""
-        return not (self.still or getattr(self, "paper", False))
+        """Whether the motion stage runs (not ``still``, and not the paper mode)."""
+        return not (self.still or self.paper)
 
     def validate(self) -> AnimationParams:
         """Raise :class:`UsageError` for any value out of range; returns self."""
@@ -79,7 +102,15 @@ class AnimationParams:
                 raise UsageError(f"{name.replace('_', '-')}={v:g} must be inside (0, 1)")
         if not (0.0 <= self.alpha < 0.5):
             raise UsageError(f"alpha={self.alpha:g} must be in [0, 0.5)")
-        motion.parse_expression(self.expression)
+        lead = self.lead_ms
+        if not (isinstance(lead, int | float) and 0.0 <= lead <= MAX_LEAD_MS):
+            shown = f"{lead:g}" if isinstance(lead, int | float) else repr(lead)
+            raise UsageError(f"lead-ms={shown} must be between 0 and {MAX_LEAD_MS:g}")
+        if self.paper and lead != 0.0:
+            raise UsageError(f"--paper has no visual lead; drop --lead-ms {lead:g}")
+        name, level = motion.parse_expression(self.expression)
+        if self.paper and name != "neutral" and level > 0:
+            raise UsageError(f"--paper has no expressions; drop --expression {self.expression}")
         return self
 
     def to_dict(self) -> dict:
@@ -96,9 +127,11 @@ class AnimationParams:
         """
         merged = {**values, **overrides}
         kw = {f.name: merged[f.name] for f in fields(cls) if merged.get(f.name) is not None}
-        for name in ("fps", "beta0", "beta0_if", "beta0_fi", "alpha"):
+        for name in ("fps", "beta0", "beta0_if", "beta0_fi", "alpha", "lead_ms"):
             if name in kw:
                 kw[name] = float(kw[name])
+        if "paper" in kw:
+            kw["paper"] = bool(kw["paper"])
         return cls(**kw)
 
 
@@ -237,17 +270,37 @@ def animate(sp: Speech, params: AnimationParams | None = None) -> Animation:
     params = (params or AnimationParams()).validate()
     table = viseme.load_visemes(params.profile)
     raw = viseme.keyframes(sp.timeline, table)
-    kfs = fap.coarticulate(raw, params.alpha)
-    track, gestures = _track(kfs, sp.timeline.duration_s, params, sp)
+    # the improved mode also keeps the contacts' FAPs (f's lower lip) out of formula 5's pull
+    keep = None if params.paper else {**fap.timing_rules().keep(), **_SPEC_KEEP}
+    kfs = fap.coarticulate(raw, params.alpha, keep=keep)
+    track, gestures = _track(kfs, sp.timeline, params, sp)
     return Animation(speech=sp, keyframes=kfs, track=track, params=params, gestures=gestures)
 
 
+#: Formula 5's exemptions of the spec (section 6), in every mode.
+_SPEC_KEEP = {"I_bpm": fap.BILABIAL_FIXED_FAPS}
+
+
+def track_keyframes(
+    kfs: tuple[Keyframe, ...], timeline: Timeline, params: AnimationParams
+) -> tuple[Keyframe, ...]:
+    """The keyframes the track interpolates: ``kfs`` themselves with ``paper``, else retimed.
+
+    ``kfs`` (what the timeline JSON stores) stay at the engine's timing; the improved mode's lead
+    and holds depend on the frame rate, so they are applied here, when the track is made.
+    """
+    if params.paper:
+        return kfs
+    return fap.visual_timing(kfs, timeline, params.fps, lead_ms=params.lead_ms)
+
+
 def _track(
-    kfs, duration_s: float, params: AnimationParams, sp: Speech | None = None
+    kfs, timeline: Timeline, params: AnimationParams, sp: Speech | None = None
 ) -> tuple[FapTrack, tuple[Gesture, ...]]:
     """Viseme track + motion layers (unless still) + blinks; and the motion's gestures."""
+    duration_s = timeline.duration_s
     track = fap.interpolate(
-        kfs,
+        track_keyframes(kfs, timeline, params),
         duration_s,
         params.fps,
         kind=params.interp,
@@ -547,8 +600,14 @@ def animation_from_file(
     interp: str | None = None,
     blink: bool = True,
     audio: str | Path | None = None,
+    paper: bool | None = None,
+    lead_ms: float | None = None,
 ) -> Animation:
-    """An existing animation: a timeline JSON (re-interpolated) or an MPEG-4 ``.fap`` stream."""
+    """An existing animation: a timeline JSON (re-interpolated) or an MPEG-4 ``.fap`` stream.
+
+    A timeline JSON is animated with the ``params`` it records (``paper``, ``lead_ms``, ...);
+    ``fps``, ``interp``, ``paper`` and ``lead_ms`` override them when given.
+    """
     path = Path(path)
     if path.suffix.lower() not in (".fap", ".json"):
         raise UsageError(
@@ -560,6 +619,8 @@ def animation_from_file(
         track = export.read_fap(path)
         if fps is not None and abs(fps - track.fps) > 1e-9:
             _LOGGER.warning("%s is at %g fps; --fps is ignored for .fap input", path, track.fps)
+        if paper is not None or lead_ms is not None:
+            _LOGGER.warning("%s is a finished track; --paper and --lead-ms are ignored", path)
         duration_s = track.duration_s
         params = AnimationParams(fps=track.fps, blink=False).validate()
         kfs: tuple[Keyframe, ...] = ()
@@ -568,12 +629,19 @@ def animation_from_file(
         doc = export.read_timeline_json(path)
         kfs = tuple(export.keyframes_from_dict(doc))
         file_params = {k: v for k, v in (doc.get("params") or {}).items() if k != "profile"}
+        if paper is not None:  # the command line wins; a new mode takes its own default lead
+            file_params["paper"] = paper
+            file_params.pop("lead_ms", None)
+        given = {"interp": interp, "lead_ms": lead_ms}  # None: the file's own value
         params = AnimationParams.from_mapping(
-            file_params, fps=fps if fps is not None else doc["fps"], interp=interp, blink=blink
+            file_params,
+            fps=fps if fps is not None else doc["fps"],
+            blink=blink,
+            **{k: v for k, v in given.items() if v is not None},
         ).validate()
         duration_s = float(doc["duration_s"])
         timeline = export.timeline_from_dict(doc)
-        track, gestures = _track(kfs, duration_s, params, Speech(timeline, samples, sr))
+        track, gestures = _track(kfs, timeline, params, Speech(timeline, samples, sr))
     if samples is not None:
         duration_s = max(duration_s, timebase.samples_to_seconds(len(samples), sr))
     sp = Speech(Timeline((), (), duration_s, "file"), samples, sr)
