@@ -1,4 +1,5 @@
-"""Polyphone accuracy on the CPP dev split (``../shared/data/cpp-dev``) must reach 98 %."""
+"""Polyphone accuracy on the CPP dev split (``../shared/data/cpp-dev``) must reach 98 %, and so
+must the cross-validated estimate for unseen text (:mod:`ttvs.text.evaluate`)."""
 
 from __future__ import annotations
 
@@ -54,3 +55,37 @@ def test_own_phrase_readings_are_dictionary_readings() -> None:
         if m.readings(ch) and r not in m.readings(ch) and w != "参差"
     ]
     assert odd == []
+
+
+@pytest.fixture(scope="module")
+def cpp_evidence(shared: Path):
+    from ttvs.text import evaluate
+
+    texts, idx, gold = evaluate.load_cpp(shared / "data" / "cpp-dev")
+    return evaluate.accuracy(texts, idx, gold), evaluate.gather(texts, idx, gold)
+
+
+@pytest.mark.slow
+def test_replayed_choice_is_the_real_one(cpp_evidence) -> None:
+    """The cross-validation replays g2p's choice from gathered evidence: with every entry and
+    rule it must give exactly the accuracy of the real front end (else the estimates lie)."""
+    from ttvs.text import evaluate
+
+    measured, ev = cpp_evidence
+    replayed = sum(evaluate.decide(e) == e.gold for e in ev) / len(ev)
+    assert replayed == measured
+    assert measured >= 0.985, f"{100 * measured:.2f} %"
+
+
+@pytest.mark.slow
+def test_cross_validated_estimate_reaches_the_bar(cpp_evidence) -> None:
+    """Own phrases and rules count on a fold only if they help on the other folds: measured
+    2026-12-15, 10-fold 98.06 %, leave-one-out 98.06 % (dev 98.65 %)."""
+    from ttvs.text import evaluate
+
+    _, ev = cpp_evidence
+    g = evaluate.gains(ev)
+    assert all(sum(v.values()) >= 0 for v in g[0].values())  # no own phrase does net harm
+    assert all(sum(v.values()) >= 0 for v in g[1].values())  # nor a rule
+    assert evaluate.kfold(ev, 10, g=g) >= 0.98
+    assert evaluate.leave_one_out(ev, g) >= 0.98

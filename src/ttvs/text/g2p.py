@@ -11,7 +11,9 @@ How a character's reading is chosen (measured on the CPP dev split, see ``bench/
    dictionary phrases covering it agree on -- unless the g2pM BiLSTM (:mod:`ttvs.text.bilstm`)
    prefers another reading with probability above :data:`MODEL_OVERRULES`. Without a phrase,
    the character's default from ``polyphone_rules.txt`` if it has one, else the BiLSTM decides.
-   (pypinyin's phrases alone: 87.5 %; g2pM alone: 97.4 %; this: see ``bench/bench_g2p.py``.)
+   (pypinyin's phrases alone: 87.5 %; g2pM alone: 97.4 %; this: see ``bench/bench_g2p.py``, and
+   :mod:`ttvs.text.evaluate` for the cross-validated estimate on unseen text, lower than the
+   dev figure because most own phrases were found on dev sentences.)
 3. A character with one reading: its word's phrase reading (lexical neutral tones such as
    ``peng2 you5``), else CC-CEDICT's reading, else pypinyin's first reading.
 
