@@ -141,6 +141,44 @@ class SpeechOptions:
     alignment_path: str | None = None  #: ``aligned`` engine: TextGrid / JSON / Crystal .txt
 
 
+@dataclass(frozen=True, slots=True)
+class ExpressionSpan:
+    """An expression over a run of syllables (from the inline text markup, ``[joy]...[/joy]``)."""
+
+    expression: str  #: joy, sadness, anger, fear, disgust, surprise or neutral
+    intensity: float  #: 0-2, 1 = the expression's full definition
+    first_syllable: int  #: index into :attr:`Timeline.syllables`
+    last_syllable: int  #: inclusive
+
+
+@dataclass(frozen=True)
+class TextMarks:
+    """What the written text tells the face beyond its syllables (sentence types, markup)."""
+
+    expressions: tuple[ExpressionSpan, ...] = ()
+    #: indices of the last syllable of every question (sentence ending in ? or 吗/呢)
+    question_ends: tuple[int, ...] = ()
+    #: indices of the last syllable of every exclamation (sentence ending in !)
+    exclamation_ends: tuple[int, ...] = ()
+
+
+@dataclass(frozen=True, slots=True)
+class Gesture:
+    """One visual-prosody event of the motion layer (listed in the timeline JSON and TextGrid).
+
+    ``kind`` is ``nod``, ``brow_raise``, ``head_tilt``, ``gaze_shift``, ``blink`` or
+    ``expression``; ``amount`` is in the gesture's natural unit (degrees for nods, tilts and gaze
+    shifts, ENS FAP units for brow raises, closure 0-1 for blinks, intensity for expressions).
+    """
+
+    kind: str
+    start_s: float
+    end_s: float
+    amount: float
+    label: str = ""
+    syllable: int | None = None  #: the syllable it is aligned with, if any
+
+
 @dataclass(frozen=True, eq=False)
 class Speech:
     """What a speech engine returns: the timeline and (unless silent) the audio it describes."""
@@ -148,6 +186,7 @@ class Speech:
     timeline: Timeline
     audio: np.ndarray | None = None  #: float32, shape (n_samples,), mono, in [-1, 1]
     sample_rate: int | None = None  #: Hz
+    marks: TextMarks = field(default_factory=TextMarks)  #: set by the pipeline from the text
 
 
 KeyframePart = Literal["initial", "final", "rest"]
@@ -233,3 +272,46 @@ class Face:
     name: str = "face"
     contours: Mapping[str, tuple[int, ...]] = field(default_factory=dict)
     photo: str | None = None
+
+    @property
+    def roll_rad(self) -> float:
+        """The head's roll in the photo, radians (see :func:`roll_of`)."""
+        return roll_of(self.vertices, self.feature_points)
+
+    @property
+    def axes(self) -> np.ndarray:
+        """The face's own axes in image coordinates, float64, shape (2, 2).
+
+        Column 0 is the face's horizontal (along the eye line, toward the image right), column 1
+        its vertical (toward the chin), both unit vectors: the identity for an upright face,
+        the rotation by :attr:`roll_rad` for a tilted one. A displacement ``d`` given in the
+        face's axes is ``axes @ d`` in the image; an image point ``p`` is at ``axes.T @ p`` in the
+        face's axes.
+        """
+        return rotation(self.roll_rad)
+
+
+def roll_of(vertices: np.ndarray, feature_points: Mapping[str, int]) -> float:
+    """A face's roll in radians: the angle of its eye line in the image.
+
+    Measured from the face's right pupil (FDP 3.6, image left) to its left pupil (3.5); positive
+    when the face's left eye is lower in the image (clockwise on screen, since image y points
+    down); 0 for an upright face or when the pupils are not labelled.
+
+    Examples
+    --------
+    >>> v = np.array([[0.0, 0.0], [10.0, 10.0]])
+    >>> round(float(np.degrees(roll_of(v, {"3.6": 0, "3.5": 1}))), 6)
+    45.0
+    """
+    fp = feature_points
+    if "3.5" not in fp or "3.6" not in fp:
+        return 0.0
+    dx, dy = np.asarray(vertices[fp["3.5"]], dtype=np.float64) - vertices[fp["3.6"]]
+    return float(np.arctan2(dy, dx)) if dx > 0 else 0.0
+
+
+def rotation(angle_rad: float) -> np.ndarray:
+    """The 2x2 rotation by ``angle_rad`` in image coordinates (clockwise on screen, y down)."""
+    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    return np.array([[c, -s], [s, c]])

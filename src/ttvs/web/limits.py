@@ -5,12 +5,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from ttvs import pipeline
+
 #: Prefix of every API route.
 API = "/api/v1"
 #: The page, its script and style (served under ``/static``).
 STATIC_DIR = Path(__file__).resolve().parent / "static"
-#: Engines not offered over HTTP: ``aligned`` reads the user's audio and alignment files by path.
-NOT_OVER_HTTP = frozenset({"aligned"})
+#: Engines not offered over HTTP: those that declare they read the user's files by path
+#: (``aligned``: audio and alignment).
+NOT_OVER_HTTP = frozenset(pipeline.engine_names()) - frozenset(pipeline.server_engines())
 
 
 @dataclass(frozen=True)
