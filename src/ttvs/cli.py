@@ -19,7 +19,7 @@ from pathlib import Path
 
 from ttvs import __version__, export, pipeline
 from ttvs.errors import InputError, TtvsError, UsageError
-from ttvs.kernel.paths import check_distinct
+from ttvs.kernel.paths import check_distinct, check_names
 from ttvs.types import SpeechOptions
 
 _LOGGER = logging.getLogger("ttvs")
@@ -292,12 +292,24 @@ def get_parser() -> argparse.ArgumentParser:
         "the HTTP API (OpenAPI docs at /docs).",
     )
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
-    p.add_argument("--port", type=int, default=8000, help="port (default 8000)")
+    p.add_argument("--port", type=_port, default=8000, help="TCP port 1-65535 (default 8000)")
     p.set_defaults(func=cmd_serve)
     return parser
 
 
 # --- helpers ---------------------------------------------------------------------------------
+
+
+def _port(value: str) -> int:
+    """argparse type of ``--port``: a TCP port number (a usage error otherwise)."""
+    try:
+        port = int(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{value!r} is not a port number") from None
+    if not 1 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"{port} is not a TCP port; use 1-65535")
+    return port
+
 
 #: Options that name files a command writes, and how the user spelled them.
 OUTPUT_ARGS = {
@@ -329,7 +341,9 @@ def _files(args: argparse.Namespace, names: dict[str, str]) -> dict[str, str | N
 def check_files(args: argparse.Namespace, *more_inputs: tuple[str, str | None]) -> None:
     """The one output-safety check of every subcommand: no output is an input or another output
     (same path, symlink or hard link); :class:`UsageError` naming both otherwise."""
-    check_distinct(_files(args, OUTPUT_ARGS), {**_files(args, INPUT_ARGS), **dict(more_inputs)})
+    inputs = {**_files(args, INPUT_ARGS), **dict(more_inputs)}
+    check_names(inputs)
+    check_distinct(_files(args, OUTPUT_ARGS), inputs)
 
 
 def _check_face_photo(args: argparse.Namespace, face_model) -> None:
@@ -600,6 +614,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         return 0
+    except OSError as exc:  # the environment (disk full, a name too long): one line, not a bug
+        if debug:
+            raise
+        where = f": {exc.filename}" if exc.filename else ""
+        sys.stderr.write(f"ttvs: error: {exc.strerror or exc}{where}\n")
+        return 1
     except Exception as exc:  # a bug: still one line, with the way to see more
         if debug:
             raise

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ttvs import export, face, fap, render, speech, text, timebase, viseme
-from ttvs.errors import InputError, OutputError, UsageError
+from ttvs.errors import DataFileError, InputError, OutputError, UsageError
 from ttvs.kernel.paths import check_distinct
 from ttvs.types import (
     VISEME_COLUMNS,
@@ -408,6 +408,46 @@ def write_text_sheet(
     export.write_sheet(path, images, labels, columns=columns, title=f"ttvs: {pinyin}")
 
 
+def _file_params(raw: Mapping, path: Path) -> dict:
+    """The ``params`` of a timeline JSON, each checked against the type of its
+    :class:`AnimationParams` field (a number, a bool, a string); unknown keys and ``profile``
+    (a path on the writer's machine) are dropped.
+
+    Raises
+    ------
+    DataFileError
+        Naming the key, for a value of the wrong type or a number out of any sane range.
+    """
+    defaults = AnimationParams()
+    out = {}
+    for f in fields(AnimationParams):
+        if f.name == "profile" or raw.get(f.name) is None:
+            continue
+        value, default = raw[f.name], getattr(defaults, f.name)
+        where = f"params.{f.name}"
+        if isinstance(default, bool):
+            ok = isinstance(value, bool)
+            want = "true or false"
+        elif isinstance(default, int | float):
+            ok = isinstance(value, int | float) and not isinstance(value, bool)
+            ok = ok and abs(value) < 2**63 and (isinstance(value, int) or np.isfinite(value))
+            if isinstance(default, int) and not isinstance(value, int):
+                ok = ok and float(value).is_integer()
+            want = "a number"
+        elif isinstance(default, str):
+            ok = isinstance(value, str)
+            want = "a string"
+        else:
+            ok, want = True, ""
+        if not ok:
+            shown = repr(value) if len(repr(value)) <= 40 else repr(value)[:37] + "..."
+            raise DataFileError(path, f"must be {want}, not {shown}", where)
+        out[f.name] = (
+            int(value) if isinstance(default, int) and not isinstance(default, bool) else value
+        )
+    return out
+
+
 def animation_from_file(
     path: str | Path,
     *,
@@ -416,7 +456,12 @@ def animation_from_file(
     blink: bool = True,
     audio: str | Path | None = None,
 ) -> Animation:
-    """An existing animation: a timeline JSON (re-interpolated) or an MPEG-4 ``.fap`` stream."""
+    """An existing animation: a timeline JSON (re-interpolated) or an MPEG-4 ``.fap`` stream.
+
+    A timeline is re-interpolated with its own ``params`` (interpolation, beta0s...) unless
+    ``fps``/``interp`` are given; a value of the wrong type in the file is a
+    :class:`DataFileError` naming the key.
+    """
     path = Path(path)
     if path.suffix.lower() not in (".fap", ".json"):
         raise UsageError(
@@ -434,10 +479,17 @@ def animation_from_file(
     else:
         doc = export.read_timeline_json(path)
         kfs = tuple(export.keyframes_from_dict(doc))
-        file_params = {k: v for k, v in (doc.get("params") or {}).items() if k != "profile"}
-        params = AnimationParams.from_mapping(
-            file_params, fps=fps if fps is not None else doc["fps"], interp=interp, blink=blink
-        ).validate()
+        file_params = _file_params(doc.get("params") or {}, path)
+        try:
+            # an option given (not None) wins; otherwise the file's own value (its interpolation)
+            options = {"fps": fps if fps is not None else doc["fps"], "blink": blink}
+            if interp is not None:
+                options["interp"] = interp
+            params = AnimationParams.from_mapping(file_params, **options).validate()
+        except UsageError as exc:
+            if fps is not None or interp is not None:  # may be the option's value
+                raise
+            raise DataFileError(path, str(exc), "params") from None
         duration_s = float(doc["duration_s"])
         track = _track(kfs, duration_s, params)
     if samples is not None:

@@ -227,8 +227,27 @@ _END = object()
 # --- reading -------------------------------------------------------------------------------------
 
 
+#: Largest magnitude a number in a timeline may have (an integer of hundreds of digits is not a
+#: time, a frame rate or a FAP value, and does not fit a float).
+_MAX_ABS = 1e15
+
+
 def _is_number(x: Any) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+    return (
+        isinstance(x, (int, float))
+        and not isinstance(x, bool)
+        and (math.isfinite(x) if isinstance(x, float) else True)
+        and -_MAX_ABS <= x <= _MAX_ABS
+    )
+
+
+def _short(x: Any, limit: int = 40) -> str:
+    """``repr(x)``, cut to ``limit`` characters so that an error stays one readable line."""
+    try:
+        r = repr(x)
+    except (RecursionError, ValueError):  # too deep, or an int over Python's digit limit
+        return f"<{type(x).__name__}>"
+    return r if len(r) <= limit else r[: limit - 3] + "..."
 
 
 class _Checker:
@@ -247,17 +266,17 @@ class _Checker:
 
     def number(self, x: Any, where: str, *, minimum: float | None = None) -> None:
         if not _is_number(x):
-            raise self.fail(where, f"must be a number, not {x!r}")
+            raise self.fail(where, f"must be a finite number, not {_short(x)}")
         if minimum is not None and x < minimum:
-            raise self.fail(where, f"{x!r} must be >= {minimum:g}")
+            raise self.fail(where, f"{_short(x)} must be >= {minimum:g}")
 
     def string(self, x: Any, where: str) -> None:
         if not isinstance(x, str):
-            raise self.fail(where, f"must be a string, not {x!r}")
+            raise self.fail(where, f"must be a string, not {_short(x)}")
 
     def choice(self, x: Any, choices: Sequence[str], where: str) -> None:
         if x not in choices:
-            raise self.fail(where, f"{x!r} must be one of: {', '.join(choices)}")
+            raise self.fail(where, f"{_short(x)} must be one of: {', '.join(choices)}")
 
     def span(self, x: dict, where: str) -> None:
         self.number(x["start_s"], where + ".start_s", minimum=0.0)
@@ -303,7 +322,7 @@ def validate_timeline_dict(d: Any, path: str = "<timeline>") -> dict[str, Any]:
         if not (isinstance(s["tone"], int) and not isinstance(s["tone"], bool)) or not (
             1 <= s["tone"] <= 5
         ):
-            raise c.fail(f"{w}.tone", f"{s['tone']!r} must be an integer 1-5")
+            raise c.fail(f"{w}.tone", f"{_short(s['tone'])} must be an integer 1-5")
         c.span(s, w)
     for i, p in enumerate(c.array(d["phones"], "phones")):
         w = f"phones[{i}]"
@@ -327,7 +346,7 @@ def validate_timeline_dict(d: Any, path: str = "<timeline>") -> dict[str, Any]:
         if syl is not None and (
             not isinstance(syl, int) or isinstance(syl, bool) or not 0 <= syl < len(syllables)
         ):
-            raise c.fail(f"{w}.syllable", f"{syl!r} must be null or a syllable index")
+            raise c.fail(f"{w}.syllable", f"{_short(syl)} must be null or a syllable index")
         faps = k["faps"]
         c.obj(faps, FAP_KEYS, f"{w}.faps")
         extra = sorted(set(faps) - set(FAP_KEYS))

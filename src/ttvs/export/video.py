@@ -172,6 +172,8 @@ def write_video(
         if audio.ndim != 1:
             raise ValueError(f"audio has shape {audio.shape}; expected (n_samples,)")
         audio = np.clip(np.nan_to_num(audio), -1.0, 1.0)
+        if fmt == "mp4":
+            audio, sample_rate = _to_aac_rate(audio, int(sample_rate))
     audio_s = (
         None if audio is None else float(timebase.samples_to_seconds(audio.size, int(sample_rate)))
     )
@@ -258,14 +260,18 @@ def _encode(
             for out in resampler.resample(None):
                 container.mux(astream.encode(out))
             container.mux(astream.encode(None))
+        # the trailer is written here: a full disk often shows only now, so this close raises
+        container.close()
         ok = True
         log.debug("encoded %d frames (%s)", k + 1, fmt)
     except av.FFmpegError as e:
+        if isinstance(e, OSError) and e.errno:  # ENOSPC, EIO...: the reason, not the temp name
+            raise OutputError(f"encoding {fmt} failed: {os.strerror(e.errno)}") from e
         raise OutputError(f"encoding {fmt} failed: {e}") from e
     finally:
-        with contextlib.suppress(Exception):
-            container.close()
         if not ok:
+            with contextlib.suppress(Exception):
+                container.close()
             with contextlib.suppress(OSError):
                 tmp.unlink()
 
@@ -292,6 +298,45 @@ def _video_stream(container, fmt: str, rate: Fraction, width: int, height: int):
     vs.width, vs.height = width, height
     vs.time_base = 1 / rate
     return vs
+
+
+#: The sampling rates AAC has (ISO/IEC 14496-3 sampling_frequency_index), Hz.
+AAC_RATES = (96000, 88200, 64000, 48000, 44100, 32000, 24000, 22050, 16000, 12000, 11025, 8000)
+
+
+def aac_rate(sample_rate: int) -> int:
+    """The AAC rate audio at ``sample_rate`` Hz is encoded at: its own when AAC has it, else
+    the lowest AAC rate at or above it, at most 48 kHz (192 and 384 kHz recordings are
+    resampled to 48 kHz, a 5 Hz test tone to 8 kHz).
+
+    >>> aac_rate(24000), aac_rate(22050), aac_rate(5), aac_rate(100), aac_rate(25000)
+    (24000, 22050, 8000, 8000, 32000)
+    >>> aac_rate(192000), aac_rate(384000), aac_rate(96000)
+    (48000, 48000, 96000)
+    """
+    if sample_rate in AAC_RATES:
+        return int(sample_rate)
+    above = [r for r in AAC_RATES if sample_rate <= r <= 48000]
+    return min(above) if above else 48000
+
+
+def _to_aac_rate(audio: np.ndarray, sample_rate: int) -> tuple[np.ndarray, int]:
+    """``audio`` resampled to :func:`aac_rate` (polyphase, scipy); unchanged at an AAC rate.
+
+    FFmpeg's AAC encoder refuses other rates (``avcodec_open2`` error 22), and its resampler
+    gives no samples at all from a 1 or 5 Hz input, so the resampling is done here.
+    """
+    rate = aac_rate(sample_rate)
+    if rate == sample_rate or audio.size == 0:
+        return audio, sample_rate
+    from math import gcd
+
+    from scipy.signal import resample_poly
+
+    g = gcd(rate, sample_rate)
+    out = resample_poly(audio, rate // g, sample_rate // g).astype(np.float32)
+    log.info("audio at %d Hz resampled to %d Hz for AAC", sample_rate, rate)
+    return np.clip(out, -1.0, 1.0), rate
 
 
 def _audio_stream(container, fmt: str, sample_rate: int):
@@ -343,10 +388,11 @@ def _write_png_folder(
                 arr = _check_frame(arr, k, shape)
                 shape = arr.shape
                 bgr = cv2.cvtColor(arr, cv2.COLOR_RGB2BGR)
-                if not cv2.imwrite(
-                    str(tmp / f"frame_{k:05d}.png"), bgr, [cv2.IMWRITE_PNG_COMPRESSION, 3]
-                ):
-                    raise OutputError(f"cannot write frame {k} in {str(target)!r}")
+                ok, png = cv2.imencode(".png", bgr, [cv2.IMWRITE_PNG_COMPRESSION, 3])
+                if not ok:
+                    raise OutputError(f"cannot encode frame {k} for {str(target)!r}")
+                # written by Python: a full disk is an OSError naming the reason
+                (tmp / f"frame_{k:05d}.png").write_bytes(png.tobytes())
                 count += 1
                 bar.update(1)
             if count == 0:

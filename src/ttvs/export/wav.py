@@ -15,6 +15,7 @@ import os
 
 import numpy as np
 
+from ttvs.errors import OutputError
 from ttvs.kernel.audio import read_audio
 
 from .atomic import atomic_output
@@ -50,8 +51,56 @@ def write_wav(path: str | os.PathLike[str], audio: np.ndarray, sample_rate: int)
     if sr <= 0 or sr != sample_rate:
         raise ValueError(f"sample_rate={sample_rate!r} must be a positive integer")
     a = np.clip(a, -1.0, 1.0)
-    with atomic_output(path) as tmp:
-        soundfile.write(str(tmp), a, sr, subtype="PCM_16", format="WAV")
+    with atomic_output(path) as tmp, open(tmp, "w+b", buffering=0) as fh:
+        # libsndfile reports a failed write as "System error."; writing through an unbuffered
+        # Python file keeps the real reason (ENOSPC: "No space left on device") for one line
+        out = _RecordedFile(fh)
+        try:
+            soundfile.write(out, a, sr, subtype="PCM_16", format="WAV")
+        except (soundfile.LibsndfileError, RuntimeError, AssertionError) as e:
+            # soundfile asserts that every frame was written: a short write is a failed one
+            if out.error is not None:
+                raise out.error from None
+            raise OutputError(f"cannot write {os.fspath(path)!r}: {e or 'short write'}") from None
+        if out.error is not None:
+            raise out.error
+
+
+class _RecordedFile:
+    """A binary file whose first write error is kept (libsndfile's callbacks swallow it)."""
+
+    def __init__(self, f) -> None:
+        self._f = f
+        self.error: OSError | None = None
+
+    def write(self, data) -> int:
+        view = memoryview(data).cast("B")
+        done = 0
+        try:
+            while done < len(view):  # a raw write may be short: the next one says why
+                done += self._f.write(view[done:])
+        except OSError as e:
+            self.error = self.error or e
+        return done
+
+    def read(self, n: int = -1) -> bytes:
+        return self._f.read(n)
+
+    def seek(self, offset: int, whence: int = 0) -> int:
+        try:
+            return self._f.seek(offset, whence)
+        except OSError as e:
+            self.error = self.error or e
+            return -1
+
+    def tell(self) -> int:
+        return self._f.tell()
+
+    def flush(self) -> None:
+        try:
+            self._f.flush()
+        except OSError as e:
+            self.error = self.error or e
 
 
 __all__ = ["read_audio", "write_wav"]

@@ -23,8 +23,8 @@ import os
 from collections.abc import Mapping
 from pathlib import Path
 
-from ttvs.errors import UsageError
-from ttvs.kernel.atomic import is_special
+from ttvs.errors import InputError, UsageError
+from ttvs.kernel.atomic import is_special, name_max
 
 PathLike = str | os.PathLike[str]
 
@@ -81,4 +81,26 @@ def check_distinct(
                 raise UsageError(
                     f"{label} {os.fspath(out)!r} and {other_label} {os.fspath(other)!r} are the "
                     "same file; give each output its own name"
+                )
+
+
+def check_names(paths: Mapping[str, PathLike | None]) -> None:
+    """Refuse a path with a component longer than the file system's ``NAME_MAX`` in one line
+    (the operating system would answer ``File name too long`` from deep inside a reader).
+
+    Raises
+    ------
+    InputError
+        Naming the option and the length.
+    """
+    for label, path in paths.items():
+        if path is None:
+            continue
+        p = Path(os.fspath(path))
+        for part in p.parts:
+            n = len(os.fsencode(part))
+            if n > 255 or n > name_max(p.parent if p.parent.is_dir() else "."):
+                raise InputError(
+                    f"{label} {part[:40]!r}...: the file name is {n} bytes, longer than a file "
+                    "name can be on this file system"
                 )

@@ -123,18 +123,37 @@ def _default_table() -> VisemeTable:
     return VisemeTable(matrix, sources)
 
 
+#: Largest profile file read (bytes): 26 vectors of 28 numbers need about 10 KB.
+MAX_PROFILE_BYTES = 256 * 1024
+#: Deepest nesting a profile may have: [viseme] table -> FAP key, or viseme -> list of numbers.
+MAX_PROFILE_DEPTH = 4
+
+
+def _short(value: object, limit: int = 40) -> str:
+    """``repr(value)`` cut to ``limit`` characters (a 400-digit number or a huge table stays one
+    readable line)."""
+    try:
+        r = repr(value)
+    except (RecursionError, ValueError):  # too deep, or an int over Python's str-digit limit
+        return f"<{type(value).__name__}>"
+    return r if len(r) <= limit else r[: limit - 3] + "..."
+
+
 def _number(value: object, file: str, where: str, fap: int, limits) -> float:
     # bool is an int subclass in Python: `true` in TOML is not a FAP value.
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise DataFileError(file, f"FAP {fap} value {value!r} is not a number", where)
-    v = float(value)
-    if not math.isfinite(v):
-        raise DataFileError(file, f"FAP {fap} value {value!r} is not finite", where)
+        raise DataFileError(file, f"FAP {fap} value {_short(value)} is not a number", where)
+    try:
+        v = float(value)
+    except OverflowError:  # an integer of hundreds of digits: out of range, below
+        v = math.inf if value > 0 else -math.inf
     lo, hi = limits[fap]
+    if isinstance(value, float) and not math.isfinite(v):
+        raise DataFileError(file, f"FAP {fap} value {_short(value)} is not finite", where)
     if not lo <= v <= hi:
         raise DataFileError(
             file,
-            f"FAP {fap} value {value!r} is outside its plausible range [{lo:g}, {hi:g}]",
+            f"FAP {fap} value {_short(value)} is outside its plausible range [{lo:g}, {hi:g}]",
             where,
         )
     return v
@@ -155,17 +174,49 @@ def _vector(values: object, file: str, where: str, limits) -> np.ndarray:
     )
 
 
+def _depth(data: object) -> int:
+    """Nesting depth of parsed TOML (a scalar is 0), without recursion."""
+    deepest = 0
+    stack = [(data, 0)]
+    while stack:
+        node, d = stack.pop()
+        if isinstance(node, dict):
+            node = list(node.values())
+        if isinstance(node, list):
+            d += 1
+            deepest = max(deepest, d)
+            if d <= MAX_PROFILE_DEPTH:  # deeper is refused anyway: stop walking
+                stack.extend((x, d) for x in node)
+    return deepest
+
+
 def _read_profile(path: Path) -> dict:
     try:
-        raw = path.read_bytes()
+        with open(path, "rb") as f:
+            raw = f.read(MAX_PROFILE_BYTES + 1)
     except OSError as exc:
         raise DataFileError(path, f"cannot read viseme profile: {exc.strerror or exc}") from None
+    if len(raw) > MAX_PROFILE_BYTES:
+        raise DataFileError(
+            path,
+            f"viseme profile is larger than {MAX_PROFILE_BYTES // 1024} KiB; a profile of "
+            "all 26 vectors takes about 10 KB",
+        )
     try:
-        return tomllib.loads(raw.decode("utf-8"))
+        data = tomllib.loads(raw.decode("utf-8"))
     except UnicodeDecodeError:
         raise DataFileError(path, "viseme profile is not UTF-8 text") from None
     except tomllib.TOMLDecodeError as exc:
         raise DataFileError(path, f"not a valid TOML viseme profile: {exc}") from None
+    except RecursionError:  # arrays or inline tables nested thousands deep
+        data = None
+    if data is None or _depth(data) > MAX_PROFILE_DEPTH:
+        raise DataFileError(
+            path,
+            f"viseme profile is nested more than {MAX_PROFILE_DEPTH} levels deep; a profile "
+            "has [viseme] tables of FAP = value, or viseme = [28 values]",
+        )
+    return data
 
 
 def _apply_profile(base: VisemeTable, path: Path) -> VisemeTable:
@@ -177,7 +228,7 @@ def _apply_profile(base: VisemeTable, path: Path) -> VisemeTable:
     for vid, entry in data.items():
         if vid not in row_of:
             raise DataFileError(
-                path, f"unknown viseme id {vid!r}; use one of: {', '.join(VISEME_IDS)}", vid
+                path, f"unknown viseme id {_short(vid)}; use one of: {', '.join(VISEME_IDS)}", vid
             )
         i = row_of[vid]
         if isinstance(entry, list):
@@ -193,14 +244,16 @@ def _apply_profile(base: VisemeTable, path: Path) -> VisemeTable:
                 if fap not in _FAP_INDEX:
                     raise DataFileError(
                         path,
-                        f"unknown FAP {key!r}; a viseme has FAPs "
+                        f"unknown FAP {_short(key)}; a viseme has FAPs "
                         + ", ".join(map(str, VISEME_FAPS)),
                         f"{vid}.{key}",
                     )
                 matrix[i, _FAP_INDEX[fap]] = _number(value, str(path), f"{vid}.{key}", fap, limits)
         else:
             raise DataFileError(
-                path, f"expected a [{vid}] table of FAPs or a list of 28 values, got {entry!r}", vid
+                path,
+                f"expected a [{vid}] table of FAPs or a list of 28 values, got {_short(entry)}",
+                vid,
             )
         sources[vid] = f"profile {path.name}"
         logger.debug("profile %s overrides %s", path, vid)
