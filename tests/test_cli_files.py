@@ -152,3 +152,51 @@ def test_sigterm_mid_encode_leaves_no_temporary_files(tmp_path):
     assert proc.returncode == 128 + signal.SIGTERM, err
     assert "ttvs: terminated" in err and "Traceback" not in err
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("port", ["70000", "0", "-1", "http"])
+def test_serve_port_out_of_range_is_a_usage_error(capsys, port):
+    code, err = run(["serve", "--port", port], capsys)
+    assert code == 2 and "--port" in one_line(err)
+
+
+LONG = "a" * 300
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["fap", "你好", *SILENT, "-o", "{d}/" + LONG + ".fap"],
+        ["fap", "你好", *SILENT, "-o", "{d}/x.fap", "--visemes", "{d}/" + LONG + ".json"],
+        ["render", "{d}/" + LONG + ".json", "-o", "{d}/x.gif"],
+        ["say", "你好", *SILENT, "--face", "{d}/" + LONG + ".json", "-o", "{d}/x.gif"],
+        ["fap", "你好", "--audio", "{d}/" + LONG + ".wav", "--alignment", "{d}/a.json",
+         "-o", "{d}/x.fap"],
+        ["fit", "{d}/" + LONG + ".jpg", "-o", "{d}/f.json"],
+        ["fap", "你好", *SILENT, "--profile", "{d}/" + LONG + ".toml", "-o", "{d}/x.fap"],
+    ],
+)  # fmt: skip
+def test_a_300_character_file_name_is_one_line(tmp_path, capsys, argv):
+    code, err = run([a.format(d=tmp_path) for a in argv], capsys)
+    assert code in (1, 2) and "bytes, longer than" in one_line(err), err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_legal_244_byte_name_is_written(tmp_path, capsys):
+    name = "b" * 240 + ".fap"
+    code, err = run(["fap", "你好", *SILENT, "-o", str(tmp_path / name)], capsys)
+    assert code == 0, err
+    assert [p.name for p in tmp_path.iterdir()] == [name]
+
+
+def test_a_wav_of_nan_samples_is_one_line(tmp_path, capsys):
+    import numpy as np
+    import soundfile
+
+    soundfile.write(str(tmp_path / "nan.wav"), np.full(800, np.nan, np.float32), 8000,
+                    subtype="FLOAT")  # fmt: skip
+    (tmp_path / "t.json").write_text("{}")
+    code, err = run(["render", str(tmp_path / "t.json"), "-o", str(tmp_path / "v.mp4"),
+                     "--audio", str(tmp_path / "nan.wav")], capsys)  # fmt: skip
+    line = one_line(err)
+    assert code == 1 and "800 of 800 samples are NaN or infinite" in line, line

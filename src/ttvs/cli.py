@@ -18,7 +18,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ttvs import __version__, export, pipeline
-from ttvs.errors import InputError, TtvsError, UsageError
+from ttvs.errors import InputError, TtvsError, UsageError, one_line
 from ttvs.kernel.paths import check_distinct, check_names
 from ttvs.types import SpeechOptions
 
@@ -604,7 +604,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except TtvsError as exc:
         if debug:
             raise
-        sys.stderr.write(f"ttvs: error: {exc}\n")
+        sys.stderr.write(f"ttvs: error: {one_line(str(exc))}\n")
         return exc.exit_code
     except Terminated:
         sys.stderr.write("ttvs: terminated\n")
@@ -618,7 +618,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if debug:
             raise
         where = f": {exc.filename}" if exc.filename else ""
-        sys.stderr.write(f"ttvs: error: {exc.strerror or exc}{where}\n")
+        sys.stderr.write(f"ttvs: error: {one_line(f'{exc.strerror or exc}{where}')}\n")
         return 1
     except Exception as exc:  # a bug: still one line, with the way to see more
         if debug:

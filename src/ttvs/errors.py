@@ -10,6 +10,20 @@ from __future__ import annotations
 from pathlib import Path
 
 
+def one_line(text: str, limit: int | None = None) -> str:
+    """``text`` with line breaks and other control characters escaped (``\\n``), cut to
+    ``limit`` characters: a key or file name from a hostile file keeps the message one line.
+
+    >>> one_line("a\\nb"), one_line("x" * 10, 6)
+    ('a\\\\nb', 'xxx...')
+    """
+    if not text.isprintable():
+        text = "".join(c if c.isprintable() else c.encode("unicode_escape").decode() for c in text)
+    if limit is not None and len(text) > limit:
+        text = text[: limit - 3] + "..."
+    return text
+
+
 class TtvsError(Exception):
     """Root of all errors ttvs reports to a user."""
 
@@ -40,7 +54,7 @@ class DataFileError(TtvsError):
     """
 
     def __init__(self, file: str | Path, message: str, row: str | int | None = None) -> None:
-        where = f"{file}" + (f" ({row})" if row is not None else "")
+        where = one_line(str(file)) + (f" ({one_line(str(row), 60)})" if row is not None else "")
         super().__init__(f"{where}: {message}")
         self.file = str(file)
         self.row = row

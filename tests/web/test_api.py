@@ -823,3 +823,15 @@ def test_upload_fits_a_real_photo(make_client, shared):
             "no face",
         )
     assert sorted(p.name for p in uploads.iterdir()) == before  # failed uploads are not kept
+
+
+def test_hostile_profiles_are_4xx(client):
+    """A 400-digit integer gave a 500; deep nesting a RecursionError."""
+    huge = int("9" * 400)
+    body = _assert_error(
+        client.post("/api/v1/speak", json={**HELLO, "profile": {"F_a": {"3": huge}}}), 422
+    )
+    assert "range" in body["error"]
+    deep = "[F_a]\n3 = " + "[" * 200 + "]" * 200
+    _assert_error(client.post("/api/v1/speak", json={**HELLO, "profile": deep}), 422)
+    assert client.get("/api/v1/info").status_code == 200

@@ -165,11 +165,13 @@ def _content_lines(text: str):
 
 def _parse_header(path: str, no: int, toks: list[str]) -> tuple[float, str, float, int]:
     if len(toks) < 3:
-        raise DataFileError(path, f"header {' '.join(toks)!r} must be 'VERSION NAME FPS N'", no)
+        raise DataFileError(
+            path, f"header {_short(' '.join(toks))} must be 'VERSION NAME FPS N'", no
+        )
     try:
         version = float(toks[0])
     except ValueError:
-        raise DataFileError(path, f"header version {toks[0]!r} is not a number", no) from None
+        raise DataFileError(path, f"header version {_short(toks[0])} is not a number", no) from None
     if version not in READ_VERSIONS:
         logger.warning("%s: unusual .fap version %s; reading it as 2.1", path, toks[0])
     # The name may contain spaces (Greta writes file names like "AU Interpolation_2"):
@@ -178,14 +180,14 @@ def _parse_header(path: str, no: int, toks: list[str]) -> tuple[float, str, floa
     try:
         fps = float(toks[-2])
     except ValueError:
-        raise DataFileError(path, f"header fps {toks[-2]!r} is not a number", no) from None
+        raise DataFileError(path, f"header fps {_short(toks[-2])} is not a number", no) from None
     if not (math.isfinite(fps) and fps > 0):
-        raise DataFileError(path, f"header fps {toks[-2]!r} must be positive", no)
+        raise DataFileError(path, f"header fps {_short(toks[-2])} must be positive", no)
     try:
         n_header = int(toks[-1])
     except ValueError:
         raise DataFileError(
-            path, f"header frame count {toks[-1]!r} is not an integer", no
+            path, f"header frame count {_short(toks[-1])} is not an integer", no
         ) from None
     if n_header < 0:
         raise DataFileError(path, f"header frame count {n_header} is negative", no)
@@ -199,7 +201,7 @@ def _parse_mask(path: str, no: int, toks: list[str]) -> np.ndarray:
         )
     bad = [t for t in toks if t not in ("0", "1")]
     if bad:
-        raise DataFileError(path, f"mask flag {bad[0]!r} is not 0 or 1", no)
+        raise DataFileError(path, f"mask flag {_short(bad[0])} is not 0 or 1", no)
     return np.array([t == "1" for t in toks], dtype=bool)
 
 
@@ -300,7 +302,9 @@ def read_fap(path: str | os.PathLike[str]) -> FapTrack:
         try:
             frame_no = int(toks[0])
         except ValueError:
-            raise DataFileError(spath, f"frame number {toks[0]!r} is not an integer", no) from None
+            raise DataFileError(
+                spath, f"frame number {_short(toks[0])} is not an integer", no
+            ) from None
         if frame_no < 0 or (numbers and frame_no <= numbers[-1]):
             after = f" after frame {numbers[-1]}" if numbers else ""
             raise DataFileError(spath, f"frame number {frame_no} out of order{after}", no)
@@ -316,7 +320,7 @@ def read_fap(path: str | os.PathLike[str]) -> FapTrack:
             row[cols] = [float(toks[i]) for i in tok_idx]
         except ValueError:
             bad = next(t for t in (toks[i] for i in tok_idx) if not _is_float(t))
-            raise DataFileError(spath, f"value {bad!r} is not a number", no) from None
+            raise DataFileError(spath, f"value {_short(bad)} is not a number", no) from None
         if not np.isfinite(row).all():
             raise DataFileError(spath, "value is not finite", no)
         union[cols] = True
@@ -342,6 +346,16 @@ def read_fap(path: str | os.PathLike[str]) -> FapTrack:
     if n != n_header:
         logger.warning("%s: header says %d frames, file has %d", spath, n_header, n)
     return FapTrack(fps=fps, values=values, mask=union, name=name or p.stem)
+
+
+def _short(token: str, limit: int = 40) -> str:
+    """``repr(token)`` cut to ``limit`` characters: a 500-digit token keeps the error one line.
+
+    >>> _short("9" * 100)
+    "'99999999999999999999999999999999999...'"
+    """
+    r = repr(token)
+    return r if len(r) <= limit else r[: limit - 4] + "...'"
 
 
 def _is_float(token: str) -> bool:

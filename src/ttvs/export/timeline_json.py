@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from ttvs.errors import DataFileError
+from ttvs.kernel import jsonio
 from ttvs.types import VISEME_FAPS, Keyframe, Phone, Syllable, Timeline
 
 from .atomic import atomic_output
@@ -377,7 +378,7 @@ def read_timeline_json(path: str | os.PathLike[str]) -> dict[str, Any]:
     except OSError as e:
         raise DataFileError(str(p), f"cannot read: {e.strerror or e}") from None
     try:
-        d = json.loads(text)
+        d = jsonio.loads(text)
     except json.JSONDecodeError as e:
         raise DataFileError(str(p), f"not valid JSON: {e.msg}", f"line {e.lineno}") from None
     return validate_timeline_dict(d, str(p))

@@ -40,6 +40,7 @@ from ttvs.face.mesh import (
     renderer_landmarks,
     triangulate,
 )
+from ttvs.kernel import jsonio
 from ttvs.native import quiet_stderr
 from ttvs.types import Face
 
@@ -152,7 +153,7 @@ def _read_points(points: str | Path | Mapping) -> tuple[dict[str, np.ndarray], s
         if not p.is_file():
             raise FaceError(f"points file {str(p)!r} does not exist")
         try:
-            data = json.loads(p.read_text(encoding="utf-8"))
+            data = jsonio.loads(p.read_text(encoding="utf-8"))
         except (UnicodeDecodeError, json.JSONDecodeError) as exc:
             raise FaceError(f"points file {p.name!r} is not valid JSON: {exc}") from None
         base = p.parent

@@ -32,7 +32,7 @@ import numpy as np
 
 from ttvs.errors import FaceError
 from ttvs.face.mesh import FAPU_NAMES, REGION_NAMES, REQUIRED_FDPS, renderer_landmarks, signed_areas
-from ttvs.kernel import atomic
+from ttvs.kernel import atomic, jsonio
 from ttvs.types import Face
 
 log = logging.getLogger(__name__)
@@ -322,7 +322,7 @@ def load_face_json(path: str | Path) -> Face:
     if not p.is_file():
         raise FaceError(f"face file {str(p)!r} does not exist")
     try:
-        d = json.loads(p.read_text(encoding="utf-8"))
+        d = jsonio.loads(p.read_text(encoding="utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise FaceError(f"face file {p.name!r} is not valid JSON: {exc}") from None
     return face_from_json(d, p.parent, p.name)

@@ -25,7 +25,6 @@ them, with a phrase boundary where a pause of 0.2 s or more follows.
 
 from __future__ import annotations
 
-import json
 import logging
 import math
 from collections.abc import Sequence
@@ -35,6 +34,7 @@ from pathlib import Path
 
 from ttvs import resources, timebase
 from ttvs.errors import DataFileError, InputError, UsageError
+from ttvs.kernel import jsonio
 from ttvs.kernel.audio import read_audio
 from ttvs.speech import pinyin as py
 from ttvs.speech.engine import ENGINES, Capabilities, SpanBuilder
@@ -111,7 +111,7 @@ def read_textgrid(path: Path) -> list[AlignedSyllable]:
 def read_json(path: Path, text: str) -> list[AlignedSyllable]:
     """Syllables from our own timeline JSON (``ttvs fap --visemes``)."""
     try:
-        doc = json.loads(text)
+        doc = jsonio.loads(text)
         rows = doc["syllables"]
         phones = doc.get("phones", [])
         initials = [
@@ -124,8 +124,8 @@ def read_json(path: Path, text: str) -> list[AlignedSyllable]:
                 raise DataFileError(path, f"bad times start_s={s0!r} end_s={s1!r}", f"syllable {n}")
             ini = next((e for s, e in initials if abs(s - s0) < 1e-6 and e <= s1 + 1e-9), None)
             out.append(AlignedSyllable(str(r["pinyin"]), s0, s1, ini))
-    except (ValueError, KeyError, TypeError, AttributeError) as exc:
-        raise DataFileError(path, f"not a ttvs timeline JSON ({exc})") from None
+    except (ValueError, KeyError, TypeError, AttributeError, OverflowError) as exc:
+        raise DataFileError(path, f"not a ttvs timeline JSON ({str(exc)[:80]})") from None
     return out
 
 
