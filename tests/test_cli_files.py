@@ -154,7 +154,7 @@ def test_sigterm_mid_encode_leaves_no_temporary_files(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("port", ["70000", "0", "-1", "http"])
+@pytest.mark.parametrize("port", ["70000", "65536", "-1", "http"])
 def test_serve_port_out_of_range_is_a_usage_error(capsys, port):
     code, err = run(["serve", "--port", port], capsys)
     assert code == 2 and "--port" in one_line(err)

@@ -119,6 +119,26 @@ def _anim_args(p: argparse.ArgumentParser, *, title: str = "animation") -> None:
         "--profile", metavar="FILE", help="TOML viseme profile overriding the 26 vectors"
     )
     g.add_argument("--no-blink", action="store_true", help="no eye blinks")
+    _mode_args(g)
+
+
+def _mode_args(g, *, from_file: bool = False) -> None:
+    """--paper and --lead-ms (the improved mode's visual lead)."""
+    default = "the file's" if from_file else f"{pipeline.DEFAULT_LEAD_MS:g}; 0 with --paper"
+    g.add_argument(
+        "--paper",
+        action="store_true",
+        default=None,
+        help="the paper's method exactly: keyframes at the voice's phone timing, formula 5, "
+        "the interpolation, no visual lead, no closure holds, no head motion",
+    )
+    g.add_argument(
+        "--lead-ms",
+        type=float,
+        default=None,
+        metavar="MS",
+        help=f"how far the mouth moves ahead of the sound, in ms (default {default})",
+    )
 
 
 def _side_outputs(p: argparse.ArgumentParser, *, fap: bool) -> None:
@@ -134,7 +154,11 @@ def _side_outputs(p: argparse.ArgumentParser, *, fap: bool) -> None:
 
 
 def _face_args(
-    p: argparse.ArgumentParser, *, size: int = 512, size_help: str = "output width and height in px"
+    p: argparse.ArgumentParser,
+    *,
+    size: int = 512,
+    size_help: str = "output width and height in px",
+    framing: str = pipeline.DEFAULT_FRAMING,
 ) -> None:
     g = p.add_argument_group("face")
     g.add_argument(
@@ -144,6 +168,13 @@ def _face_args(
         "default: the bundled face",
     )
     g.add_argument("--size", type=int, default=size, help=f"{size_help} (default {size})")
+    g.add_argument(
+        "--framing",
+        default=framing,
+        choices=pipeline.FRAMINGS,
+        help="how much of the photo to show: portrait (head and shoulders), photo (the whole "
+        f"photo) or mouth (the lower face, for lip-reading) (default {framing})",
+    )
 
 
 def get_parser() -> argparse.ArgumentParser:
@@ -248,6 +279,7 @@ def get_parser() -> argparse.ArgumentParser:
         help="interpolation (default: the file's)",
     )
     g.add_argument("--no-blink", action="store_true", help="no eye blinks")
+    _mode_args(g, from_file=True)
     p.set_defaults(func=cmd_render)
 
     p = sub.add_parser(
@@ -268,7 +300,9 @@ def get_parser() -> argparse.ArgumentParser:
         "(a learner's view of every syllable)",
     )
     p.add_argument("--pinyin", metavar="PINYIN", help="with --sheet: like --text, from pinyin")
-    _face_args(p, size=256, size_help="size of one sheet cell in px")
+    _face_args(
+        p, size=256, size_help="size of one sheet cell in px", framing=pipeline.SHEET_FRAMING
+    )
     p.set_defaults(func=cmd_visemes)
 
     p = sub.add_parser(
@@ -292,7 +326,16 @@ def get_parser() -> argparse.ArgumentParser:
         "the HTTP API (OpenAPI docs at /docs).",
     )
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
-    p.add_argument("--port", type=_port, default=8000, help="TCP port 1-65535 (default 8000)")
+    p.add_argument(
+        "--port", type=_port, default=8000, help="port, 0-65535 (0: any free one; default 8000)"
+    )
+    p.add_argument(
+        "--allowed-host",
+        action="append",
+        metavar="HOST",
+        help="accept only requests whose Host header is HOST (a name or *.domain; repeat for "
+        "more); others get 400. Default: any host",
+    )
     p.set_defaults(func=cmd_serve)
     return parser
 
@@ -306,8 +349,8 @@ def _port(value: str) -> int:
         port = int(value)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{value!r} is not a port number") from None
-    if not 1 <= port <= 65535:
-        raise argparse.ArgumentTypeError(f"{port} is not a TCP port; use 1-65535")
+    if not 0 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"{port} is not a TCP port; use 0-65535")
     return port
 
 
@@ -407,7 +450,13 @@ def _speech_options(args: argparse.Namespace) -> tuple[str, SpeechOptions]:
     )
 
 
+def _check_mode(args: argparse.Namespace) -> None:
+    if args.paper and args.lead_ms not in (None, 0.0):
+        raise UsageError(f"--paper has no visual lead; drop --lead-ms {args.lead_ms:g}")
+
+
 def _anim_params(args: argparse.Namespace) -> pipeline.AnimationParams:
+    _check_mode(args)
     return pipeline.AnimationParams.from_mapping(vars(args), blink=not args.no_blink).validate()
 
 
@@ -504,20 +553,31 @@ def cmd_say(args: argparse.Namespace) -> int:
     face_model = pipeline.load_face(args.face)
     _check_face_photo(args, face_model)
     anim = _animation(args)
-    pipeline.write_video(anim, face_model, args.output, size=args.size, progress=True)
+    pipeline.write_video(
+        anim, face_model, args.output, size=args.size, progress=True, framing=args.framing
+    )
     _write_side_outputs(args, anim)  # after the video: a failed run leaves no side files
     return 0
 
 
 def cmd_render(args: argparse.Namespace) -> int:
     pipeline.check_video_output(args.output, fps=args.fps, size=args.size)
+    _check_mode(args)
     face_model = pipeline.load_face(args.face)
     _check_face_photo(args, face_model)
     anim = pipeline.animation_from_file(
-        args.input, fps=args.fps, interp=args.interp, blink=not args.no_blink, audio=args.audio
+        args.input,
+        fps=args.fps,
+        interp=args.interp,
+        blink=not args.no_blink,
+        audio=args.audio,
+        paper=args.paper,
+        lead_ms=args.lead_ms,
     )
     pipeline.check_video_output(args.output, fps=anim.track.fps, size=args.size)
-    pipeline.write_video(anim, face_model, args.output, size=args.size, progress=True)
+    pipeline.write_video(
+        anim, face_model, args.output, size=args.size, progress=True, framing=args.framing
+    )
     return 0
 
 
@@ -536,13 +596,15 @@ def cmd_visemes(args: argparse.Namespace) -> int:
         export.check_writable(args.sheet)
         speech = pipeline.speak(args.text, pinyin=args.pinyin, engine="silent")
         anim = pipeline.animate(speech, pipeline.AnimationParams(profile=args.profile, blink=False))
-        pipeline.write_text_sheet(args.sheet, anim, pipeline.load_face(args.face), size=args.size)
+        pipeline.write_text_sheet(
+            args.sheet, anim, pipeline.load_face(args.face), size=args.size, framing=args.framing
+        )
         return 0
     table = pipeline.viseme_table(args.profile)
     if args.sheet:
         export.check_writable(args.sheet)
         pipeline.write_viseme_sheet(
-            args.sheet, table, pipeline.load_face(args.face), size=args.size
+            args.sheet, table, pipeline.load_face(args.face), size=args.size, framing=args.framing
         )
         return 0
     faps = pipeline.VISEME_FAPS
@@ -568,7 +630,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
 def cmd_serve(args: argparse.Namespace) -> int:
     from ttvs.web import serve
 
-    serve(host=args.host, port=args.port)
+    serve(host=args.host, port=args.port, allowed_hosts=args.allowed_host)
     return 0
 
 
