@@ -350,7 +350,7 @@ def _port(value: str) -> int:
     except ValueError:
         raise argparse.ArgumentTypeError(f"{value!r} is not a port number") from None
     if not 0 <= port <= 65535:
-        raise argparse.ArgumentTypeError(f"{port} is not a TCP port; use 0-65535")
+        raise argparse.ArgumentTypeError(f"{port} is not a TCP port; use 0 to 65535")
     return port
 
 
