@@ -231,7 +231,7 @@ def test_mouth_leads_the_sound(geo, text):
         opening = geo.areas(anim.track.values)
         lags[name] = best_lag(opening, envelope_db(sp, fps, len(opening)), fps)
     lag_s, r = lags["default"]
-    # measured: +60-70 ms, r 0.55-0.65 (paper mode: -20..-10 ms, r 0.62-0.67)
+    # measured: +50 / +60 ms, r 0.66 / 0.55 (paper mode: -30 ms, r 0.68 / 0.60; lead 0: -20 ms)
     assert 0.020 <= lag_s <= 0.120, lags
     assert r >= 0.5, lags
     assert lags["paper"][0] < 0.020 and lags["zero"][0] < 0.020  # the lead is what leads
