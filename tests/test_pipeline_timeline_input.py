@@ -88,3 +88,23 @@ def test_huge_numbers_in_the_layout(tmp_path, doc, value):
     d["fps"] = value
     with pytest.raises(DataFileError, match=r"\(fps\): must be a finite number"):
         pipeline.animation_from_file(_write(tmp_path, d))
+
+
+def test_python_api_refuses_output_over_input(tmp_path):
+    """``ttvs.say(..., output=photo)`` and ``fit_face(photo, output, preview=photo)``."""
+    import shutil
+
+    from ttvs.kernel.paths import same_file
+
+    face = pipeline.load_face(None)
+    photo = tmp_path / "me.gif"  # a name say() accepts as a video
+    shutil.copy(face.photo, photo)
+    before = photo.read_bytes()
+    import dataclasses
+
+    mine = dataclasses.replace(face, photo=str(photo))
+    with pytest.raises(UsageError, match="is also the photo of the face"):
+        pipeline.say("你好", photo, engine="silent", face=mine)
+    with pytest.raises(UsageError, match="is also the photo"):
+        pipeline.fit_face(photo, tmp_path / "f.json", preview=photo)
+    assert photo.read_bytes() == before and same_file(photo, tmp_path / "." / "me.gif")

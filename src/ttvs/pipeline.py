@@ -527,11 +527,21 @@ def say(
 
     ``framing``: ``portrait`` (head and shoulders, the default), ``photo`` (the whole photo) or
     ``mouth`` (the lower face). Returns the :class:`Animation`, so its track and timeline can be
-    written too.
+    written too. An ``output`` naming one of the inputs is a :class:`UsageError`.
     """
     check_video_output(output)
     check_framing(framing)
     face_model = face if isinstance(face, Face) else load_face(face)
+    opts = options or SpeechOptions()
+    check_distinct(  # the video may not replace the face, its photo or the recording
+        {"output": output},
+        {
+            "face": None if isinstance(face, Face) else face,
+            "photo of the face": face_model.photo,
+            "audio": opts.audio_path,
+            "alignment": opts.alignment_path,
+        },
+    )
     anim = animate(speak(text_in, pinyin=pinyin, engine=engine, options=options), params)
     write_video(anim, face_model, output, size=size, progress=progress, framing=framing)
     return anim

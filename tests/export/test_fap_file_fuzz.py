@@ -1,30 +1,20 @@
 """Fuzzing the ``.fap`` reader: any bytes give a FapTrack or one DataFileError line.
 
-Bounded like the text fuzz tests: a fixed, derandomized set of examples, no deadline
-(``TTVS_FUZZ_EXAMPLES=5000 TTVS_FUZZ_RANDOM=1`` for a long hunt). The examples are raw bytes,
-and near-valid files: a real header, mask and value lines with tokens replaced, dropped or
-repeated, so the fuzzer reaches the value parser and not only the header check.
+Bounded by the "ttvs" hypothesis profile of tests/conftest.py (a fixed, derandomized set of
+examples, no deadline; ``TTVS_FUZZ_EXAMPLES=5000 TTVS_FUZZ_RANDOM=1`` for a long hunt). The
+examples are raw bytes, and near-valid files: a real header, mask and value lines with tokens
+replaced, dropped or repeated, so the fuzzer reaches the value parser and not only the header
+check.
 """
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
-from ttvs.errors import TtvsError
 from ttvs.export import read_fap
 from ttvs.types import FapTrack
-
-FUZZ = settings(
-    max_examples=int(os.environ.get("TTVS_FUZZ_EXAMPLES", "150")),
-    deadline=None,
-    database=None,
-    derandomize=not os.environ.get("TTVS_FUZZ_RANDOM"),
-    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
-)
 
 MASK = " ".join(["0", "0"] + ["1"] * 20 + ["0"] * 46)
 _TOKENS = st.sampled_from(
@@ -65,30 +55,25 @@ def near_valid(draw) -> bytes:
     return sep.join(lines).encode(draw(st.sampled_from(["utf-8", "latin-1"])), "replace")
 
 
-def _check(tmp_path, data: bytes) -> None:
+def _check(tmp_path, run, data: bytes) -> None:
     p = tmp_path / "f.fap"
     p.write_bytes(data)
-    try:
-        track = read_fap(p)
-    except TtvsError as exc:
-        msg = str(exc)
-        assert "\n" not in msg and len(msg) < 500, msg[:600]
+    track = run(lambda: read_fap(p))
+    if track is None:  # a one-line ttvs error
         return
     assert isinstance(track, FapTrack)
     assert track.values.ndim == 2 and track.values.shape[1] == 68
     assert np.isfinite(track.values).all() and track.fps > 0
 
 
-@FUZZ
 @given(data=st.binary(max_size=600))
-def test_any_bytes(tmp_path, data):
-    _check(tmp_path, data)
+def test_any_bytes(tmp_path, value_or_one_line, data):
+    _check(tmp_path, value_or_one_line, data)
 
 
-@FUZZ
 @given(data=near_valid())
-def test_near_valid_files(tmp_path, data):
-    _check(tmp_path, data)
+def test_near_valid_files(tmp_path, value_or_one_line, data):
+    _check(tmp_path, value_or_one_line, data)
 
 
 def test_the_valid_seed_reads(tmp_path):

@@ -1,33 +1,24 @@
 """Fuzzing the timeline JSON reader (and ``ttvs render``'s use of it): any bytes or JSON give an
 animation or one ttvs error line, never another exception.
 
-Bounded: a fixed, derandomized set of examples, no deadline (``TTVS_FUZZ_EXAMPLES=5000
-TTVS_FUZZ_RANDOM=1`` for a long hunt). Examples: raw bytes, arbitrary JSON, and a real timeline
-with values at random places replaced by hostile ones (huge integers, strings, nesting).
+Bounded by the "ttvs" hypothesis profile of tests/conftest.py (a fixed, derandomized set of
+examples, no deadline; ``TTVS_FUZZ_EXAMPLES=5000 TTVS_FUZZ_RANDOM=1`` for a long hunt). Examples:
+raw bytes, arbitrary JSON, and a real timeline with values at random places replaced by hostile
+ones (huge integers, strings, nesting).
 """
 
 from __future__ import annotations
 
 import copy
 import json
-import os
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from ttvs import pipeline
-from ttvs.errors import TtvsError
 from ttvs.export import read_timeline_json
-
-FUZZ = settings(
-    max_examples=int(os.environ.get("TTVS_FUZZ_EXAMPLES", "150")),
-    deadline=None,
-    database=None,
-    derandomize=not os.environ.get("TTVS_FUZZ_RANDOM"),
-    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
-)
 
 _LEAF = st.one_of(
     st.none(),
@@ -74,47 +65,42 @@ def _set(doc, path, value):
     return doc
 
 
-def _check(tmp_path, data: bytes) -> None:
+def _check(tmp_path, run, data: bytes) -> None:
     p = tmp_path / "t.json"
     p.write_bytes(data)
-    try:
-        anim = pipeline.animation_from_file(p, blink=False)
-    except TtvsError as exc:
-        msg = str(exc)
-        assert "\n" not in msg and len(msg) < 500, msg[:600]
+    anim = run(lambda: pipeline.animation_from_file(p, blink=False))
+    if anim is None:  # a one-line ttvs error
         return
     assert np.isfinite(anim.track.values).all()
     assert anim.track.n_frames >= 1
 
 
-@FUZZ
 @given(data=st.binary(max_size=400))
-def test_any_bytes(tmp_path, data):
-    _check(tmp_path, data)
+def test_any_bytes(tmp_path, value_or_one_line, data):
+    _check(tmp_path, value_or_one_line, data)
 
 
-@FUZZ
 @given(doc=_JSON)
-def test_any_json(tmp_path, doc):
-    _check(tmp_path, json.dumps(doc).encode())
+def test_any_json(tmp_path, value_or_one_line, doc):
+    _check(tmp_path, value_or_one_line, json.dumps(doc).encode())
 
 
-@FUZZ
 @given(data=st.data())
-def test_a_real_timeline_with_hostile_values(tmp_path, seed_doc, data):
+def test_a_real_timeline_with_hostile_values(tmp_path, value_or_one_line, seed_doc, data):
     doc = copy.deepcopy(seed_doc)
     for _ in range(data.draw(st.integers(1, 3))):
         places = list(_paths(doc))
         path, _ = data.draw(st.sampled_from(places))
         doc = _set(doc, path, data.draw(_JSON))
-    _check(tmp_path, json.dumps(doc, ensure_ascii=data.draw(st.booleans())).encode())
+    text = json.dumps(doc, ensure_ascii=data.draw(st.booleans()))
+    _check(tmp_path, value_or_one_line, text.encode())
 
 
 @pytest.mark.parametrize("depth", [1000, 100_000])
-def test_deep_nesting(tmp_path, depth):
+def test_deep_nesting(tmp_path, value_or_one_line, depth):
     """json.loads recurses: RecursionError before."""
-    _check(tmp_path, ("[" * depth + "]" * depth).encode())
-    _check(tmp_path, ('{"fps": ' + "[" * depth + "]" * depth + "}").encode())
+    _check(tmp_path, value_or_one_line, ("[" * depth + "]" * depth).encode())
+    _check(tmp_path, value_or_one_line, ('{"fps": ' + "[" * depth + "]" * depth + "}").encode())
 
 
 def test_the_seed_itself_reads(tmp_path, seed_doc):

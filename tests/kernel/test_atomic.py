@@ -94,3 +94,20 @@ def test_atomic_folder_new_and_update(tmp_path):
         raise KeyboardInterrupt
     assert (out / "frame_00000.png").read_bytes() == b"c"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["frames"]
+
+
+def test_a_loop_of_symlinks_is_refused_not_replaced(tmp_path):
+    (tmp_path / "a.fap").symlink_to(tmp_path / "b.fap")
+    (tmp_path / "b.fap").symlink_to(tmp_path / "a.fap")
+    with pytest.raises(OutputError, match="loop of symlinks"):
+        write_bytes(tmp_path / "a.fap", b"x")
+    assert (tmp_path / "a.fap").is_symlink() and (tmp_path / "b.fap").is_symlink()
+
+
+def test_a_chain_of_symlinks_writes_the_last_target(tmp_path):
+    (tmp_path / "c.json").write_text("old")
+    (tmp_path / "b.json").symlink_to("c.json")
+    (tmp_path / "a.json").symlink_to("b.json")
+    write_bytes(tmp_path / "a.json", b"new")
+    assert (tmp_path / "c.json").read_bytes() == b"new"
+    assert (tmp_path / "a.json").is_symlink() and (tmp_path / "b.json").is_symlink()

@@ -1,30 +1,21 @@
 """Fuzzing the viseme profile loader: any bytes or TOML give a table or one DataFileError line.
 
-Bounded: a fixed, derandomized set of examples, no deadline (``TTVS_FUZZ_EXAMPLES=5000
-TTVS_FUZZ_RANDOM=1`` for a long hunt). Examples: raw bytes, TOML text built from arbitrary
-structures (huge integers, deep nesting, odd keys), and a real profile with lines changed.
+Bounded by the "ttvs" hypothesis profile of tests/conftest.py (a fixed, derandomized set of
+examples, no deadline; ``TTVS_FUZZ_EXAMPLES=5000 TTVS_FUZZ_RANDOM=1`` for a long hunt). Examples:
+raw bytes, TOML text built from arbitrary structures (huge integers, deep nesting, odd keys), and a
+real profile with lines changed.
 """
 
 from __future__ import annotations
 
 import json
 import math
-import os
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
-from ttvs.errors import TtvsError
 from ttvs.viseme.table import VISEME_IDS, load_visemes
-
-FUZZ = settings(
-    max_examples=int(os.environ.get("TTVS_FUZZ_EXAMPLES", "150")),
-    deadline=None,
-    database=None,
-    derandomize=not os.environ.get("TTVS_FUZZ_RANDOM"),
-    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
-)
 
 _KEYS = st.one_of(
     st.sampled_from([*VISEME_IDS[:4], "F_a", "3", "5", "60", "1", "69", "note", "comment"]),
@@ -67,40 +58,34 @@ def _toml(doc: dict) -> str:
 VALID = "F_u = [" + ", ".join(["0"] * 28) + ']\n\n[F_a]\n"3" = 560\n"5" = -720\nnote = "wider"\n'
 
 
-def _check(tmp_path, data: bytes) -> None:
+def _check(tmp_path, run, data: bytes) -> None:
     p = tmp_path / "p.toml"
     p.write_bytes(data)
-    try:
-        table = load_visemes(p)
-    except TtvsError as exc:
-        msg = str(exc)
-        assert "\n" not in msg and len(msg) < 500, msg[:600]
+    table = run(lambda: load_visemes(p))
+    if table is None:  # a one-line ttvs error
         return
     m = np.array([table[v] for v in VISEME_IDS])
     assert m.shape == (26, 28) and np.isfinite(m).all()
 
 
-@FUZZ
 @given(data=st.binary(max_size=400))
-def test_any_bytes(tmp_path, data):
-    _check(tmp_path, data)
+def test_any_bytes(tmp_path, value_or_one_line, data):
+    _check(tmp_path, value_or_one_line, data)
 
 
-@FUZZ
 @given(doc=st.dictionaries(_KEYS, _TREE, max_size=4))
-def test_any_toml_structure(tmp_path, doc):
-    _check(tmp_path, _toml(doc).encode())
+def test_any_toml_structure(tmp_path, value_or_one_line, doc):
+    _check(tmp_path, value_or_one_line, _toml(doc).encode())
 
 
-@FUZZ
 @given(data=st.data())
-def test_a_real_profile_with_lines_changed(tmp_path, data):
+def test_a_real_profile_with_lines_changed(tmp_path, value_or_one_line, data):
     lines = VALID.splitlines()
     for _ in range(data.draw(st.integers(1, 3))):
         i = data.draw(st.integers(0, len(lines) - 1))
         key = data.draw(_KEYS)
         lines[i] = f"{json.dumps(key)} = {_toml_value(data.draw(_TREE))}"
-    _check(tmp_path, "\n".join(lines).encode())
+    _check(tmp_path, value_or_one_line, "\n".join(lines).encode())
 
 
 def test_the_valid_seed_loads(tmp_path):

@@ -110,6 +110,8 @@ def check_writable(path: str | os.PathLike[str]) -> Path:
     p = Path(raw).expanduser()
     _check_name(p.name, p.parent)
     real = real_target(p)
+    if p.is_symlink() and real.is_symlink():  # realpath stops inside a loop of links
+        raise OutputError(f"cannot write {str(p)!r}: it is a loop of symlinks")
     if real.is_dir():
         raise OutputError(f"output path {str(p)!r} is a directory; give a file name")
     if is_special(real):  # written through, never replaced: only the file itself must be writable
