@@ -255,8 +255,17 @@ def load_face(spec: str | Path | None = None) -> Face:
 
 
 def face_dict(face_model: Face) -> dict:
-    """JSON-able mesh, deformation matrix, feature points and FAPUs for a browser renderer."""
-    return face.deformer(face_model).to_dict()
+    """JSON-able mesh, deformation matrix, feature points and FAPUs for a browser renderer.
+
+    Also ``framings`` (name -> ``[x, y, side]``, the square of the photo each framing shows, as
+    the video renderer crops it), ``default_framing`` and ``roll_deg`` (the head's roll: the
+    matrix already moves the mesh along the face's own axes).
+    """
+    doc = face.deformer(face_model).to_dict()
+    doc["framings"] = {name: list(render.framing_crop(face_model, name)) for name in FRAMINGS}
+    doc["default_framing"] = DEFAULT_FRAMING
+    doc["roll_deg"] = round(float(np.degrees(face_model.roll_rad)), 4)
+    return doc
 
 
 def fit_face(

@@ -218,7 +218,7 @@ def build_models(limits: Limits) -> Models:
     video = create_model(
         "VideoRequest",
         __base__=speak,
-        __doc__="A SpeakRequest plus the video's container, size and face.",
+        __doc__="A SpeakRequest plus the video's container, size, face and framing.",
         __module__=__name__,
         format=(
             Literal["mp4", "webm"],
@@ -231,6 +231,14 @@ def build_models(limits: Limits) -> Models:
         face_id=(
             str | None,
             Field(None, pattern=ID_RE.pattern, description="A face id from POST /api/v1/faces."),
+        ),
+        framing=(
+            Literal[pipeline.FRAMINGS],  # type: ignore[valid-type]
+            Field(
+                pipeline.DEFAULT_FRAMING,
+                description="How much of the photo the video shows: portrait (head and "
+                "shoulders), photo (the whole photo) or mouth (the lower face).",
+            ),
         ),
     )
     return Models(speak=speak, video=video)

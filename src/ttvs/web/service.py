@@ -212,13 +212,21 @@ class Service:
     # -- files -------------------------------------------------------------------------------
 
     def _write_file(
-        self, res: Result, ext: str, face_id: str | None = None, size: int = 512
+        self,
+        res: Result,
+        ext: str,
+        face_id: str | None = None,
+        size: int = 512,
+        framing: str = pipeline.DEFAULT_FRAMING,
     ) -> Path:
         """Write one result file (runs in a worker for video)."""
+        key = {"id": res.id, "face": face_id, "size": size}
+        if framing != pipeline.DEFAULT_FRAMING:
+            key["framing"] = framing
         name = (
             f"{res.id}.{ext}"
-            if face_id is None and size == 512
-            else f"{cache_key('video', {'id': res.id, 'face': face_id, 'size': size})}.{ext}"
+            if face_id is None and size == 512 and framing == pipeline.DEFAULT_FRAMING
+            else f"{cache_key('video', key)}.{ext}"
         )
         final = self.files.path(name)
         if final.exists():
@@ -253,7 +261,9 @@ class Service:
                         f"the speech lasts {anim.speech.timeline.duration_s:.1f}"
                         f" s; videos are limited to {self.limits.max_video_s:g} s",
                     )
-                pipeline.write_video(anim, self.face(face_id), tmp, size=size, progress=False)
+                pipeline.write_video(
+                    anim, self.face(face_id), tmp, size=size, progress=False, framing=framing
+                )
             else:  # pragma: no cover - RESULT_RE admits only the above
                 raise ApiError(404, f"unknown result type {ext!r}")
             return self.files.commit(tmp, name)
@@ -261,7 +271,12 @@ class Service:
             tmp.unlink(missing_ok=True)
 
     async def result_file(
-        self, res: Result, ext: str, face_id: str | None = None, size: int = 512
+        self,
+        res: Result,
+        ext: str,
+        face_id: str | None = None,
+        size: int = 512,
+        framing: str = pipeline.DEFAULT_FRAMING,
     ) -> Path:
         if ext in ("mp4", "webm"):
             if res.anim.speech.timeline.duration_s > self.limits.max_video_s:
@@ -270,9 +285,11 @@ class Service:
                     f"the speech lasts {res.anim.speech.timeline.duration_s:.1f} "
                     f"s; videos are limited to {self.limits.max_video_s:g} s",
                 )
-            key = f"file:{res.id}:{ext}:{face_id}:{size}"
+            key = f"file:{res.id}:{ext}:{face_id}:{size}:{framing}"
             return await self.run(
-                key, lambda: self._write_file(res, ext, face_id, size), self.limits.video_timeout_s
+                key,
+                lambda: self._write_file(res, ext, face_id, size, framing),
+                self.limits.video_timeout_s,
             )
         return await asyncio.to_thread(self._write_file, res, ext)
 

@@ -1,10 +1,12 @@
 """``/results/{id}.{ext}``: the files of a result under its generated id."""
 
 import asyncio
+from typing import Literal
 
 from fastapi import APIRouter, Query
 from fastapi.responses import FileResponse
 
+from ttvs import pipeline
 from ttvs.web.errors import ApiError
 from ttvs.web.ids import ID_RE, MEDIA_TYPES, RESULT_RE
 from ttvs.web.limits import API
@@ -28,6 +30,10 @@ def router(svc: Service, models: Models) -> APIRouter:
             pattern=ID_RE.pattern,
             description="videos: an uploaded face instead of the default",
         ),
+        framing: Literal[pipeline.FRAMINGS] = Query(  # type: ignore[valid-type]
+            pipeline.DEFAULT_FRAMING,
+            description="videos: portrait (head and shoulders), photo or mouth (lower face)",
+        ),
     ) -> FileResponse:
         m = RESULT_RE.fullmatch(name)
         if m is None:
@@ -38,7 +44,12 @@ def router(svc: Service, models: Models) -> APIRouter:
         if video and face_id is not None:
             await asyncio.to_thread(svc.face, face_id)  # 404 before any rendering
         res = await svc.result_by_id(m["id"])
-        path = await svc.result_file(res, m["ext"], face_id if video else None)
+        path = await svc.result_file(
+            res,
+            m["ext"],
+            face_id if video else None,
+            framing=framing if video else pipeline.DEFAULT_FRAMING,
+        )
         return FileResponse(
             path,
             media_type=MEDIA_TYPES[m["ext"]],

@@ -34,6 +34,8 @@ const state = {
   playing: false,
   clock: { mode: "none", t0: 0, lastAudioT: -1, lastAudioChange: 0 },
   frameCount: 0,
+  framing: null,     // the framing shown (see applyFraming): canvas = photo * scale + (ox, oy)
+  scale: 1, ox: 0, oy: 0,
   currentSyllable: -1,
   error: null,
 };
@@ -105,6 +107,7 @@ function normalizeFace(doc) {
     mRows: Int32Array.from(rows), mCols: Int32Array.from(cols), mVals: Float64Array.from(vals),
     fp, fapu: doc.fapu || {}, inner, outer, photoUrl: doc.photo_url,
     innerUpper, centerX, mouth: doc.mouth || MOUTH_DEFAULT,
+    framings: doc.framings || {}, defaultFraming: doc.default_framing || "portrait",
   };
 }
 
@@ -122,12 +125,26 @@ async function loadFace(faceId) {
   const face = normalizeFace(doc);
   state.photo = await loadImage(face.photoUrl);
   state.face = face;
-  state.scale = CANVAS_SIZE / Math.max(face.width, face.height);
   state.moved = new Uint8Array(face.nV);
   state.verts = new Float64Array(face.neutral);
   state.fap = new Float64Array(69);  // index = FAP number
-  state.mouthRect = mouthRect(face);
+  applyFraming();
   draw();
+}
+
+/* The square of the photo the canvas shows: the server's framing ([x, y, side] in photo pixels,
+ * as its videos crop it). Canvas px = (photo px - [x, y]) * scale. */
+function applyFraming() {
+  const f = state.face;
+  if (!f) return;
+  const sel = $("framing");
+  const name = (sel && sel.value) || f.defaultFraming;
+  const c = f.framings[name] || [0, 0, Math.max(f.width, f.height)];
+  state.framing = name;
+  state.scale = CANVAS_SIZE / c[2];
+  state.ox = -c[0] * state.scale;
+  state.oy = -c[1] * state.scale;
+  state.mouthRect = mouthRect(f);
 }
 
 /* The mouth region in canvas pixels (lip points at rest, extended down for the jaw). */
@@ -136,7 +153,8 @@ function mouthRect(face) {
   if (!idx.length) return [CANVAS_SIZE * 0.3, CANVAS_SIZE * 0.6, CANVAS_SIZE * 0.4, CANVAS_SIZE * 0.25];
   let x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
   for (const i of idx) {
-    const x = face.neutral[2 * i] * state.scale, y = face.neutral[2 * i + 1] * state.scale;
+    const x = face.neutral[2 * i] * state.scale + state.ox;
+    const y = face.neutral[2 * i + 1] * state.scale + state.oy;
     x0 = Math.min(x0, x); x1 = Math.max(x1, x); y0 = Math.min(y0, y); y1 = Math.max(y1, y);
   }
   const w = x1 - x0, h = Math.max(y1 - y0, w * 0.3);
@@ -170,6 +188,7 @@ function draw() {
   ctx.setTransform(1, 0, 0, 1, 0, 0);
   ctx.fillStyle = "#333";
   ctx.fillRect(0, 0, CANVAS_SIZE, CANVAS_SIZE);
+  ctx.setTransform(1, 0, 0, 1, state.ox, state.oy);  // the framing's square fills the canvas
   ctx.drawImage(img, 0, 0, f.width * s, f.height * s);
   const N = f.neutral, V = state.verts, T = f.tri, moved = state.moved;
   for (let t = 0; t < T.length; t += 3) {
@@ -179,7 +198,7 @@ function draw() {
       N[2 * a], N[2 * a + 1], N[2 * b], N[2 * b + 1], N[2 * c], N[2 * c + 1],
       V[2 * a], V[2 * a + 1], V[2 * b], V[2 * b + 1], V[2 * c], V[2 * c + 1]);
   }
-  ctx.setTransform(1, 0, 0, 1, 0, 0);
+  ctx.setTransform(1, 0, 0, 1, state.ox, state.oy);
   drawMouth(ctx, s);
   state.frameCount++;
 }
@@ -200,14 +219,14 @@ function warpTriangle(ctx, img, s, s0x, s0y, s1x, s1y, s2x, s2y, d0x, d0y, d1x, 
     return [(cx + vx * k) * s, (cy + vy * k) * s];
   };
   ctx.save();
-  ctx.setTransform(1, 0, 0, 1, 0, 0);
+  ctx.setTransform(1, 0, 0, 1, state.ox, state.oy);
   ctx.beginPath();
   let p = g(d0x, d0y); ctx.moveTo(p[0], p[1]);
   p = g(d1x, d1y); ctx.lineTo(p[0], p[1]);
   p = g(d2x, d2y); ctx.lineTo(p[0], p[1]);
   ctx.closePath();
   ctx.clip();
-  ctx.setTransform(a * s, b * s, c * s, d * s, e * s, f * s);
+  ctx.setTransform(a * s, b * s, c * s, d * s, e * s + state.ox, f * s + state.oy);
   // only the source triangle's bounding box (plus a margin) is drawn
   const x0 = Math.max(0, Math.floor(Math.min(s0x, s1x, s2x)) - 2);
   const y0 = Math.max(0, Math.floor(Math.min(s0y, s1y, s2y)) - 2);
@@ -684,7 +703,11 @@ function requestBody() {
 
 function setDownloads(r, sentence = -1) {
   const own = state.face && state.face.id && state.face.id !== "default";
-  const links = { "dl-mp4": own && r.video_url ? `${r.video_url}?face_id=${state.face.id}` : r.video_url, "dl-wav": r.audio_url, "dl-fap": r.fap_url,
+  let mp4 = own && r.video_url ? `${r.video_url}?face_id=${state.face.id}` : r.video_url;
+  if (mp4 && state.framing && state.framing !== state.face.defaultFraming) {
+    mp4 += (mp4.includes("?") ? "&" : "?") + `framing=${state.framing}`;
+  }
+  const links = { "dl-mp4": mp4, "dl-wav": r.audio_url, "dl-fap": r.fap_url,
                   "dl-json": r.json_url, "dl-textgrid": r.textgrid_url };
   for (const [id, url] of Object.entries(links)) {
     const a = $(id);
@@ -845,6 +868,11 @@ async function init() {
     if (e.key === "Enter" && (e.ctrlKey || e.metaKey)) speak();
   });
   $("photo").addEventListener("change", uploadFace);
+  $("framing").addEventListener("change", () => {
+    applyFraming();
+    draw();
+    refreshDownloads();
+  });
   $("default-face").addEventListener("click", async () => {
     await loadFace(null);
     refreshDownloads();
