@@ -399,9 +399,12 @@ def face_dict(face_model: Face) -> dict:
 
     Also ``framings`` (name -> ``[x, y, side]``, the square of the photo each framing shows, as
     the video renderer crops it), ``default_framing`` and ``roll_deg`` (the head's roll: the
-    matrix already moves the mesh along the face's own axes).
+    matrix already moves the mesh along the face's own axes). ``mouth`` is the renderer's mouth
+    model (data/render/mouth.toml) with this face's sampled colours (``mouth["face"]``: sclera,
+    lip), so the page draws the same interior.
     """
     doc = face.deformer(face_model).to_dict()
+    doc["mouth"] = render.mouth_document(face_model)
     doc["framings"] = {name: list(render.framing_crop(face_model, name)) for name in FRAMINGS}
     doc["default_framing"] = DEFAULT_FRAMING
     doc["roll_deg"] = round(float(np.degrees(face_model.roll_rad)), 4)
