@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ttvs import export, face, fap, motion, render, speech, text, timebase, viseme
-from ttvs.errors import InputError, OutputError, UsageError
+from ttvs.errors import DataFileError, InputError, OutputError, UsageError
 from ttvs.kernel.paths import check_distinct
 from ttvs.types import (
     VISEME_COLUMNS,
@@ -145,6 +145,14 @@ class Animation:
     params: AnimationParams = field(default_factory=AnimationParams)
     #: the motion stage's nods, brow raises, gaze shifts, blinks and expression spans
     gestures: tuple[Gesture, ...] = ()
+    #: the keyframes the track interpolates (:func:`track_keyframes`): ``keyframes`` themselves
+    #: in paper mode, else led and with closure/contact holds; () means ``keyframes``
+    track_keyframes: tuple[Keyframe, ...] = ()
+
+    @property
+    def visual_keyframes(self) -> tuple[Keyframe, ...]:
+        """The keyframes as the face shows them (TextGrid viseme tier, plot markers)."""
+        return self.track_keyframes or self.keyframes
 
 
 def engine_names() -> tuple[str, ...]:
@@ -273,8 +281,9 @@ def animate(sp: Speech, params: AnimationParams | None = None) -> Animation:
     # the improved mode also keeps the contacts' FAPs (f's lower lip) out of formula 5's pull
     keep = None if params.paper else {**fap.timing_rules().keep(), **_SPEC_KEEP}
     kfs = fap.coarticulate(raw, params.alpha, keep=keep)
-    track, gestures = _track(kfs, sp.timeline, params, sp)
-    return Animation(speech=sp, keyframes=kfs, track=track, params=params, gestures=gestures)
+    timed = track_keyframes(kfs, sp.timeline, params)
+    track, gestures = _track(timed, sp.timeline.duration_s, params, sp)
+    return Animation(sp, kfs, track, params, gestures, timed)
 
 
 #: Formula 5's exemptions of the spec (section 6), in every mode.
@@ -295,12 +304,12 @@ def track_keyframes(
 
 
 def _track(
-    kfs, timeline: Timeline, params: AnimationParams, sp: Speech | None = None
+    timed, duration_s: float, params: AnimationParams, sp: Speech | None = None
 ) -> tuple[FapTrack, tuple[Gesture, ...]]:
-    """Viseme track + motion layers (unless still) + blinks; and the motion's gestures."""
-    duration_s = timeline.duration_s
+    """Viseme track of the keyframes ``timed`` (:func:`track_keyframes`) + motion layers (unless
+    still) + blinks; and the motion's gestures."""
     track = fap.interpolate(
-        track_keyframes(kfs, timeline, params),
+        timed,
         duration_s,
         params.fps,
         kind=params.interp,
@@ -369,12 +378,12 @@ def write_outputs(
         export.write_timeline_json(
             visemes, tl, anim.keyframes, fps=anim.params.fps, params=anim.params.to_dict()
         )
-    if textgrid:
-        export.write_textgrid(textgrid, tl, anim.keyframes)
+    if textgrid:  # the viseme tier as the face shows it (led, with holds); phones are the audio's
+        export.write_textgrid(textgrid, tl, anim.visual_keyframes)
     if csv:
         export.write_csv(csv, anim.track)
     if plot:
-        export.write_plot(plot, anim.track, anim.keyframes, tl)
+        export.write_plot(plot, anim.track, anim.visual_keyframes, tl)
 
 
 def timeline_dict(anim: Animation) -> dict:
@@ -599,6 +608,46 @@ def write_text_sheet(
     export.write_sheet(path, images, labels, columns=columns, title=f"ttvs: {pinyin}")
 
 
+def _file_params(raw: Mapping, path: Path) -> dict:
+    """The ``params`` of a timeline JSON, each checked against the type of its
+    :class:`AnimationParams` field (a number, a bool, a string); unknown keys and ``profile``
+    (a path on the writer's machine) are dropped.
+
+    Raises
+    ------
+    DataFileError
+        Naming the key, for a value of the wrong type or a number out of any sane range.
+    """
+    defaults = AnimationParams()
+    out = {}
+    for f in fields(AnimationParams):
+        if f.name == "profile" or raw.get(f.name) is None:
+            continue
+        value, default = raw[f.name], getattr(defaults, f.name)
+        where = f"params.{f.name}"
+        if isinstance(default, bool):
+            ok = isinstance(value, bool)
+            want = "true or false"
+        elif isinstance(default, int | float):
+            ok = isinstance(value, int | float) and not isinstance(value, bool)
+            ok = ok and abs(value) < 2**63 and (isinstance(value, int) or np.isfinite(value))
+            if isinstance(default, int) and not isinstance(value, int):
+                ok = ok and float(value).is_integer()
+            want = "a number"
+        elif isinstance(default, str):
+            ok = isinstance(value, str)
+            want = "a string"
+        else:
+            ok, want = True, ""
+        if not ok:
+            shown = repr(value) if len(repr(value)) <= 40 else repr(value)[:37] + "..."
+            raise DataFileError(path, f"must be {want}, not {shown}", where)
+        out[f.name] = (
+            int(value) if isinstance(default, int) and not isinstance(default, bool) else value
+        )
+    return out
+
+
 def animation_from_file(
     path: str | Path,
     *,
@@ -611,8 +660,9 @@ def animation_from_file(
 ) -> Animation:
     """An existing animation: a timeline JSON (re-interpolated) or an MPEG-4 ``.fap`` stream.
 
-    A timeline JSON is animated with the ``params`` it records (``paper``, ``lead_ms``, ...);
-    ``fps``, ``interp``, ``paper`` and ``lead_ms`` override them when given.
+    A timeline JSON is animated with the ``params`` it records (``interp``, ``paper``,
+    ``lead_ms``, ...); ``fps``, ``interp``, ``paper`` and ``lead_ms`` override them when given. A
+    value of the wrong type in the file is a :class:`DataFileError` naming the key.
     """
     path = Path(path)
     if path.suffix.lower() not in (".fap", ".json"):
@@ -629,29 +679,35 @@ def animation_from_file(
             _LOGGER.warning("%s is a finished track; --paper and --lead-ms are ignored", path)
         duration_s = track.duration_s
         params = AnimationParams(fps=track.fps, blink=False).validate()
-        kfs: tuple[Keyframe, ...] = ()
+        kfs = timed = ()
         gestures: tuple[Gesture, ...] = ()
     else:
         doc = export.read_timeline_json(path)
         kfs = tuple(export.keyframes_from_dict(doc))
-        file_params = {k: v for k, v in (doc.get("params") or {}).items() if k != "profile"}
+        file_params = _file_params(doc.get("params") or {}, path)
         if paper is not None:  # the command line wins; a new mode takes its own default lead
             file_params["paper"] = paper
             file_params.pop("lead_ms", None)
         given = {"interp": interp, "lead_ms": lead_ms}  # None: the file's own value
-        params = AnimationParams.from_mapping(
-            file_params,
-            fps=fps if fps is not None else doc["fps"],
-            blink=blink,
-            **{k: v for k, v in given.items() if v is not None},
-        ).validate()
+        try:
+            params = AnimationParams.from_mapping(
+                file_params,
+                fps=fps if fps is not None else doc["fps"],
+                blink=blink,
+                **{k: v for k, v in given.items() if v is not None},
+            ).validate()
+        except UsageError as exc:
+            if fps is not None or any(v is not None for v in (interp, lead_ms, paper)):
+                raise  # may be the option's value
+            raise DataFileError(path, str(exc), "params") from None
         duration_s = float(doc["duration_s"])
         timeline = export.timeline_from_dict(doc)
-        track, gestures = _track(kfs, timeline, params, Speech(timeline, samples, sr))
+        timed = track_keyframes(kfs, timeline, params)
+        track, gestures = _track(timed, duration_s, params, Speech(timeline, samples, sr))
     if samples is not None:
         duration_s = max(duration_s, timebase.samples_to_seconds(len(samples), sr))
     sp = Speech(Timeline((), (), duration_s, "file"), samples, sr)
-    return Animation(speech=sp, keyframes=kfs, track=track, params=params, gestures=gestures)
+    return Animation(sp, kfs, track, params, gestures, timed)
 
 
 __all__ = [
