@@ -55,12 +55,12 @@ def test_page_draws_the_renderers_mouth(server, page):  # noqa: F811
     assert page.evaluate("window.ttvs.face.mouth && window.ttvs.face.mouth.face") is not None
     face = face_mod.load_face()
     deform = face_mod.deformer(face)
-    h, w = face.image.shape[:2]
-    side = max(h, w)
-    # the page draws the whole photo scaled to its 512 px canvas, from the origin
+    # the page draws the square of its framing (portrait by default) on its 512 px canvas
+    crop = tuple(page.evaluate("window.ttvs.face.framings[window.ttvs.framing]"))
+    assert page.evaluate("window.ttvs.framing") == "portrait"
     scale = page.evaluate("window.ttvs.scale")
-    assert scale == pytest.approx(512 / side)
-    r = Renderer(face, size=512, crop=(0, 0, side))
+    assert scale == pytest.approx(512 / crop[2])
+    r = Renderer(face, size=512, crop=crop)
     lips = r.mouth.lips
     table = load_visemes()
     cells, stats = [], {}
