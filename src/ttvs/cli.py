@@ -151,6 +151,11 @@ def _side_outputs(p: argparse.ArgumentParser, *, fap: bool) -> None:
     )
     g.add_argument("--csv", metavar="OUT.csv", help="the FAP track, one row per frame")
     g.add_argument("--plot", metavar="OUT.png", help="plot of the main FAP curves")
+    g.add_argument(
+        "--articulators",
+        metavar="OUT.csv",
+        help="the side view's jaw, lips, tongue and velum per frame (mm; see README)",
+    )
 
 
 def _face_args(
@@ -236,6 +241,11 @@ def get_parser() -> argparse.ArgumentParser:
     _text_args(p)
     p.add_argument("-o", "--output", required=True, metavar="OUT.wav", help="the WAV file to write")
     p.add_argument("--visemes", metavar="OUT.json", help="viseme timeline JSON of this audio")
+    p.add_argument(
+        "--articulators",
+        metavar="OUT.csv",
+        help="the side view's jaw, lips, tongue and velum per frame (mm; see README)",
+    )
     _anim_args(p, title="animation (only for the --visemes timeline)")
     _speech_args(p, default_engine=pipeline.DEFAULT_ENGINE)
     p.set_defaults(func=cmd_speak)
@@ -362,6 +372,7 @@ OUTPUT_ARGS = {
     "textgrid": "--textgrid",
     "csv": "--csv",
     "plot": "--plot",
+    "articulators": "--articulators",
     "preview": "--preview",
     "sheet": "--sheet",
 }
@@ -482,11 +493,15 @@ def _write_side_outputs(args: argparse.Namespace, anim: pipeline.Animation) -> N
         textgrid=getattr(args, "textgrid", None),
         csv=getattr(args, "csv", None),
         plot=getattr(args, "plot", None),
+        articulators=getattr(args, "articulators", None),
     )
 
 
 def _side_paths(args: argparse.Namespace) -> list[str | None]:
-    return [getattr(args, k, None) for k in ("fap", "visemes", "textgrid", "csv", "plot")]
+    return [
+        getattr(args, k, None)
+        for k in ("fap", "visemes", "textgrid", "csv", "plot", "articulators")
+    ]
 
 
 # --- commands --------------------------------------------------------------------------------
@@ -533,7 +548,7 @@ def cmd_fap(args: argparse.Namespace) -> int:
 
 def cmd_speak(args: argparse.Namespace) -> int:
     _check_suffix(args.output, ".wav", "for a video use 'ttvs say'")
-    _check_outputs(args.output, args.visemes)
+    _check_outputs(args.output, args.visemes, args.articulators)
     params = _anim_params(args)
     engine, options = _speech_options(args)
     if not pipeline.engine_capabilities(engine).makes_audio:
@@ -541,8 +556,10 @@ def cmd_speak(args: argparse.Namespace) -> int:
     text, pinyin = _read_text_arg(args)
     sp = pipeline.speak(text, pinyin=pinyin, engine=engine, options=options)
     export.write_wav(args.output, sp.audio, sp.sample_rate)
-    if args.visemes:
-        pipeline.write_outputs(pipeline.animate(sp, params), visemes=args.visemes)
+    if args.visemes or args.articulators:
+        pipeline.write_outputs(
+            pipeline.animate(sp, params), visemes=args.visemes, articulators=args.articulators
+        )
     return 0
 
 

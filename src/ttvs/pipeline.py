@@ -13,12 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ttvs import export, face, fap, motion, render, speech, text, timebase, viseme
+from ttvs import articulation, export, face, fap, motion, render, speech, text, timebase, viseme
 from ttvs.errors import DataFileError, InputError, OutputError, UsageError
 from ttvs.kernel.paths import check_distinct
 from ttvs.types import (
     VISEME_COLUMNS,
     VISEME_FAPS,
+    ArticulatorTrack,
     ExpressionSpan,
     Face,
     FapTrack,
@@ -148,6 +149,8 @@ class Animation:
     #: the keyframes the track interpolates (:func:`track_keyframes`): ``keyframes`` themselves
     #: in paper mode, else led and with closure/contact holds; () means ``keyframes``
     track_keyframes: tuple[Keyframe, ...] = ()
+    #: the side view's jaw, lips, tongue and velum on the track's frames (None for a .fap input)
+    articulators: ArticulatorTrack | None = None
 
     @property
     def visual_keyframes(self) -> tuple[Keyframe, ...]:
@@ -283,7 +286,34 @@ def animate(sp: Speech, params: AnimationParams | None = None) -> Animation:
     kfs = fap.coarticulate(raw, params.alpha, keep=keep)
     timed = track_keyframes(kfs, sp.timeline, params)
     track, gestures = _track(timed, sp.timeline.duration_s, params, sp)
-    return Animation(sp, kfs, track, params, gestures, timed)
+    arts = articulator_track(timed, sp.timeline, track.n_frames, params)
+    return Animation(sp, kfs, track, params, gestures, timed, arts)
+
+
+def articulator_track(
+    timed: tuple[Keyframe, ...], timeline: Timeline, n_frames: int, params: AnimationParams
+) -> ArticulatorTrack:
+    """The side view's articulators on the FAP track's frames, with the FAP interpolator.
+
+    ``timed`` are the track's keyframes (:func:`track_keyframes`); the articulation stage maps
+    them to targets and gets back :func:`ttvs.fap.frame_weights` of its keyframes, so the lips
+    close on exactly the FAP track's closed frames.
+    """
+    plan = articulation.plan(timed, timeline)
+    kw = dict(kind=params.interp, beta0=params.beta0, beta0_if=params.beta0_if,
+              beta0_fi=params.beta0_fi)  # fmt: skip
+
+    def weights(times, parts):
+        if len(times) == 0:
+            return np.zeros(n_frames, dtype=np.intp), np.zeros(n_frames)
+        return fap.frame_weights(times, parts, n_frames, params.fps, **kw)
+
+    return articulation.track(
+        plan,
+        weights(plan.lip_times_s, plan.lip_parts),
+        weights(plan.lingual_times_s, plan.lingual_parts),
+        params.fps,
+    )
 
 
 #: Formula 5's exemptions of the spec (section 6), in every mode.
@@ -365,12 +395,25 @@ def write_outputs(
     textgrid: str | Path | None = None,
     csv: str | Path | None = None,
     plot: str | Path | None = None,
+    articulators: str | Path | None = None,
 ) -> None:
-    """Write whichever of the FAP file, timeline JSON, TextGrid, CSV and plot are asked for.
+    """Write whichever of the FAP file, timeline JSON, TextGrid, CSV, plot and articulator CSV
+    are asked for.
 
     Two of them naming one file is a :class:`UsageError` (before anything is written).
     """
-    check_distinct({"fap": fap, "visemes": visemes, "textgrid": textgrid, "csv": csv, "plot": plot})
+    check_distinct(
+        {
+            "fap": fap,
+            "visemes": visemes,
+            "textgrid": textgrid,
+            "csv": csv,
+            "plot": plot,
+            "articulators": articulators,
+        }  # fmt: skip
+    )
+    if articulators and anim.articulators is None:
+        raise UsageError("--articulators needs a timeline (text or a timeline .json), not a .fap")
     tl = anim.speech.timeline
     if fap:
         export.write_fap(anim.track, fap, name=_fap_name(fap))
@@ -384,6 +427,8 @@ def write_outputs(
         export.write_csv(csv, anim.track)
     if plot:
         export.write_plot(plot, anim.track, anim.visual_keyframes, tl)
+    if articulators:
+        export.write_articulators_csv(articulators, anim.articulators)
 
 
 def timeline_dict(anim: Animation) -> dict:
@@ -691,6 +736,7 @@ def animation_from_file(
         params = AnimationParams(fps=track.fps, blink=False).validate()
         kfs = timed = ()
         gestures: tuple[Gesture, ...] = ()
+        arts = None
     else:
         doc = export.read_timeline_json(path)
         kfs = tuple(export.keyframes_from_dict(doc))
@@ -714,10 +760,11 @@ def animation_from_file(
         timeline = export.timeline_from_dict(doc)
         timed = track_keyframes(kfs, timeline, params)
         track, gestures = _track(timed, duration_s, params, Speech(timeline, samples, sr))
+        arts = articulator_track(timed, timeline, track.n_frames, params)
     if samples is not None:
         duration_s = max(duration_s, timebase.samples_to_seconds(len(samples), sr))
     sp = Speech(Timeline((), (), duration_s, "file"), samples, sr)
-    return Animation(sp, kfs, track, params, gestures, timed)
+    return Animation(sp, kfs, track, params, gestures, timed, arts)
 
 
 __all__ = [

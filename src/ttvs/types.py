@@ -315,3 +315,44 @@ def rotation(angle_rad: float) -> np.ndarray:
     """The 2x2 rotation by ``angle_rad`` in image coordinates (clockwise on screen, y down)."""
     c, s = np.cos(angle_rad), np.sin(angle_rad)
     return np.array([[c, -s], [s, c]])
+
+
+#: Columns of :class:`ArticulatorTrack` ``values`` (mm, or 0-1 where named so). The first nine
+#: are the ``--articulators`` CSV's; the last three place the tongue for the side view.
+ARTICULATOR_COLUMNS: tuple[str, ...] = (
+    "jaw_open_mm",  #: jaw opening at the incisors
+    "lip_aperture_mm",  #: vertical gap between the lips
+    "lip_protrusion_mm",  #: lip protrusion beyond rest
+    "lip_teeth_gap_mm",  #: lower lip to the upper incisors' edge
+    "tongue_tip_gap_mm",  #: tip to the alveolar ridge / upper incisors (0 = contact)
+    "tongue_blade_gap_mm",  #: blade to the hard palate
+    "tongue_dorsum_gap_mm",  #: dorsum to the soft palate
+    "tongue_tip_curl",  #: 0 flat .. 1 fully retroflex
+    "velum_open",  #: 0 closed (raised) .. 1 fully lowered
+    "tongue_tip_place",  #: where the tip aims: 0 incisors, 1 alveolar ridge, 2 post-alveolar
+    "tongue_dorsum_back",  #: 0 front (hard palate) .. 1 back (velum)
+    "tongue_root_back",  #: 0 advanced .. 1 retracted toward the pharynx wall
+)
+#: How many of :data:`ARTICULATOR_COLUMNS` the CSV writes.
+N_ARTICULATOR_CSV = 9
+
+
+@dataclass(frozen=True, eq=False)
+class ArticulatorTrack:
+    """Midsagittal articulator values sampled at a fixed frame rate.
+
+    ``values[k, j]`` is :data:`ARTICULATOR_COLUMNS` ``[j]`` at time ``k / fps``; float64, shape
+    ``(n_frames, len(ARTICULATOR_COLUMNS))``. Millimetres for an average adult; curl, velum,
+    place, back and root are unitless.
+    """
+
+    fps: float
+    values: np.ndarray
+
+    @property
+    def n_frames(self) -> int:
+        return int(self.values.shape[0])
+
+    def column(self, name: str) -> np.ndarray:
+        """The values of column ``name``: shape ``(n_frames,)``."""
+        return self.values[:, ARTICULATOR_COLUMNS.index(name)]

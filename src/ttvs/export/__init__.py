@@ -7,7 +7,8 @@ nothing is left at the path.
 - ``.fap``: :func:`write_fap` / :func:`read_fap` (MPEG-4 FAP text stream)
 - ``.json``: :func:`write_timeline_json` / :func:`read_timeline_json` (viseme timeline)
 - ``.TextGrid``: :func:`write_textgrid` (Praat tiers: syllables, phones, visemes)
-- ``.csv``: :func:`write_csv` (one row per frame, a column per animated FAP)
+- ``.csv``: :func:`write_csv` (one row per frame, a column per animated FAP) and
+  :func:`write_articulators_csv` (the side view's jaw, lips, tongue and velum per frame)
 - ``.png``: :func:`write_plot` (FAP curves with viseme labels)
 - ``.wav``: :func:`write_wav` (16-bit PCM); :func:`read_audio` reads any libsndfile format
 
@@ -28,6 +29,7 @@ from pathlib import Path
 from ttvs.errors import OutputError
 from ttvs.registry import Registry
 
+from .articulators_csv import write_articulators_csv
 from .atomic import atomic_output, check_writable, is_special
 from .csv_track import write_csv
 from .fap_file import read_fap, write_fap
@@ -61,6 +63,8 @@ for _e in (
     Exporter("json", (".json",), write_timeline_json, "timeline, keyframes, fps, params"),
     Exporter("textgrid", (".textgrid",), write_textgrid, "timeline, keyframes"),
     Exporter("csv", (".csv",), write_csv, "track"),
+    # after csv: a .csv path picks the FAP table; the side view's table is asked for by name
+    Exporter("articulators", (".csv",), write_articulators_csv, "articulator track"),
     Exporter("plot", (".png",), write_plot, "track, keyframes, timeline"),
     Exporter("wav", (".wav",), write_wav, "audio, sample_rate"),
 ):
@@ -115,6 +119,7 @@ __all__ = [
     "timeline_to_dict",
     "validate_timeline_dict",
     "write_csv",
+    "write_articulators_csv",
     "write_fap",
     "write_plot",
     "write_textgrid",

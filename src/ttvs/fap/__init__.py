@@ -2,6 +2,7 @@
 
 - :func:`coarticulate` keyframes -> keyframes pulled toward their predecessor (formula 5)
 - :data:`INTERPOLATORS`, :func:`weight` the linear, Hermite and two-segment quadratic weights
+- :func:`frame_weights` the per-frame (keyframe, weight) pairs :func:`interpolate` applies
 - :func:`interpolate` keyframes -> :class:`~ttvs.types.FapTrack` at a frame rate
 - :func:`visual_timing` the improved mode's visual lead and frame-proof closure/contact holds
 - :func:`add_blinks` natural eye blinks on FAPs 19-22
@@ -11,10 +12,12 @@ from ttvs.fap.blink import add_blinks, blink_times
 from ttvs.fap.coarticulation import BILABIAL_FIXED_FAPS, coarticulate
 from ttvs.fap.interpolate import INTERPOLATORS, interpolate, weight
 from ttvs.fap.timing import cover_frames, timing_rules, visual_timing
+from ttvs.fap.weights import frame_weights
 
 __all__ = [
     "INTERPOLATORS",
     "weight",
+    "frame_weights",
     "interpolate",
     "coarticulate",
     "BILABIAL_FIXED_FAPS",
