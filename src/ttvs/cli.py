@@ -119,6 +119,29 @@ def _anim_args(p: argparse.ArgumentParser, *, title: str = "animation") -> None:
         "--profile", metavar="FILE", help="TOML viseme profile overriding the 26 vectors"
     )
     g.add_argument("--no-blink", action="store_true", help="no eye blinks")
+    _motion_args(g, d)
+
+
+def _motion_args(g: argparse._ArgumentGroup, d: pipeline.AnimationParams | None) -> None:
+    g.add_argument(
+        "--still",
+        action="store_true",
+        default=None if d is None else d.still,
+        help="no head, brow or gaze motion and no expression (blinks stay): the paper's face",
+    )
+    g.add_argument(
+        "--expression",
+        metavar="NAME[:I]",
+        default=None if d is None else d.expression,
+        help="joy, sadness, anger, fear, disgust, surprise or neutral, intensity 0-2 "
+        "(default neutral); [joy]...[/joy] in the text changes it for a span",
+    )
+    g.add_argument(
+        "--seed",
+        type=int,
+        default=None if d is None else d.seed,
+        help="seed of the blinks and the head motion (default 0): same text + seed, same motion",
+    )
 
 
 def _side_outputs(p: argparse.ArgumentParser, *, fap: bool) -> None:
@@ -259,6 +282,7 @@ def get_parser() -> argparse.ArgumentParser:
         help="interpolation (default: the file's)",
     )
     g.add_argument("--no-blink", action="store_true", help="no eye blinks")
+    _motion_args(g, None)
     p.set_defaults(func=cmd_render)
 
     p = sub.add_parser(
@@ -515,7 +539,14 @@ def cmd_render(args: argparse.Namespace) -> int:
     face_model = pipeline.load_face(args.face)
     _check_face_photo(args, face_model)
     anim = pipeline.animation_from_file(
-        args.input, fps=args.fps, interp=args.interp, blink=not args.no_blink, audio=args.audio
+        args.input,
+        fps=args.fps,
+        interp=args.interp,
+        blink=not args.no_blink,
+        audio=args.audio,
+        still=args.still,
+        expression=args.expression,
+        seed=args.seed,
     )
     pipeline.check_video_output(args.output, fps=anim.track.fps, size=args.size)
     pipeline.write_video(

@@ -314,10 +314,15 @@ def write_outputs(
         export.write_fap(anim.track, fap, name=_fap_name(fap))
     if visemes:
         export.write_timeline_json(
-            visemes, tl, anim.keyframes, fps=anim.params.fps, params=anim.params.to_dict()
+            visemes,
+            tl,
+            anim.keyframes,
+            fps=anim.params.fps,
+            params=anim.params.to_dict(),
+            gestures=anim.gestures,
         )
     if textgrid:
-        export.write_textgrid(textgrid, tl, anim.keyframes)
+        export.write_textgrid(textgrid, tl, anim.keyframes, anim.gestures)
     if csv:
         export.write_csv(csv, anim.track)
     if plot:
@@ -327,7 +332,11 @@ def write_outputs(
 def timeline_dict(anim: Animation) -> dict:
     """The timeline JSON document (as ``ttvs fap --visemes`` writes it) of an animation."""
     return export.timeline_to_dict(
-        anim.speech.timeline, anim.keyframes, fps=anim.params.fps, params=anim.params.to_dict()
+        anim.speech.timeline,
+        anim.keyframes,
+        fps=anim.params.fps,
+        params=anim.params.to_dict(),
+        gestures=anim.gestures,
     )
 
 
@@ -541,8 +550,16 @@ def animation_from_file(
     interp: str | None = None,
     blink: bool = True,
     audio: str | Path | None = None,
+    still: bool | None = None,
+    expression: str | None = None,
+    seed: int | None = None,
 ) -> Animation:
-    """An existing animation: a timeline JSON (re-interpolated) or an MPEG-4 ``.fap`` stream."""
+    """An existing animation: a timeline JSON (re-interpolated) or an MPEG-4 ``.fap`` stream.
+
+    A timeline JSON gets its motion (head, brows, gaze, expression) rebuilt from its syllables
+    (and ``audio``), with the file's ``still``/``expression``/``seed`` unless these override
+    them; a ``.fap`` stream is played as it is.
+    """
     path = Path(path)
     if path.suffix.lower() not in (".fap", ".json"):
         raise UsageError(
@@ -563,7 +580,13 @@ def animation_from_file(
         kfs = tuple(export.keyframes_from_dict(doc))
         file_params = {k: v for k, v in (doc.get("params") or {}).items() if k != "profile"}
         params = AnimationParams.from_mapping(
-            file_params, fps=fps if fps is not None else doc["fps"], interp=interp, blink=blink
+            file_params,
+            fps=fps if fps is not None else doc["fps"],
+            interp=interp,
+            blink=blink,
+            still=still,
+            expression=expression,
+            seed=seed,
         ).validate()
         duration_s = float(doc["duration_s"])
         timeline = export.timeline_from_dict(doc)

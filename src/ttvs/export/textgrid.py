@@ -10,6 +10,10 @@ Three interval tiers covering ``[0, duration_s]``:
   the viseme id; the first one starts at 0 and the last one ends at ``duration_s`` (the track holds
   its first and last keyframes there). Keyframes at the same instant keep only the last one.
 
+With the motion stage's gestures, a fourth tier, ``gestures``, is a point tier (gestures overlap:
+a nod, a brow raise and a blink can share an instant): one point at the middle of each gesture,
+marked ``kind [label] amount`` (``nod 2.31``, ``gaze_shift away 5.2``, ``expression joy:1``).
+
 Written in Praat's long text format by this module (praatio's writer is quadratic in the number
 of intervals, minutes for a long text); the tests read the files back with praatio.
 """
@@ -20,12 +24,14 @@ import os
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
-from ttvs.types import Keyframe, Timeline
+from ttvs.types import Gesture, Keyframe, Timeline
 
 from .atomic import atomic_output
 
 #: Tier names, in order.
 TIERS = ("syllables", "phones", "visemes")
+#: The point tier of the motion gestures (written when there are any).
+GESTURE_TIER = "gestures"
 #: Label of pause phones.
 PAUSE_LABEL = "sil"
 #: Intervals shorter than this (s) are dropped: praatio and Praat reject empty intervals.
@@ -89,6 +95,22 @@ def _long_form(tiers: Sequence[tuple[str, list]], duration_s: float) -> str:
         "item []: ",
     ]
     for n, (name, entries) in enumerate(tiers, 1):
+        if name == GESTURE_TIER:
+            lines += [
+                f"    item [{n}]:",
+                '        class = "TextTier" ',
+                f"        name = {_quote(name)} ",
+                "        xmin = 0 ",
+                f"        xmax = {xmax} ",
+                f"        points: size = {len(entries)} ",
+            ]
+            for k, (t, label) in enumerate(entries, 1):
+                lines += [
+                    f"        points [{k}]:",
+                    f"            number = {_num(t)} ",
+                    f"            mark = {_quote(label)} ",
+                ]
+            continue
         lines += [
             f"    item [{n}]:",
             '        class = "IntervalTier" ',
@@ -107,8 +129,22 @@ def _long_form(tiers: Sequence[tuple[str, list]], duration_s: float) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _gesture_points(gestures: Sequence[Gesture], duration_s: float) -> list:
+    pts = []
+    for g in gestures:
+        t = min(max(0.5 * (g.start_s + g.end_s), 0.0), duration_s)
+        words = (
+            [g.kind, g.label, f"{g.amount:.3g}"] if g.kind != "expression" else [g.kind, g.label]
+        )
+        pts.append((round(t, 6), " ".join(w for w in words if w)))
+    return sorted(pts, key=lambda p: p[0])
+
+
 def write_textgrid(
-    path: str | os.PathLike[str], timeline: Timeline, keyframes: Sequence[Keyframe]
+    path: str | os.PathLike[str],
+    timeline: Timeline,
+    keyframes: Sequence[Keyframe],
+    gestures: Sequence[Gesture] = (),
 ) -> None:
     """Write the timeline and keyframes as a long-format Praat TextGrid (UTF-8, atomically).
 
@@ -120,6 +156,8 @@ def write_textgrid(
         Syllables and phones covering ``[0, timeline.duration_s]``.
     keyframes : sequence of Keyframe
         The keyframes (any order; sorted by time here).
+    gestures : sequence of Gesture
+        The motion stage's gestures; when there are any, a ``gestures`` point tier is added.
     """
     duration_s = float(timeline.duration_s)
     syl = _intervals(
@@ -137,5 +175,7 @@ def write_textgrid(
     tiers = [
         (name, _fill(e, duration_s)) for name, e in zip(TIERS, (syl, phones, vis), strict=True)
     ]
+    if gestures:
+        tiers.append((GESTURE_TIER, _gesture_points(gestures, duration_s)))
     with atomic_output(path) as tmp:
         Path(tmp).write_text(_long_form(tiers, duration_s), encoding="utf-8")

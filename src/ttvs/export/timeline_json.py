@@ -6,7 +6,12 @@ The layout is fixed (other tools read it)::
      "syllables": [{"text", "pinyin", "initial", "final", "tone", "start_s", "end_s"}, ...],
      "phones": [{"kind": "initial"|"final"|"pause", "label", "start_s", "end_s"}, ...],
      "keyframes": [{"t_s", "viseme", "part": "initial"|"final"|"rest",
-                    "syllable": index or null, "faps": {"3": value, ... all 28}}, ...]}
+                    "syllable": index or null, "faps": {"3": value, ... all 28}}, ...],
+     "gestures": [{"kind", "start_s", "end_s", "amount", "label", "syllable"}, ...]}
+
+``gestures`` (the motion stage's nods, brow raises, head tilts, gaze shifts, blinks and expression
+spans; see ``ttvs.types.Gesture``) is present only when the animation has motion; readers ignore it
+(a timeline JSON is re-animated from its syllables).
 
 Times are rounded to 1e-6 s, FAP values to 0.01 FAP units; keyframes are in time order; text is
 written as UTF-8 (``ensure_ascii=False``).
@@ -36,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from ttvs.errors import DataFileError
-from ttvs.types import VISEME_FAPS, Keyframe, Phone, Syllable, Timeline
+from ttvs.types import VISEME_FAPS, Gesture, Keyframe, Phone, Syllable, Timeline
 
 from .atomic import atomic_output
 
@@ -92,6 +97,7 @@ def timeline_to_dict(
     *,
     fps: float,
     params: Mapping[str, Any],
+    gestures: Sequence[Gesture] = (),
 ) -> dict[str, Any]:
     """The JSON-ready dict of a timeline and its keyframes (layout in the module docstring).
 
@@ -112,7 +118,7 @@ def timeline_to_dict(
     """
     return {
         key: list(v) if isinstance(v, Iterator) else v
-        for key, v in _fields(timeline, keyframes, fps=fps, params=params)
+        for key, v in _fields(timeline, keyframes, fps=fps, params=params, gestures=gestures)
     }
 
 
@@ -122,9 +128,10 @@ def _fields(
     *,
     fps: float,
     params: Mapping[str, Any],
+    gestures: Sequence[Gesture] = (),
 ) -> list[tuple[str, Any]]:
-    """The document's fields in order; the three long lists as lazy iterators."""
-    return [
+    """The document's fields in order; the long lists as lazy iterators."""
+    out: list[tuple[str, Any]] = [
         ("fps", _fps_value(fps)),
         ("duration_s", _t(timeline.duration_s)),
         ("engine", timeline.engine),
@@ -133,6 +140,21 @@ def _fields(
         ("phones", _phone_items(timeline)),
         ("keyframes", _keyframe_items(sorted(keyframes, key=lambda k: k.t_s))),
     ]
+    if gestures:
+        out.append(("gestures", _gesture_items(gestures)))
+    return out
+
+
+def _gesture_items(gestures: Iterable[Gesture]) -> Iterator[dict[str, Any]]:
+    for g in gestures:
+        yield {
+            "kind": g.kind,
+            "start_s": _t(g.start_s),
+            "end_s": _t(g.end_s),
+            "amount": round(float(g.amount), 4) + 0.0,
+            "label": g.label,
+            "syllable": None if g.syllable is None else int(g.syllable),
+        }
 
 
 def _syllable_items(timeline: Timeline) -> Iterator[dict[str, Any]]:
@@ -178,12 +200,13 @@ def write_timeline_json(
     *,
     fps: float,
     params: Mapping[str, Any],
+    gestures: Sequence[Gesture] = (),
 ) -> None:
     """Write :func:`timeline_to_dict` as UTF-8 JSON (the layout of :func:`dumps_timeline`).
 
     Streamed item by item, so memory does not grow with the length of the text.
     """
-    fields = _fields(timeline, keyframes, fps=fps, params=params)
+    fields = _fields(timeline, keyframes, fps=fps, params=params, gestures=gestures)
     with atomic_output(path) as tmp, open(tmp, "w", encoding="utf-8") as fh:
         for chunk in _dump_chunks(fields):
             fh.write(chunk)
