@@ -1,7 +1,9 @@
 """Frames per second of the face renderer (deform + warp + mouth) and of the video encoders.
 
 Drives the default face (``ttvs.face``) with a FAP track that sweeps between rest, the paper's
-table-4 ``F_a``, a rounded and a spread shape and blinks, at 512 x 512, without encoding; then
+table-4 ``F_a``, a rounded and a spread shape and blinks, with the motion stage's head turn
+(FAPs 48-50, a few degrees), brows and gaze (``--still``: without them), at 512 x 512, without
+encoding; then
 encodes the same frames to MP4 (H.264 + AAC) and WebM separately. The machine is shared, so each
 measurement is repeated and the best and median runs are printed.
 
@@ -25,7 +27,7 @@ from ttvs.render import Renderer
 from ttvs.types import N_FAPS, VISEME_COLUMNS
 from ttvs.viseme import load_visemes
 
-GOAL_FPS = 300.0
+GOAL_FPS = 400.0
 
 
 def _faps(**kw: float) -> np.ndarray:
@@ -61,17 +63,36 @@ def track(n: int) -> np.ndarray:
     return out
 
 
+DEG = np.pi / 180.0 * 1e5  # MPEG-4 angle units per degree
+
+
+def add_motion(values: np.ndarray) -> np.ndarray:
+    """Head pitch/yaw/roll of +-2/2.5/1.5 degrees, brow raises and gaze (as the motion makes)."""
+    k = np.arange(len(values))
+    out = values.copy()
+    out[:, 47] += 2.0 * DEG * np.sin(k / 9.0)
+    out[:, 48] += 2.5 * DEG * np.sin(k / 23.0 + 1.0)
+    out[:, 49] += 1.5 * DEG * np.sin(k / 31.0 + 2.0)
+    out[:, 30:36] += 80.0 * np.clip(np.sin(k / 13.0), 0, None)[:, None]
+    out[:, 22:24] += 4.0 * DEG * np.sign(np.sin(k / 17.0))[:, None]
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=512)
     ap.add_argument("--frames", type=int, default=250)
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--still", action="store_true", help="no head, brow or gaze motion")
     args = ap.parse_args(argv)
 
     face = face_mod.load_face()
     deform = face_mod.deformer(face)
-    renderer = Renderer(face, size=args.size)
+    head = None if args.still else face_mod.head_rig(face)
+    renderer = Renderer(face, size=args.size, head=head)
     values = track(args.frames)
+    if not args.still:
+        values = add_motion(values)
     for v in values[:20]:  # warm-up
         renderer.frame(deform(v), v)
 
@@ -83,7 +104,8 @@ def main(argv: list[str] | None = None) -> int:
         runs.append(args.frames / (time.perf_counter() - t0))
     best, med = max(runs), statistics.median(runs)
     print(
-        f"render (deform + warp + mouth) {args.size}x{args.size}, {face.name!r} face "
+        f"render (deform + warp + mouth{'' if args.still else ' + head turn'}) "
+        f"{args.size}x{args.size}, {face.name!r} face "
         f"({len(face.vertices)} vertices, {len(face.triangles)} triangles): "
         f"best {best:.0f} frames/s, median {med:.0f} frames/s "
         f"(goal {GOAL_FPS:.0f}: {'met' if best >= GOAL_FPS else 'NOT met'})"
@@ -99,6 +121,9 @@ def main(argv: list[str] | None = None) -> int:
         "warp": lambda: renderer._warper.warp(v_out, out, tris),
         "mouth": lambda: renderer.mouth.draw(out, v_out, v) if renderer.mouth else None,
     }
+    if head is not None:
+        turned = add_motion(v[None])[0]
+        parts["head turn"] = lambda: renderer._head.warp(out, turned)
     line = []
     for name, fn in parts.items():
         best_us = min(_time(fn, 200) for _ in range(args.repeats))

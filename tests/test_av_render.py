@@ -57,7 +57,9 @@ def test_mouth_pixels_follow_the_audio_envelope(face, tmp_path):
 
 def test_lips_close_on_bpm(face):
     speech = ttvs.speak(None, pinyin="ma1 ba4 ma1 pa4", engine="silent")
-    anim = ttvs.animate(speech, ttvs.AnimationParams(fps=100, blink=False))
+    # still: the fixed pixel box assumes the head does not move (closures under head motion and
+    # expressions are measured on the turned mesh in tests/motion/test_motion_render.py)
+    anim = ttvs.animate(speech, ttvs.AnimationParams(fps=100, blink=False, still=True))
     frames = np.stack(list(ttvs.frames(anim.track, face, size=256)))
     mouth = openness(frames, mouth_box(face, 256))
     bpm = [int(round(k.t_s * 100)) for k in anim.keyframes if k.viseme == "I_bpm"]

@@ -351,8 +351,10 @@ def load_face(spec: str | Path | None = None) -> Face:
 
 
 def face_dict(face_model: Face) -> dict:
-    """JSON-able mesh, deformation matrix, feature points and FAPUs for a browser renderer."""
-    return face.deformer(face_model).to_dict()
+    """JSON-able mesh, deformation matrix, feature points, FAPUs and head rig for a browser."""
+    d = face.deformer(face_model).to_dict()
+    d["head"] = face.head_rig(face_model).to_dict()
+    return d
 
 
 def fit_face(
@@ -404,7 +406,10 @@ def frames(
     """FAP track -> RGB frames, uint8 ``(size, size, 3)``, one per track frame."""
     _check_size(size)
     deformer = face.deformer(face_model)
-    renderer = render.Renderer(face_model, size=size, crop=framing_crop(face_model, framing))
+    head = face.head_rig(face_model) if track.mask[47:50].any() else None
+    renderer = render.Renderer(
+        face_model, size=size, crop=framing_crop(face_model, framing), head=head
+    )
     for values in track.values:
         yield renderer.frame(deformer(values), values)
 

@@ -30,6 +30,7 @@ from ttvs.errors import FaceError
 from ttvs.face.deform import Deformer, deformer
 from ttvs.face.draw import draw_mesh
 from ttvs.face.fit import HAND_REQUIRED, fit, have_detector
+from ttvs.face.head import head_rig
 from ttvs.face.io import MAX_PIXELS, face_from_json, load_face_json, read_photo, save_face
 from ttvs.face.mesh import REGION_NAMES, REGIONS, REQUIRED_FDPS
 from ttvs.types import Face
@@ -113,6 +114,7 @@ __all__ = [
     "Face",
     "Deformer",
     "deformer",
+    "head_rig",
     "load_face",
     "default_face",
     "fit",

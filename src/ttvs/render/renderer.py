@@ -7,7 +7,9 @@ import logging
 import cv2
 import numpy as np
 
+from ttvs.kernel.headpose import HEAD_COLUMNS, HeadRig
 from ttvs.render.framing import DEFAULT_FRAMING, framing_crop
+from ttvs.render.head import HeadWarper
 from ttvs.render.mouth import MouthModel, find_inner_lips
 from ttvs.render.warp import TriangleWarper
 from ttvs.types import N_FAPS, Face
@@ -15,6 +17,10 @@ from ttvs.types import N_FAPS, Face
 log = logging.getLogger(__name__)
 
 __all__ = ["Renderer", "default_crop"]
+
+#: Margin (output px) around the frame buffer of a turned head: the mouth is drawn in a view
+#: shifted by the head's displacement at the mouth, which stays well inside it.
+_PAD_PX = 64
 
 
 def default_crop(face: Face) -> tuple[int, int, int]:
@@ -53,6 +59,8 @@ class Renderer:
     framing : str, optional
         When ``crop`` is not given: ``portrait``, ``photo`` or ``mouth`` (see
         :mod:`ttvs.render.framing`); default :func:`default_crop` (``portrait``).
+    head : HeadRig, optional
+        Turn the head by FAPs 48-50 (:mod:`ttvs.render.head`); without it the head stays still.
 
     Notes
     -----
@@ -69,6 +77,7 @@ class Renderer:
         size: int = 512,
         crop: tuple | None = None,
         framing: str | None = None,
+        head: HeadRig | None = None,
     ) -> None:
         if int(size) < 16:
             raise ValueError(f"size={size} is too small (at least 16 px)")
@@ -97,6 +106,11 @@ class Renderer:
                 neutral = self._upright_frame(lips, mns, mw)
             self.mouth = MouthModel(lips, neutral, mns, mw)
         self._tris = np.asarray(face.triangles, dtype=np.intp)
+        self._head = (
+            None
+            if head is None
+            else HeadWarper(head, self.neutral, self._tris, self.size, self.scale, self.to_output)
+        )
 
     def _upright_frame(self, lips, mns: float, mw: float) -> np.ndarray:
         """Set up the face-aligned patch around the mouth; the neutral mesh in its pixels.
@@ -201,6 +215,10 @@ class Renderer:
             raise ValueError(
                 f"vertices have shape {vertices.shape}, the face mesh {self.neutral_photo.shape}"
             )
+        if self._head is not None and fap_values is not None:
+            f = np.asarray(fap_values, dtype=np.float64)
+            if np.any(f[HEAD_COLUMNS]):
+                return self._frame_turned(vertices, f)
         out = self.image.copy()
         tris = self.moving_triangles(vertices)
         if tris.size == 0:
@@ -214,3 +232,47 @@ class Renderer:
             else:
                 self._draw_mouth_upright(out, v_out, f)
         return out
+
+    def _frame_turned(self, vertices: np.ndarray, f: np.ndarray) -> np.ndarray:
+        """A frame with the head turned (FAPs 48-50): one backward map, one remap.
+
+        The head's smooth backward map (:mod:`ttvs.render.head`) covers the moving part of the
+        frame; the triangles the FAPs deform are drawn into the same map at their turned positions
+        (each vertex moved exactly by the head displacement), so the photo is resampled once.
+        The mouth interior is drawn in a view of the frame shifted by the head's (whole-pixel)
+        displacement at the mouth, where the mouth model's neutral geometry is valid.
+        """
+        head = self._head
+        assert head is not None
+        angles = f[HEAD_COLUMNS]
+        size, pad = self.size, _PAD_PX
+        canvas = np.empty((size + 2 * pad, size + 2 * pad, 3), dtype=np.uint8)
+        out = canvas[pad : pad + size, pad : pad + size]
+        out[:] = self.image
+        v_out = self.to_output(vertices)
+        v_fin = v_out + head.vertex_shift(v_out, angles)
+        got = head.source_map(angles)
+        if got is not None:
+            xy, (x0, y0, x1, y1) = got
+            tris = self.moving_triangles(vertices)
+            self._warper.fill_source(v_fin, tris, xy, x0, y0)
+            m1, m2 = cv2.convertMaps(xy, None, cv2.CV_16SC2)
+            cv2.remap(
+                self.image,
+                m1,
+                m2,
+                cv2.INTER_LINEAR,
+                dst=out[y0:y1, x0:x1],
+                borderMode=cv2.BORDER_REPLICATE,
+            )
+        if self.mouth is not None:
+            lips = np.concatenate([self.mouth.lips.upper, self.mouth.lips.lower])
+            dx, dy = np.clip(np.round((v_fin[lips] - v_out[lips]).mean(axis=0)), -pad, pad)
+            dx, dy = int(dx), int(dy)
+            view = canvas[pad + dy : pad + dy + size, pad + dx : pad + dx + size]
+            shifted = v_fin - (dx, dy)
+            if self._upright is None:
+                self.mouth.draw(view, shifted, f)
+            else:
+                self._draw_mouth_upright(view, shifted, f)
+        return np.ascontiguousarray(out)

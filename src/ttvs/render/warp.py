@@ -172,6 +172,54 @@ class TriangleWarper:
         moved = np.abs(vertices - self.neutral).max(axis=1) > tol_px
         return np.flatnonzero(moved[self.triangles].any(axis=1))
 
+    def fill_source(
+        self, vertices: np.ndarray, tris: np.ndarray, xy: np.ndarray, x0: int, y0: int
+    ) -> None:
+        """Write the source (neutral) position of every pixel of triangles ``tris`` into ``xy``.
+
+        Parameters
+        ----------
+        vertices : ndarray, float64, shape (V, 2)
+            Vertex positions in output pixels (where the triangles are drawn).
+        tris : ndarray of int
+            The triangles to draw.
+        xy : ndarray, float32, shape (h, w, 2)
+            A backward map of the output region whose top-left pixel is ``(x0, y0)``; the pixels
+            inside the triangles get their triangle's affine map, the others are left as they are.
+        """
+        h, w = xy.shape[:2]
+        if tris.size == 0:
+            return
+        sel = self.triangles[tris]
+        span_tri, row, start, stop = rasterize(vertices, sel, self.width, self.height)
+        keep = (row >= y0) & (row < y0 + h)
+        span_tri, row = span_tri[keep], row[keep]
+        start = np.clip(start[keep], x0, x0 + w)
+        stop = np.clip(stop[keep], x0, x0 + w)
+        ok = stop > start
+        span_tri, row, start, stop = span_tri[ok], row[ok], start[ok], stop[ok]
+        if span_tri.size == 0:
+            return
+        a = affine_to_source(vertices[sel], self.neutral[sel])[span_tri]
+        length = stop - start
+        first = np.cumsum(length) - length
+        off = (np.arange(int(length.sum()), dtype=np.intp) - np.repeat(first, length)).astype(
+            np.float32
+        )
+        xs, ys = start.astype(np.float64), row.astype(np.float64)
+        sx0 = a[:, 0, 0] * xs + a[:, 0, 1] * ys + a[:, 0, 2]
+        sy0 = a[:, 1, 0] * xs + a[:, 1, 1] * ys + a[:, 1, 2]
+        flat = np.repeat((row - y0) * w + (start - x0), length) + off.astype(np.intp)
+        view = xy.reshape(-1, 2)
+        view[flat, 0] = (
+            np.repeat(sx0.astype(np.float32), length)
+            + np.repeat(a[:, 0, 0].astype(np.float32), length) * off
+        )
+        view[flat, 1] = (
+            np.repeat(sy0.astype(np.float32), length)
+            + np.repeat(a[:, 1, 0].astype(np.float32), length) * off
+        )
+
     def warp(
         self, vertices: np.ndarray, out: np.ndarray, tris: np.ndarray | None = None
     ) -> tuple[int, int, int, int] | None:
