@@ -120,6 +120,7 @@ def _anim_args(p: argparse.ArgumentParser, *, title: str = "animation") -> None:
     )
     g.add_argument("--no-blink", action="store_true", help="no eye blinks")
     _motion_args(g, d)
+    _mode_args(g)
 
 
 def _motion_args(g: argparse._ArgumentGroup, d: pipeline.AnimationParams | None) -> None:
@@ -127,7 +128,7 @@ def _motion_args(g: argparse._ArgumentGroup, d: pipeline.AnimationParams | None)
         "--still",
         action="store_true",
         default=None if d is None else d.still,
-        help="no head, brow or gaze motion and no expression (blinks stay): the paper's face",
+        help="no head, brow or gaze motion and no expression (blinks stay)",
     )
     g.add_argument(
         "--expression",
@@ -141,6 +142,25 @@ def _motion_args(g: argparse._ArgumentGroup, d: pipeline.AnimationParams | None)
         type=int,
         default=None if d is None else d.seed,
         help="seed of the blinks and the head motion (default 0): same text + seed, same motion",
+    )
+
+
+def _mode_args(g, *, from_file: bool = False) -> None:
+    """--paper and --lead-ms (the improved mode's visual lead)."""
+    default = "the file's" if from_file else f"{pipeline.DEFAULT_LEAD_MS:g}; 0 with --paper"
+    g.add_argument(
+        "--paper",
+        action="store_true",
+        default=None,
+        help="the paper's method exactly: keyframes at the voice's phone timing, formula 5, "
+        "the interpolation, no visual lead, no closure holds, no head motion",
+    )
+    g.add_argument(
+        "--lead-ms",
+        type=float,
+        default=None,
+        metavar="MS",
+        help=f"how far the mouth moves ahead of the sound, in ms (default {default})",
     )
 
 
@@ -283,6 +303,7 @@ def get_parser() -> argparse.ArgumentParser:
     )
     g.add_argument("--no-blink", action="store_true", help="no eye blinks")
     _motion_args(g, None)
+    _mode_args(g, from_file=True)
     p.set_defaults(func=cmd_render)
 
     p = sub.add_parser(
@@ -329,7 +350,14 @@ def get_parser() -> argparse.ArgumentParser:
         "the HTTP API (OpenAPI docs at /docs).",
     )
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
-    p.add_argument("--port", type=int, default=8000, help="port (default 8000)")
+    p.add_argument("--port", type=int, default=8000, help="port, 0-65535 (default 8000)")
+    p.add_argument(
+        "--allowed-host",
+        action="append",
+        metavar="HOST",
+        help="accept only requests whose Host header is HOST (a name or *.domain; repeat for "
+        "more); others get 400. Default: any host",
+    )
     p.set_defaults(func=cmd_serve)
     return parser
 
@@ -430,7 +458,13 @@ def _speech_options(args: argparse.Namespace) -> tuple[str, SpeechOptions]:
     )
 
 
+def _check_mode(args: argparse.Namespace) -> None:
+    if args.paper and args.lead_ms not in (None, 0.0):
+        raise UsageError(f"--paper has no visual lead; drop --lead-ms {args.lead_ms:g}")
+
+
 def _anim_params(args: argparse.Namespace) -> pipeline.AnimationParams:
+    _check_mode(args)
     return pipeline.AnimationParams.from_mapping(vars(args), blink=not args.no_blink).validate()
 
 
@@ -536,6 +570,7 @@ def cmd_say(args: argparse.Namespace) -> int:
 
 def cmd_render(args: argparse.Namespace) -> int:
     pipeline.check_video_output(args.output, fps=args.fps, size=args.size)
+    _check_mode(args)
     face_model = pipeline.load_face(args.face)
     _check_face_photo(args, face_model)
     anim = pipeline.animation_from_file(
@@ -547,6 +582,8 @@ def cmd_render(args: argparse.Namespace) -> int:
         still=args.still,
         expression=args.expression,
         seed=args.seed,
+        paper=args.paper,
+        lead_ms=args.lead_ms,
     )
     pipeline.check_video_output(args.output, fps=anim.track.fps, size=args.size)
     pipeline.write_video(
@@ -604,7 +641,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
 def cmd_serve(args: argparse.Namespace) -> int:
     from ttvs.web import serve
 
-    serve(host=args.host, port=args.port)
+    serve(host=args.host, port=args.port, allowed_hosts=args.allowed_host)
     return 0
 
 
