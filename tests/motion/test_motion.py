@@ -69,9 +69,7 @@ def test_still_is_todays_output(speech):
 
     paper = _anim(speech, paper=True, seed=3)
     assert paper.params.still and paper.gestures == ()
-    params = pipeline.AnimationParams(still=True, seed=3)
     kfs = fap.coarticulate(viseme.keyframes(speech.timeline, viseme.load_visemes()), 0.3)
-    kfs = pipeline.track_keyframes(kfs, speech.timeline, params)
     base = fap.interpolate(kfs, speech.timeline.duration_s, 25.0, kind="quadratic")
     np.testing.assert_array_equal(paper.track.values, fap.add_blinks(base, seed=3).values)
     # still alone keeps the default mode's viseme timing (lead, holds) and moves nothing else
@@ -80,8 +78,9 @@ def test_still_is_todays_output(speech):
     np.testing.assert_array_equal(v[:, visemes], moving[:, visemes])
     # and still + expression: no expression either; paper mode: no motion at all
     assert not _anim(speech, still=True, expression="joy").track.values[:, 40].any()
-    paper = _anim(speech, paper=True, expression="joy")
     assert not paper.track.mask[47:50].any() and not paper.track.values[:, 30:42].any()
+    with pytest.raises(UsageError):
+        _anim(speech, paper=True, expression="joy")
 
 
 def test_motion_keeps_viseme_faps(speech):
