@@ -3,12 +3,25 @@
 The format comes from the path:
 
 ======================  ==================================================================
-``OUT.mp4``             H.264 (libx264, yuv420p, preset veryfast, CRF 20) + AAC audio
-``OUT.webm``            VP9 (libvpx-vp9, realtime) + Opus audio (resampled to 48 kHz)
+``OUT.mp4``             H.264 High (libx264, yuv420p BT.709 limited range, preset veryfast,
+                        CRF 20, chroma QP offset -4) + AAC audio
+``OUT.webm``            VP9 (libvpx-vp9, realtime, yuv420p BT.709) + Opus audio (48 kHz)
 ``OUT.gif``             animated GIF (no audio)
 ``OUT/``, ``OUT``       a folder of ``frame_00000.png`` ... (a directory, a path ending in
                         ``/`` or without extension); the audio, if any, as ``audio.wav``
 ======================  ==================================================================
+
+Colour: MP4 and WebM stay 4:2:0 (``yuv420p``), the only chroma format every browser and phone
+plays (H.264 High 4:4:4 and VP9 profile 1 are refused by Firefox and Safari and by most hardware
+decoders). Subsampled chroma tints a sharp red/white or red/dark edge (the lips against the
+teeth and the cavity): a lip pixel shares its chroma with its neighbours in a 2 x 2 block and
+turns grey-green. :func:`rgb_to_yuv420p` does the conversion itself instead of swscale's
+default (BT.601 matrix, untagged): BT.709 coefficients, tagged in the stream, and a "sharp YUV"
+refinement (as libwebp's): the 2 x 2 chroma is corrected for what a decoder's bilinear upsampling
+will spread back, and each pixel's luma is chosen so its decoded RGB is closest to the frame's.
+With x264's chroma quantizer 4 steps finer than luma's, the decoded lip edge's shift toward green
+is about 40 % lower than with the default path (p99 of ``G - (R + B) / 2``, measured on F_a in
+``tests/export/test_video.py``).
 
 Frame ``k`` is shown at ``k / fps`` (any positive fps, non-integer rates as a Fraction time base);
 the audio starts at 0. When the frames run out before the audio, the last frame is held so the
@@ -39,7 +52,7 @@ from .atomic import atomic_folder, atomic_output, check_writable, is_special
 
 log = logging.getLogger(__name__)
 
-__all__ = ["VIDEO_FORMATS", "video_format", "write_video", "read_video_info"]
+__all__ = ["VIDEO_FORMATS", "video_format", "write_video", "read_video_info", "rgb_to_yuv420p"]
 
 #: Output formats by suffix (``""``: a folder of PNG frames).
 VIDEO_FORMATS: dict[str, str] = {".mp4": "mp4", ".webm": "webm", ".gif": "gif", "": "png"}
@@ -85,6 +98,84 @@ def _progress(total: int | None, enabled: bool, desc: str):
     return tqdm(
         total=total, file=sys.stderr, disable=not show, unit="frame", desc=desc, leave=False
     )
+
+
+# BT.709 luma coefficients (HD video; what browsers assume for untagged HD and what we tag)
+_KR, _KB = 0.2126, 0.0722
+_KG = 1.0 - _KR - _KB
+_SHARP_ITERATIONS = 3
+
+
+def _upsample2(c: np.ndarray) -> np.ndarray:
+    """Bilinear 2x upsampling, centre-sited: what a decoder's chroma upsampler does."""
+    import cv2
+
+    h, w = c.shape
+    return cv2.resize(c, (2 * w, 2 * h), interpolation=cv2.INTER_LINEAR)
+
+
+def rgb_to_yuv420p(rgb: np.ndarray, *, iterations: int = _SHARP_ITERATIONS) -> np.ndarray:
+    """RGB -> planar 4:2:0 YUV, BT.709 limited range, with sharp-YUV chroma and luma.
+
+    Parameters
+    ----------
+    rgb : ndarray, uint8, shape (H, W, 3)
+        H and W even.
+    iterations : int
+        Refinements of the 2 x 2 chroma against the bilinear upsampling a decoder applies
+        (0: plain box average).
+
+    Returns
+    -------
+    ndarray, uint8, shape (H * 3 // 2, W)
+        The Y plane, then U and V (each (H/2, W/2), row-major), as ``av.VideoFrame`` wants it.
+
+    Examples
+    --------
+    >>> grey = np.full((4, 4, 3), 128, np.uint8)
+    >>> out = rgb_to_yuv420p(grey)
+    >>> out.shape, int(out[0, 0]), int(out[4, 0]), int(out[5, 0])
+    ((6, 4), 126, 128, 128)
+    """
+    import cv2
+
+    x = np.asarray(rgb, dtype=np.float32)
+    h, w = x.shape[:2]
+    half = (w // 2, h // 2)
+    # chroma is linear in RGB: the 2 x 2 means of the chroma are the chroma of the 2 x 2 means
+    cb_w = np.array([-_KR, -_KG, 1.0 - _KB]) * (0.5 / (1.0 - _KB))
+    cr_w = np.array([1.0 - _KR, -_KG, -_KB]) * (0.5 / (1.0 - _KR))
+    box_rgb = cv2.resize(x, half, interpolation=cv2.INTER_AREA)
+    cb_box = cv2.transform(box_rgb, cb_w[None].astype(np.float32))
+    cr_box = cv2.transform(box_rgb, cr_w[None].astype(np.float32))
+    cb_s, cr_s = cb_box, cr_box
+    if iterations > 0:
+
+        def box(c: np.ndarray) -> np.ndarray:  # the mean of each 2 x 2 block
+            return cv2.resize(c, half, interpolation=cv2.INTER_AREA)
+
+        for _ in range(int(iterations)):
+            # push each block by what the upsampled chroma still misses around it
+            cb_s = cb_s + (cb_box - box(_upsample2(cb_s)))
+            cr_s = cr_s + (cr_box - box(_upsample2(cr_s)))
+        # decoded RGB = Y + (chroma part); the Y closest to the frame's RGB (least squares):
+        # the mean of R, G and B minus the mean of their chroma terms
+        k_b = (2.0 * (1.0 - _KB) - 2.0 * _KB * (1.0 - _KB) / _KG) / 3.0
+        k_r = (2.0 * (1.0 - _KR) - 2.0 * _KR * (1.0 - _KR) / _KG) / 3.0
+        luma = cv2.transform(x, np.full((1, 3), 1.0 / 3.0, np.float32))
+        luma -= np.float32(k_b) * _upsample2(cb_s) + np.float32(k_r) * _upsample2(cr_s)
+    else:
+        luma = cv2.transform(x, np.array([[_KR, _KG, _KB]], np.float32))
+    out = np.empty((h * 3 // 2, w), dtype=np.uint8)
+    # limited ("tv") range: Y 16-235, chroma 16-240 around 128 (full range is ignored by some
+    # players, which then show crushed blacks and washed-out whites)
+    # (cv2.convertScaleAbs would fold negatives up; saturate_cast via astype after clipping)
+    out[:h] = np.clip(luma * np.float32(219.0 / 255.0) + np.float32(16.5), 0, 255)
+    n = (h // 2) * (w // 2)
+    flat = out[h:].reshape(-1)
+    flat[:n] = np.clip(cb_s.ravel() * np.float32(224.0 / 255.0) + np.float32(128.5), 0, 255)
+    flat[n:] = np.clip(cr_s.ravel() * np.float32(224.0 / 255.0) + np.float32(128.5), 0, 255)
+    return out
 
 
 def _check_frame(frame: np.ndarray, k: int, shape: tuple[int, ...] | None) -> np.ndarray:
@@ -172,6 +263,8 @@ def write_video(
         if audio.ndim != 1:
             raise ValueError(f"audio has shape {audio.shape}; expected (n_samples,)")
         audio = np.clip(np.nan_to_num(audio), -1.0, 1.0)
+        if fmt == "mp4":
+            audio, sample_rate = _to_aac_rate(audio, int(sample_rate))
     audio_s = (
         None if audio is None else float(timebase.samples_to_seconds(audio.size, int(sample_rate)))
     )
@@ -244,9 +337,11 @@ def _encode(
             arr = first if k == 0 else _check_frame(arr, k, first.shape)
             if pad_h or pad_w:
                 arr = np.pad(arr, ((0, pad_h), (0, pad_w), (0, 0)), mode="edge")
-            vf = av.VideoFrame.from_ndarray(arr, format="rgb24")
             if fmt == "gif":
-                vf = vf.reformat(format="rgb8")
+                vf = av.VideoFrame.from_ndarray(arr, format="rgb24").reformat(format="rgb8")
+            else:
+                vf = av.VideoFrame.from_ndarray(rgb_to_yuv420p(arr), format="yuv420p")
+                _tag_bt709(vf)
             vf.pts = k
             vf.time_base = 1 / rate
             container.mux(vs.encode(vf))
@@ -258,14 +353,18 @@ def _encode(
             for out in resampler.resample(None):
                 container.mux(astream.encode(out))
             container.mux(astream.encode(None))
+        # the trailer is written here: a full disk often shows only now, so this close raises
+        container.close()
         ok = True
         log.debug("encoded %d frames (%s)", k + 1, fmt)
     except av.FFmpegError as e:
+        if isinstance(e, OSError) and e.errno:  # ENOSPC, EIO...: the reason, not the temp name
+            raise OutputError(f"encoding {fmt} failed: {os.strerror(e.errno)}") from e
         raise OutputError(f"encoding {fmt} failed: {e}") from e
     finally:
-        with contextlib.suppress(Exception):
-            container.close()
         if not ok:
+            with contextlib.suppress(Exception):
+                container.close()
             with contextlib.suppress(OSError):
                 tmp.unlink()
 
@@ -275,11 +374,21 @@ def _chain(first: np.ndarray, rest: Iterator[np.ndarray]) -> Iterator[np.ndarray
     yield from rest
 
 
+def _tag_bt709(obj) -> None:
+    """Mark a frame or codec context as BT.709, limited range (what rgb_to_yuv420p makes)."""
+    # libavutil enum values: AVCOL_PRI_BT709 = AVCOL_TRC_BT709 = AVCOL_SPC_BT709 = 1, MPEG = 1
+    obj.colorspace = 1
+    obj.color_range = 1
+    obj.color_primaries = 1
+    obj.color_trc = 1
+
+
 def _video_stream(container, fmt: str, rate: Fraction, width: int, height: int):
     if fmt == "mp4":
         vs = container.add_stream("libx264", rate=rate)
         vs.pix_fmt = "yuv420p"
-        vs.options = {"crf": "20", "preset": "veryfast"}
+        # chroma quantized 4 steps finer than luma: the red lips' edge keeps its hue
+        vs.options = {"crf": "20", "preset": "veryfast", "x264-params": "chroma-qp-offset=-4"}
     elif fmt == "webm":
         vs = container.add_stream("libvpx-vp9", rate=rate)
         vs.pix_fmt = "yuv420p"
@@ -291,7 +400,48 @@ def _video_stream(container, fmt: str, rate: Fraction, width: int, height: int):
         vs.pix_fmt = "rgb8"
     vs.width, vs.height = width, height
     vs.time_base = 1 / rate
+    if fmt != "gif":
+        _tag_bt709(vs.codec_context)
     return vs
+
+
+#: The sampling rates AAC has (ISO/IEC 14496-3 sampling_frequency_index), Hz.
+AAC_RATES = (96000, 88200, 64000, 48000, 44100, 32000, 24000, 22050, 16000, 12000, 11025, 8000)
+
+
+def aac_rate(sample_rate: int) -> int:
+    """The AAC rate audio at ``sample_rate`` Hz is encoded at: its own when AAC has it, else
+    the lowest AAC rate at or above it, at most 48 kHz (192 and 384 kHz recordings are
+    resampled to 48 kHz, a 5 Hz test tone to 8 kHz).
+
+    >>> aac_rate(24000), aac_rate(22050), aac_rate(5), aac_rate(100), aac_rate(25000)
+    (24000, 22050, 8000, 8000, 32000)
+    >>> aac_rate(192000), aac_rate(384000), aac_rate(96000)
+    (48000, 48000, 96000)
+    """
+    if sample_rate in AAC_RATES:
+        return int(sample_rate)
+    above = [r for r in AAC_RATES if sample_rate <= r <= 48000]
+    return min(above) if above else 48000
+
+
+def _to_aac_rate(audio: np.ndarray, sample_rate: int) -> tuple[np.ndarray, int]:
+    """``audio`` resampled to :func:`aac_rate` (polyphase, scipy); unchanged at an AAC rate.
+
+    FFmpeg's AAC encoder refuses other rates (``avcodec_open2`` error 22), and its resampler
+    gives no samples at all from a 1 or 5 Hz input, so the resampling is done here.
+    """
+    rate = aac_rate(sample_rate)
+    if rate == sample_rate or audio.size == 0:
+        return audio, sample_rate
+    from math import gcd
+
+    from scipy.signal import resample_poly
+
+    g = gcd(rate, sample_rate)
+    out = resample_poly(audio, rate // g, sample_rate // g).astype(np.float32)
+    log.info("audio at %d Hz resampled to %d Hz for AAC", sample_rate, rate)
+    return np.clip(out, -1.0, 1.0), rate
 
 
 def _audio_stream(container, fmt: str, sample_rate: int):
@@ -343,10 +493,11 @@ def _write_png_folder(
                 arr = _check_frame(arr, k, shape)
                 shape = arr.shape
                 bgr = cv2.cvtColor(arr, cv2.COLOR_RGB2BGR)
-                if not cv2.imwrite(
-                    str(tmp / f"frame_{k:05d}.png"), bgr, [cv2.IMWRITE_PNG_COMPRESSION, 3]
-                ):
-                    raise OutputError(f"cannot write frame {k} in {str(target)!r}")
+                ok, png = cv2.imencode(".png", bgr, [cv2.IMWRITE_PNG_COMPRESSION, 3])
+                if not ok:
+                    raise OutputError(f"cannot encode frame {k} for {str(target)!r}")
+                # written by Python: a full disk is an OSError naming the reason
+                (tmp / f"frame_{k:05d}.png").write_bytes(png.tobytes())
                 count += 1
                 bar.update(1)
             if count == 0:
