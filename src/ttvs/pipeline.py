@@ -707,7 +707,8 @@ def animation_from_file(
                 **{k: v for k, v in given.items() if v is not None},
             ).validate()
         except UsageError as exc:
-            if fps is not None or any(v is not None for v in (interp, lead_ms, paper, expression, seed)):
+            options = (fps, interp, lead_ms, paper, still, expression, seed)
+            if any(v is not None for v in options):
                 raise  # may be the option's value
             raise DataFileError(path, str(exc), "params") from None
         duration_s = float(doc["duration_s"])
