@@ -76,8 +76,11 @@ def test_still_is_todays_output(speech):
     visemes = np.asarray(pipeline.VISEME_FAPS) - 1
     moving = _anim(speech, seed=3).track.values
     np.testing.assert_array_equal(v[:, visemes], moving[:, visemes])
-    # and still + expression: no expression either
+    # and still + expression: no expression either; paper mode: no motion at all
     assert not _anim(speech, still=True, expression="joy").track.values[:, 40].any()
+    assert not paper.track.mask[47:50].any() and not paper.track.values[:, 30:42].any()
+    with pytest.raises(UsageError):
+        _anim(speech, paper=True, expression="joy")
 
 
 def test_motion_keeps_viseme_faps(speech):
