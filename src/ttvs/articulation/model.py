@@ -1,6 +1,6 @@
 """Keyframes -> articulator targets -> an :class:`~ttvs.types.ArticulatorTrack`.
 
->>> shape("d")[ARTICULATOR_COLUMNS.index("tongue_tip_gap_mm")]
+>>> float(shape("d")[ARTICULATOR_COLUMNS.index("tongue_tip_gap_mm")])
 0.0
 """
 
