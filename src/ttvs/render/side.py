@@ -263,8 +263,9 @@ class SideView:
         lo = g["lower_incisor"]
         ul, ll = g["upper_lip"][3 * 6], g["lower_lip"][6]
         tract = np.concatenate(
-            [[ul, [-2.0, 2.0]], _PALATE, g["velum"][: len(g["velum"]) // 2], [[_PHARYNX_X, 25.0]],
-             [[_PHARYNX_X, -72.0], [44.0, -72.0]], g["floor"][::-1], [lo[4], lo[5], lo[0], lo[1], ll]]
+            [[ul, [-2.0, 2.0]], _PALATE, g["velum"][: len(g["velum"]) // 2],
+             [[_PHARYNX_X, 25.0], [_PHARYNX_X, -72.0], [44.0, -72.0]], g["floor"][::-1],
+             [lo[4], lo[5], lo[0], lo[1], ll]]
         )  # fmt: skip
         self._fill(img, tract, _RGB["air"])
         self._line(img, np.array([[_PHARYNX_X, 27.0], [_PHARYNX_X, -72.0]]), _RGB["skin_edge"], 2)
