@@ -11,7 +11,8 @@ Writes ``src/ttvs/data/faces/default/{face.jpg, LICENSE, mesh.json}``:
 2. design the template on them (``ttvs.face.design``, driven by ``data/faces/template.toml``):
    the lip block (4 rings of 24 vertices resampled from the lip contours), eyes (lid contours,
    pupils, skin rings), brows, nose, the face outline, fill landmarks chosen by farthest-point
-   sampling (denser below the nose), two margin rings and the crop-box border;
+   sampling (denser below the nose), two margin rings and the crop-box border, and last the
+   eyelid layer (the still eyeball edge twins of the upper lids and the lash rows);
 3. triangulate (``ttvs.face.mesh.triangulate``: lip strips, eye fans, Delaunay elsewhere; no
    triangle across the mouth slit), measure the FAPUs, and write the face JSON with the
    per-vertex recipes that ``ttvs.face.fit`` re-evaluates on other photos.

@@ -92,6 +92,14 @@ def test_boundary_is_box_and_slit_only(face):
     up, lo = face.contours["lip_inner_upper"], face.contours["lip_inner_lower"]
     slit = {tuple(sorted(e)) for c in (up, lo) for e in zip(c[:-1], c[1:], strict=True)}
     assert slit <= boundary
+    # The eyelid seams: the lid skin ends at the upper lid's lash line, the still eye opening at
+    # its twin chain (the eyeball's upper edge); the two coincide exactly at rest.
+    for side in ("r", "l"):
+        lid, ball = face.contours[f"eye_{side}_upper"], face.contours[f"eye_{side}_ball_upper"]
+        assert np.array_equal(face.vertices[list(lid)], face.vertices[list(ball)])
+        seam = {tuple(sorted(e)) for c in (lid, ball) for e in zip(c[:-1], c[1:], strict=True)}
+        assert seam <= boundary
+        slit |= seam
     x0, y0, s = face.crop
     v = face.vertices
     on_box = lambda i: (  # noqa: E731

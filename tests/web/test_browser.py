@@ -268,3 +268,47 @@ def test_page_clock_falls_back_when_audio_cannot_play(server, page):
     assert len(set(seen)) >= 3 and seen == sorted(seen), obs["syl"]
     assert len({round(s, 1) for s in obs["sums"]}) >= 3
     assert not page.errors, page.errors
+
+
+def test_blink_slides_the_lid_over_the_eye_in_the_browser(server, page):
+    """The page warps the same mesh: at the blink peak the upper lid's skin covers the iris (blue
+    eyes of the default face: bluer than red at rest, redder than blue under the lid)."""
+    page.goto(server + "/")
+    page.wait_for_function("window.ttvs && window.ttvs.ready && window.ttvs.face", timeout=30000)
+    blueness = """() => {
+      const st = window.ttvs, f = st.face, out = [];
+      const ctx = document.getElementById('face').getContext('2d');
+      for (const label of ['3.5', '3.6']) {
+        const i = f.fp[label];
+        const x = Math.round(f.neutral[2 * i] * st.scale);
+        const y = Math.round(f.neutral[2 * i + 1] * st.scale);
+        const d = ctx.getImageData(x - 2, y - 2, 5, 5).data;
+        let b = 0;
+        for (let k = 0; k < d.length; k += 4) b += d[k + 2] - d[k];
+        out.push(b / 25);
+      }
+      return out;
+    }"""
+    rest = page.evaluate(blueness)
+    page.select_option("#engine", "silent")
+    page.fill("#text", SENTENCE)
+    page.click("#speak")
+    page.wait_for_function("window.ttvs.chunks.length > 0 || window.ttvs.error", timeout=60000)
+    assert page.evaluate("window.ttvs.error") is None
+    # Every frame of the first chunk at the blink peak (upper lids 0.92 x 1024, lower 0.08 x 1024).
+    ok = page.evaluate("""() => {
+      const st = window.ttvs, tr = st.chunks[0].track;
+      const cols = [19, 20, 21, 22].map((f) => tr.colOf[f]);
+      if (cols.some((c) => c < 0)) return false;
+      const peak = [942, 942, 82, 82];
+      for (let r = 0; r < tr.n; r++) cols.forEach((c, j) => { tr.data[r * tr.k + c] = peak[j]; });
+      st.seek(0.05);
+      return true;
+    }""")
+    assert ok, "the track has no eyelid FAPs"
+    peak = page.evaluate(blueness)
+    (ROOT / "out").mkdir(exist_ok=True)
+    page.screenshot(path=str(ROOT / "out" / "web-blink.png"))
+    assert all(b > 5 for b in rest), rest
+    assert all(b < -10 for b in peak), (rest, peak)
+    assert not page.errors, page.errors

@@ -14,7 +14,9 @@
   2.1; the lower lip follows only its own FAPs (5, 10, 11, 52, 57, 58), never FAP 3 a second time;
   the skin ring between lower lip and chin blends both;
 - cheeks follow the lip corners and the lower cheeks the jaw; eyelids close onto each other at
-  1024 units of FAPs 19-22; the static skull (forehead, nose, neck, margin) never moves.
+  1024 units of FAPs 19-22 (the upper lid's lash line and lash row slide down, the eye opening's
+  own upper edge, ``eye_*_ball_upper``, stays: the lid skin covers a still eye); the static skull
+  (forehead, nose, neck, margin) never moves.
 
 Every vertex only listens to FAPs of its own region, so the upper lip is never dragged by
 lower-lip points nor the skull by the jaw. Depth FAPs act through visible cues (16/17 thicken and
@@ -301,11 +303,18 @@ def _eyes(acc: _Acc, face: Face, cfg: dict[str, Any]) -> None:
             return np.clip(lower - np.interp(x, ux, uy), 0, None)
 
         ui, li = up[1:-1], lo[1:-1]
+        if f"eye_{side}_lash" in c:  # the lash row rides with the lid vertex below it
+            ui = np.concatenate([ui, np.asarray(c[f"eye_{side}_lash"])])
         acc.along(up_fap, ui, np.nan_to_num(gap_at(acc.v[ui, 0])) / irisd0)
         acc.along(lo_fap, li, np.nan_to_num(gap_at(acc.v[li, 0])) / irisd0)
         pupil = np.asarray(c[f"eye_{side}_pupil"])
         px, py = acc.v[pupil, 0], acc.v[pupil, 1]
-        acc.along(up_fap, pupil, np.clip(np.interp(px, lx, ly) - py, 0, None) / irisd0)
+        if f"eye_{side}_ball_upper" not in c:
+            # (older meshes: the opening itself closes, the pupil keeps its place between the lids)
+            acc.along(up_fap, pupil, np.clip(np.interp(px, lx, ly) - py, 0, None) / irisd0)
+        # With the eyeball's own upper edge (eye_*_ball_upper, never moved) the upper lid's skin
+        # slides over a still eye; only the lower lid's small share squeezes the opening, and the
+        # pupil rises with it in proportion so that no triangle of the opening folds.
         acc.along(lo_fap, pupil, np.clip(py - np.interp(px, ux, uy), 0, None) / irisd0)
         for ring, fap, gain in (
             ("above", up_fap, cfg["above_gain"]),

@@ -231,6 +231,27 @@ def design(landmarks: np.ndarray, image_size: tuple[int, int]) -> dict[str, Any]
         u, v = [(f, 0.0), (1.0, f), (1.0 - f, 1.0), (0.0, 1.0 - f)][side]
         b.add({"k": "box", "u": u, "v": v}, "static")
 
+    # The eyeball's upper edge: a twin of each upper-lid vertex (same place at rest), appended
+    # last so that every other vertex keeps its number. The eye opening is triangulated on these
+    # fixed twins, the lid skin above on the lid vertices that a blink moves: the lid slides down
+    # over a still eyeball instead of squashing it (see ttvs.face.mesh.triangulate).
+    for side in ("r", "l"):
+        up = b.contours[f"eye_{side}_upper"]
+        n_lid = len(up) - 1
+        twins = [
+            b.add({"k": "lid", "eye": side, "lid": "upper", "f": k / n_lid}, "eye")
+            for k in range(1, n_lid)
+        ]
+        b.contours[f"eye_{side}_ball_upper"] = [up[0], *twins, up[-1]]
+        # The lash row: above each upper-lid vertex, part of the way up to the crease ring (placed
+        # by ttvs.face.mesh.align_lid_columns); the strip between it and the lid (the lashes) moves
+        # with the lid as one piece, the skin above it stretches in a blink.
+        lash = [
+            b.add({"k": "lid", "eye": side, "lid": "upper", "f": k / n_lid}, "eye")
+            for k in range(1, n_lid)
+        ]
+        b.contours[f"eye_{side}_lash"] = lash
+
     return {
         "recipes": b.recipes,
         "regions": b.regions,

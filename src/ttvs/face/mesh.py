@@ -23,6 +23,12 @@ numbering, regions and feature-point labels.
 Lip block: four rings around the mouth (0 inner contour, 1 mid vermilion, 2 outer contour,
 3 skin ring), each ``[corner_r, upper x 11, corner_l, lower x 11]``. The mouth slit between the
 inner upper and inner lower contour is left open (no triangle): the renderer fills it.
+
+Eyelids: the eye opening is triangulated on ``eye_{side}_ball_upper``, twins of the upper-lid
+vertices that never move (the eyeball's upper edge), and the skin above on the upper lid
+``eye_{side}_upper`` itself and the lash row ``eye_{side}_lash`` above it, which a blink moves: the
+lid's skin slides down over a still eye (the renderer draws those triangles over it) instead of the
+eye opening being squashed to nothing. At rest the two chains coincide (a seam, not a hole).
 """
 
 from __future__ import annotations
@@ -338,6 +344,21 @@ def align_lid_columns(vertices: np.ndarray, contours: Mapping[str, Sequence[int]
             order = np.argsort(pts[:, 0])
             ys = np.interp(xs[1:-1], pts[order, 0], pts[order, 1])
             vertices[chain[1:-1]] = np.stack([xs[1:-1], ys], axis=1)
+        ball = contours.get(f"eye_{side}_ball_upper")
+        if ball is not None:  # the eyeball's edge twins sit exactly on the lid at rest
+            vertices[np.asarray(ball[1:-1])] = vertices[up[1:-1]]
+        lash = contours.get(f"eye_{side}_lash")
+        above = contours.get(f"eye_{side}_above")
+        if lash is not None and above is not None:
+            # straight above each inner lid vertex, lash_share of the way up to the crease ring
+            ring = vertices[np.asarray(above)]
+            order = np.argsort(ring[:, 0])
+            lid = vertices[up[1:-1]]
+            crease_y = np.interp(lid[:, 0], ring[order, 0], ring[order, 1])
+            share = float(template()["eyes"]["lash_share"])
+            vertices[np.asarray(lash)] = np.stack(
+                [lid[:, 0], lid[:, 1] + share * np.minimum(crease_y - lid[:, 1], 0.0)], axis=1
+            )
 
 
 def push_out_of_holes(
@@ -394,15 +415,25 @@ def _strip(a: Sequence[int], b: Sequence[int], v: np.ndarray) -> list[tuple[int,
     return tris
 
 
+def eyeball_upper(contours: Mapping[str, Sequence[int]], side: str) -> Sequence[int]:
+    """The upper edge of an eye's opening: the fixed eyeball twins of the upper lid if the mesh has
+    them (``eye_{side}_ball_upper``), else the upper lid itself (meshes made before the lid layer).
+    """
+    return contours.get(f"eye_{side}_ball_upper", contours[f"eye_{side}_upper"])
+
+
 def _eye_block(
     contours: Mapping[str, Sequence[int]], side: str, v: np.ndarray
 ) -> list[tuple[int, int, int]]:
     """The eye opening: quads between the lid columns (see :func:`align_lid_columns`).
 
+    Its upper edge is :func:`eyeball_upper`: with the eyeball twins the opening never moves with the
+    lid, and the lid skin (Delaunay triangles on the upper-lid vertices) covers it in a blink.
+
     The pupil sits on the middle column, between the middle upper and lower lid vertices; the two
     quads beside that column are fanned from it.
     """
-    up, lo = list(contours[f"eye_{side}_upper"]), list(contours[f"eye_{side}_lower"])
+    up, lo = list(eyeball_upper(contours, side)), list(contours[f"eye_{side}_lower"])
     pupil = contours[f"eye_{side}_pupil"][0]
     m = (len(up) - 1) // 2
     tris: list[tuple[int, int, int]] = []
@@ -427,10 +458,11 @@ def triangulate(vertices: np.ndarray, contours: Mapping[str, Sequence[int]]) -> 
     """Triangles (T, 3) int32, all of positive signed area, covering the crop box.
 
     The lip block is triangulated as strips between consecutive rings (none across the mouth
-    slit), each eye opening as quads between its lid columns (the pupil's quad as a fan),
-    everything else by Delaunay with those blocks
-    removed. Raises :class:`FaceError` if the blocks' borders are not edges of the result or a
-    vertex is left out (a badly placed mesh).
+    slit), each eye opening as quads between its lid columns (the pupil's quad as a fan; on the
+    eyeball twins when the mesh has them, after which the lid skin's Delaunay triangles come, so
+    renderers drawing in order draw the lid over the eye), everything else by Delaunay with those
+    blocks removed. Raises :class:`FaceError` if the blocks' borders are not edges of the result
+    or a vertex is left out (a badly placed mesh).
     """
     from scipy.spatial import Delaunay
 
@@ -445,6 +477,8 @@ def triangulate(vertices: np.ndarray, contours: Mapping[str, Sequence[int]]) -> 
     for side in ("r", "l"):
         tris += _eye_block(contours, side, v)
         inner_block.add(contours[f"eye_{side}_pupil"][0])
+        # the eyeball twins coincide with the lid at rest: not in the Delaunay triangulation
+        inner_block.update(contours.get(f"eye_{side}_ball_upper", [])[1:-1])
     outside = np.array([i for i in range(len(v)) if i not in inner_block])
     dt = Delaunay(v[outside])
     out_tris = outside[dt.simplices]

@@ -7,6 +7,7 @@ import logging
 import cv2
 import numpy as np
 
+from ttvs.render.lids import LidLayer
 from ttvs.render.mouth import MouthModel, find_inner_lips
 from ttvs.render.warp import TriangleWarper
 from ttvs.types import N_FAPS, Face
@@ -74,6 +75,7 @@ class Renderer:
             MouthModel(lips, self.neutral, mns, mw) if lips and mns > 0 and mw > 0 else None
         )
         self._tris = np.asarray(face.triangles, dtype=np.intp)
+        self.lids = LidLayer(face)
 
     def _crop_image(self, image: np.ndarray, x: int, y: int, s: int) -> np.ndarray:
         h, w = image.shape[:2]
@@ -125,7 +127,10 @@ class Renderer:
         if tris.size == 0:
             return out
         v_out = self.to_output(vertices)
-        self._warper.warp(v_out, out, tris)
+        lid = self.lids.is_lid[tris]
+        self._warper.warp(v_out, out, tris[~lid])
+        # the upper lids' skin slides over the (still) eye opening: drawn last, anti-aliased
+        self.lids.draw(self._warper, out, v_out, tris[lid])
         if self.mouth is not None:
             f = np.zeros(N_FAPS) if fap_values is None else np.asarray(fap_values, dtype=np.float64)
             self.mouth.draw(out, v_out, f)
