@@ -8,22 +8,26 @@ from __future__ import annotations
 import logging
 import re
 from collections.abc import Iterator, Mapping
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 
 import numpy as np
 
-from ttvs import export, face, fap, render, speech, text, timebase, viseme
+from ttvs import export, face, fap, motion, render, speech, text, timebase, viseme
 from ttvs.errors import InputError, OutputError, UsageError
+from ttvs.kernel.paths import check_distinct
 from ttvs.types import (
     VISEME_COLUMNS,
     VISEME_FAPS,
+    ExpressionSpan,
     Face,
     FapTrack,
+    Gesture,
     Keyframe,
     Speech,
     SpeechOptions,
     Syllable,
+    TextMarks,
     Timeline,
 )
 
@@ -47,7 +51,18 @@ class AnimationParams:
     alpha: float = 0.3  #: coarticulation strength, 0 <= alpha < 0.5
     profile: str | None = None  #: a TOML viseme profile overriding any of the 26 vectors
     blink: bool = True  #: add natural eye blinks (FAPs 19-22)
-    seed: int = 0  #: blink timing seed
+    seed: int = 0  #: seed of the blinks and of the head, brow and gaze motion
+    #: no head, brow or gaze motion and no expression (blinks stay unless ``blink`` is False):
+    #: exactly the animation of the paper's method plus blinks
+    still: bool = False
+    #: the utterance's expression, ``NAME[:INTENSITY]`` (joy, sadness, anger, fear, disgust,
+    #: surprise, neutral; intensity 0-2, default 1); inline ``[joy]...[/joy]`` spans override it
+    expression: str = "neutral"
+
+    @property
+    def moving(self) -> bool:
+        """Whether the motion stage runs (not ``still``, and not the paper mode if it exists)."""
+        return not (self.still or getattr(self, "paper", False))
 
     def validate(self) -> AnimationParams:
         """Raise :class:`UsageError` for any value out of range; returns self."""
@@ -64,6 +79,7 @@ class AnimationParams:
                 raise UsageError(f"{name.replace('_', '-')}={v:g} must be inside (0, 1)")
         if not (0.0 <= self.alpha < 0.5):
             raise UsageError(f"alpha={self.alpha:g} must be in [0, 0.5)")
+        motion.parse_expression(self.expression)
         return self
 
     def to_dict(self) -> dict:
@@ -94,11 +110,24 @@ class Animation:
     keyframes: tuple[Keyframe, ...]
     track: FapTrack
     params: AnimationParams = field(default_factory=AnimationParams)
+    #: the motion stage's nods, brow raises, gaze shifts, blinks and expression spans
+    gestures: tuple[Gesture, ...] = ()
 
 
 def engine_names() -> tuple[str, ...]:
     """Names of the registered speech engines."""
     return speech.ENGINES.names()
+
+
+def engine_capabilities(name: str) -> speech.Capabilities:
+    """What the engine called ``name`` declares: ``makes_audio``, ``needs_text``,
+    ``reads_files`` / ``server_safe``; :class:`UsageError` for an unknown name."""
+    return speech.capabilities(name)
+
+
+def server_engines() -> tuple[str, ...]:
+    """Engines that may be offered to remote clients (they read no files by path)."""
+    return tuple(n for n in engine_names() if engine_capabilities(n).server_safe)
 
 
 def interpolator_names() -> tuple[str, ...]:
@@ -147,14 +176,60 @@ def speak(
 ) -> Speech:
     """Text (or pinyin) -> audio and timeline with the named speech engine.
 
-    With the ``aligned`` engine and no text, the alignment file's own syllables are used.
+    With an engine that does not need text (``aligned``) and no text, the alignment file's own
+    syllables are used.
     """
     options = options or SpeechOptions()
-    if engine == "aligned" and text_in is None and pinyin is None:
+    marks: tuple[motion.Mark, ...] = ()
+    clean = text_in
+    if text_in is not None and pinyin is None:
+        clean, marks = motion.strip_markup(text_in)
+    if not engine_capabilities(engine).needs_text and text_in is None and pinyin is None:
         sylls: tuple[Syllable, ...] = ()
     else:
-        sylls = syllables(text_in, pinyin=pinyin)
-    return speech.synthesize(sylls, engine=engine, options=options)
+        sylls = syllables(clean, pinyin=pinyin)
+    sp = speech.synthesize(sylls, engine=engine, options=options)
+    if clean is not None and pinyin is None and sp.timeline.syllables:
+        sp = replace(sp, marks=_text_marks(clean, marks, sp.timeline.syllables))
+    return sp
+
+
+def _count_syllables(text_part: str) -> int:
+    if not text_part.strip():
+        return 0
+    try:
+        return len(text.analyze(text_part))
+    except InputError:  # punctuation or Latin only: no syllables
+        return 0
+
+
+def _text_marks(
+    clean: str, marks: tuple[motion.Mark, ...], sylls: tuple[Syllable, ...]
+) -> TextMarks:
+    """Questions, exclamations and markup spans of ``clean`` as syllable indices of ``sylls``.
+
+    Character offsets are mapped by analysing the text before each tag: the syllable count of
+    the prefix is the index of the first syllable after it (the normalizer may expand digits, so
+    characters and syllables are not one to one).
+    """
+    n = len(sylls)
+    spans = []
+    for m in marks:
+        first = min(_count_syllables(clean[: m.start]), n - 1)
+        last = min(_count_syllables(clean[: m.end]), n) - 1
+        if last >= first:
+            spans.append(ExpressionSpan(m.expression, m.intensity, first, last))
+    ends = [i for i, s in enumerate(sylls) if s.break_after >= 3] or [n - 1]
+    if ends[-1] != n - 1:
+        ends.append(n - 1)
+    kinds = motion.sentence_kinds(clean)
+    if len(kinds) != len(ends):  # the front end split sentences differently: trust the last one
+        kinds, ends = kinds[-1:], ends[-1:]
+    return TextMarks(
+        expressions=tuple(spans),
+        question_ends=tuple(e for e, k in zip(ends, kinds, strict=False) if k == "question"),
+        exclamation_ends=tuple(e for e, k in zip(ends, kinds, strict=False) if k == "exclamation"),
+    )
 
 
 def animate(sp: Speech, params: AnimationParams | None = None) -> Animation:
@@ -163,11 +238,14 @@ def animate(sp: Speech, params: AnimationParams | None = None) -> Animation:
     table = viseme.load_visemes(params.profile)
     raw = viseme.keyframes(sp.timeline, table)
     kfs = fap.coarticulate(raw, params.alpha)
-    track = _track(kfs, sp.timeline.duration_s, params)
-    return Animation(speech=sp, keyframes=kfs, track=track, params=params)
+    track, gestures = _track(kfs, sp.timeline.duration_s, params, sp)
+    return Animation(speech=sp, keyframes=kfs, track=track, params=params, gestures=gestures)
 
 
-def _track(kfs, duration_s: float, params: AnimationParams) -> FapTrack:
+def _track(
+    kfs, duration_s: float, params: AnimationParams, sp: Speech | None = None
+) -> tuple[FapTrack, tuple[Gesture, ...]]:
+    """Viseme track + motion layers (unless still) + blinks; and the motion's gestures."""
     track = fap.interpolate(
         kfs,
         duration_s,
@@ -177,9 +255,31 @@ def _track(kfs, duration_s: float, params: AnimationParams) -> FapTrack:
         beta0_if=params.beta0_if,
         beta0_fi=params.beta0_fi,
     )
+    if not params.moving or sp is None or not sp.timeline.syllables:
+        if params.blink:
+            track = fap.add_blinks(track, seed=params.seed)
+        return track, ()
+    layer = motion.build(
+        sp.timeline,
+        track.n_frames,
+        track.fps,
+        seed=params.seed,
+        audio=sp.audio,
+        sample_rate=sp.sample_rate,
+        expression=motion.parse_expression(params.expression),
+        marks=sp.marks,
+        blink=params.blink,
+    )
+    track = FapTrack(
+        fps=track.fps,
+        values=motion.compose(track.values, layer.values),
+        mask=track.mask | layer.mask,
+        name=track.name,
+    )
     if params.blink:
-        track = fap.add_blinks(track, seed=params.seed)
-    return track
+        track = fap.add_blinks(track, seed=params.seed, events=layer.blinks)
+        track = FapTrack(track.fps, motion.compose(track.values, 0.0), track.mask, track.name)
+    return track, layer.gestures
 
 
 def viseme_table(profile: str | None = None) -> Mapping[str, np.ndarray]:
@@ -204,7 +304,11 @@ def write_outputs(
     csv: str | Path | None = None,
     plot: str | Path | None = None,
 ) -> None:
-    """Write whichever of the FAP file, timeline JSON, TextGrid, CSV and plot are asked for."""
+    """Write whichever of the FAP file, timeline JSON, TextGrid, CSV and plot are asked for.
+
+    Two of them naming one file is a :class:`UsageError` (before anything is written).
+    """
+    check_distinct({"fap": fap, "visemes": visemes, "textgrid": textgrid, "csv": csv, "plot": plot})
     tl = anim.speech.timeline
     if fap:
         export.write_fap(anim.track, fap, name=_fap_name(fap))
@@ -249,7 +353,11 @@ def fit_face(
     points: str | Path | None = None,
     preview: str | Path | None = None,
 ) -> Face:
-    """Fit the mesh to ``photo`` (detector, or hand-placed ``points``) and save the face JSON."""
+    """Fit the mesh to ``photo`` (detector, or hand-placed ``points``) and save the face JSON.
+
+    An output naming the photo, the points file or the other output is a :class:`UsageError`.
+    """
+    check_distinct({"output": output, "preview": preview}, {"photo": photo, "points": points})
     fitted = face.fit(photo, points)
     face.save_face(fitted, output)
     if preview:
@@ -262,11 +370,32 @@ def _check_size(size: int) -> None:
         raise UsageError(f"--size={size} must be between {MIN_SIZE} and {MAX_SIZE}")
 
 
-def frames(track: FapTrack, face_model: Face, *, size: int = 512) -> Iterator[np.ndarray]:
+#: How much of the photo a video shows (``portrait`` is the default; see ttvs.render.framing).
+FRAMINGS: tuple[str, ...] = render.FRAMINGS
+DEFAULT_FRAMING: str = render.DEFAULT_FRAMING
+#: The learner's sheets show the mouth close up unless told otherwise.
+SHEET_FRAMING = "mouth"
+
+
+def check_framing(framing: str) -> str:
+    """``framing`` if it is one of :data:`FRAMINGS`, else :class:`UsageError`."""
+    if framing not in FRAMINGS:
+        raise UsageError(f"unknown framing {framing!r}; choose one of: {', '.join(FRAMINGS)}")
+    return framing
+
+
+def framing_crop(face_model: Face, framing: str = DEFAULT_FRAMING) -> tuple[int, int, int]:
+    """The square ``(x, y, side)`` of the photo, in photo pixels, that ``framing`` shows."""
+    return render.framing_crop(face_model, check_framing(framing))
+
+
+def frames(
+    track: FapTrack, face_model: Face, *, size: int = 512, framing: str = DEFAULT_FRAMING
+) -> Iterator[np.ndarray]:
     """FAP track -> RGB frames, uint8 ``(size, size, 3)``, one per track frame."""
     _check_size(size)
     deformer = face.deformer(face_model)
-    renderer = render.Renderer(face_model, size=size)
+    renderer = render.Renderer(face_model, size=size, crop=framing_crop(face_model, framing))
     for values in track.values:
         yield renderer.frame(deformer(values), values)
 
@@ -299,14 +428,21 @@ def check_video_output(
 
 
 def write_video(
-    anim: Animation, face_model: Face, path: str | Path, *, size: int = 512, progress: bool = True
+    anim: Animation,
+    face_model: Face,
+    path: str | Path,
+    *,
+    size: int = 512,
+    progress: bool = True,
+    framing: str = DEFAULT_FRAMING,
 ) -> None:
     """Render ``anim`` on ``face_model`` and write the video (with the speech audio, if any)."""
     _check_size(size)
+    check_framing(framing)
     sp = anim.speech
     export.write_video(
         path,
-        frames(anim.track, face_model, size=size),
+        frames(anim.track, face_model, size=size, framing=framing),
         fps=anim.track.fps,
         n_frames=anim.track.n_frames,
         audio=sp.audio,
@@ -326,28 +462,28 @@ def say(
     face: str | Path | Face | None = None,
     size: int = 512,
     progress: bool = False,
+    framing: str = DEFAULT_FRAMING,
 ) -> Animation:
     """Text -> speech -> animation -> video at ``output`` (.mp4, .webm, .gif or a PNG folder/).
 
-    Returns the :class:`Animation`, so its track and timeline can be written too.
+    ``framing``: ``portrait`` (head and shoulders, the default), ``photo`` (the whole photo) or
+    ``mouth`` (the lower face). Returns the :class:`Animation`, so its track and timeline can be
+    written too.
     """
     check_video_output(output)
+    check_framing(framing)
     face_model = face if isinstance(face, Face) else load_face(face)
     anim = animate(speak(text_in, pinyin=pinyin, engine=engine, options=options), params)
-    write_video(anim, face_model, output, size=size, progress=progress)
+    write_video(anim, face_model, output, size=size, progress=progress, framing=framing)
     return anim
 
 
 def viseme_images(
-    vectors: list[np.ndarray], face_model: Face, *, size: int = 256
+    vectors: list[np.ndarray], face_model: Face, *, size: int = 256, framing: str = SHEET_FRAMING
 ) -> list[np.ndarray]:
-    """Each 28-FAP viseme vector rendered on the face, cropped to the lower face."""
+    """Each 28-FAP viseme vector rendered on the face (by default the lower face, ``mouth``)."""
     deformer = face.deformer(face_model)
-    fp, fapu = face_model.feature_points, face_model.fapu
-    mouth = (face_model.vertices[fp["2.2"]] + face_model.vertices[fp["2.3"]]) / 2
-    side = int(round(2.6 * fapu["MW0"]))
-    crop = (int(mouth[0] - side / 2), int(mouth[1] - side * 0.42), side)
-    renderer = render.Renderer(face_model, size=size, crop=crop)
+    renderer = render.Renderer(face_model, size=size, crop=framing_crop(face_model, framing))
     images = []
     for vec in vectors:
         values = np.zeros(68)
@@ -357,15 +493,26 @@ def viseme_images(
 
 
 def write_viseme_sheet(
-    path: str | Path, table: Mapping[str, np.ndarray], face_model: Face, *, size: int = 256
+    path: str | Path,
+    table: Mapping[str, np.ndarray],
+    face_model: Face,
+    *,
+    size: int = 256,
+    framing: str = SHEET_FRAMING,
 ) -> None:
     """A labelled contact sheet of the visemes rendered on the face."""
-    images = viseme_images(list(table.values()), face_model, size=size)
+    images = viseme_images(list(table.values()), face_model, size=size, framing=framing)
     export.write_sheet(path, images, list(table), title="ttvs: the 26 Mandarin visemes")
 
 
 def write_text_sheet(
-    path: str | Path, anim: Animation, face_model: Face, *, size: int = 256, columns: int = 8
+    path: str | Path,
+    anim: Animation,
+    face_model: Face,
+    *,
+    size: int = 256,
+    columns: int = 8,
+    framing: str = SHEET_FRAMING,
 ) -> None:
     """The mouth shapes of an utterance, one labelled cell per keyframe (rests left out).
 
@@ -382,7 +529,7 @@ def write_text_sheet(
         else k.viseme
         for k in kfs
     ]
-    images = viseme_images([k.faps for k in kfs], face_model, size=size)
+    images = viseme_images([k.faps for k in kfs], face_model, size=size, framing=framing)
     pinyin = " ".join(s.pinyin for s in sylls)
     export.write_sheet(path, images, labels, columns=columns, title=f"ttvs: {pinyin}")
 
@@ -410,6 +557,7 @@ def animation_from_file(
         duration_s = track.duration_s
         params = AnimationParams(fps=track.fps, blink=False).validate()
         kfs: tuple[Keyframe, ...] = ()
+        gestures: tuple[Gesture, ...] = ()
     else:
         doc = export.read_timeline_json(path)
         kfs = tuple(export.keyframes_from_dict(doc))
@@ -418,11 +566,12 @@ def animation_from_file(
             file_params, fps=fps if fps is not None else doc["fps"], interp=interp, blink=blink
         ).validate()
         duration_s = float(doc["duration_s"])
-        track = _track(kfs, duration_s, params)
+        timeline = export.timeline_from_dict(doc)
+        track, gestures = _track(kfs, duration_s, params, Speech(timeline, samples, sr))
     if samples is not None:
         duration_s = max(duration_s, timebase.samples_to_seconds(len(samples), sr))
     sp = Speech(Timeline((), (), duration_s, "file"), samples, sr)
-    return Animation(speech=sp, keyframes=kfs, track=track, params=params)
+    return Animation(speech=sp, keyframes=kfs, track=track, params=params, gestures=gestures)
 
 
 __all__ = [
