@@ -2,8 +2,10 @@
 
     .venv/bin/python tests/make_golden.py
 
-Each sentence goes through the silent engine (deterministic timing) with default parameters and
-no blinks; the .fap and timeline JSON are stored. Review the diff before committing new goldens.
+Each sentence goes through the silent engine (deterministic timing) in paper mode (``paper=True``:
+the paper's keyframe timing, formula 5 and interpolation, nothing of the improved mode's lead and
+holds) with no blinks; the .fap and timeline JSON are stored. Review the diff before committing
+new goldens.
 """
 
 from __future__ import annotations
@@ -24,8 +26,9 @@ SENTENCES = {
 def build(name: str) -> ttvs.Animation:
     spec = SENTENCES[name]
     speech = ttvs.speak(spec.get("text"), pinyin=spec.get("pinyin"), engine="silent")
-    # still: the goldens pin the paper's viseme track; tests/motion measures the motion layers
-    return ttvs.animate(speech, ttvs.AnimationParams(blink=False, still=True))
+    # paper mode (which is also still): the goldens pin the paper's viseme track; tests/motion
+    # measures the motion layers and tests/test_visual_timing.py the default mode's timing
+    return ttvs.animate(speech, ttvs.AnimationParams(blink=False, paper=True))
 
 
 def main() -> None:
