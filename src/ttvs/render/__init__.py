@@ -5,7 +5,13 @@ only the moving region) and draws the mouth interior in the lips' opening.
 """
 
 from ttvs.render.framing import DEFAULT_FRAMING, FRAMINGS, framing_crop
-from ttvs.render.mouth import MouthModel, find_inner_lips, opening_area
+from ttvs.render.mouth import (
+    MouthModel,
+    face_colors,
+    find_inner_lips,
+    mouth_document,
+    opening_area,
+)
 from ttvs.render.renderer import Renderer, default_crop
 from ttvs.render.warp import TriangleWarper, affine_to_source, rasterize
 
@@ -16,6 +22,8 @@ __all__ = [
     "DEFAULT_FRAMING",
     "framing_crop",
     "MouthModel",
+    "face_colors",
+    "mouth_document",
     "find_inner_lips",
     "opening_area",
     "TriangleWarper",

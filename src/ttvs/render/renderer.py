@@ -9,7 +9,7 @@ import numpy as np
 
 from ttvs.render.framing import DEFAULT_FRAMING, framing_crop
 from ttvs.render.lids import LidLayer
-from ttvs.render.mouth import MouthModel, find_inner_lips
+from ttvs.render.mouth import MouthModel, face_colors, find_inner_lips
 from ttvs.render.warp import TriangleWarper
 from ttvs.types import N_FAPS, Face
 
@@ -96,7 +96,7 @@ class Renderer:
             neutral = self.neutral
             if abs(face.roll_rad) >= UPRIGHT_ROLL_RAD:
                 neutral = self._upright_frame(lips, mns, mw)
-            self.mouth = MouthModel(lips, neutral, mns, mw)
+            self.mouth = MouthModel(lips, neutral, mns, mw, face_colors(face))
         self._tris = np.asarray(face.triangles, dtype=np.intp)
         self.lids = LidLayer(face)
 
