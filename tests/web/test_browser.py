@@ -296,8 +296,9 @@ def test_blink_slides_the_lid_over_the_eye_in_the_browser(server, page):
       const ctx = document.getElementById('face').getContext('2d');
       for (const label of ['3.5', '3.6']) {
         const i = f.fp[label];
-        const x = Math.round(f.neutral[2 * i] * st.scale);
-        const y = Math.round(f.neutral[2 * i + 1] * st.scale);
+        // canvas px = photo px * scale + (ox, oy) (the framing's square fills the canvas)
+        const x = Math.round(f.neutral[2 * i] * st.scale + (st.ox || 0));
+        const y = Math.round(f.neutral[2 * i + 1] * st.scale + (st.oy || 0));
         const d = ctx.getImageData(x - 2, y - 2, 5, 5).data;
         let b = 0;
         for (let k = 0; k < d.length; k += 4) b += d[k + 2] - d[k];
