@@ -200,3 +200,34 @@ def test_a_wav_of_nan_samples_is_one_line(tmp_path, capsys):
                      "--audio", str(tmp_path / "nan.wav")], capsys)  # fmt: skip
     line = one_line(err)
     assert code == 1 and "800 of 800 samples are NaN or infinite" in line, line
+
+
+def test_serve_on_a_port_in_use_is_one_line(capsys):
+    import socket
+
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        code, err = run(["serve", "--port", str(port)], capsys)
+    assert code == 1 and "address already in use" in one_line(err).lower()
+
+
+def test_sigterm_while_writing_png_frames_leaves_nothing(tmp_path):
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    out = tmp_path / "frames"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "ttvs.cli", "say", "--engine", "silent", "-o", f"{out}/",
+         "--size", "128", "--no-blink", "你好" * 400],
+        env=env, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    deadline = time.monotonic() + 120
+    tmp = []
+    while time.monotonic() < deadline and not tmp:
+        tmp = [p for p in tmp_path.iterdir() if ".tmp-" in p.name and any(p.iterdir())]
+        time.sleep(0.05)
+    assert tmp, "no frame was written"
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143 and "ttvs: terminated" in err, err
+    assert list(tmp_path.iterdir()) == []

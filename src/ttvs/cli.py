@@ -18,7 +18,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ttvs import __version__, export, pipeline
-from ttvs.errors import InputError, TtvsError, UsageError, one_line
+from ttvs.errors import InputError, OutputError, TtvsError, UsageError, one_line
 from ttvs.kernel.paths import check_distinct, check_names
 from ttvs.types import SpeechOptions
 
@@ -627,9 +627,25 @@ def cmd_fit(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_listen(host: str, port: int) -> None:
+    """One line (exit 1) when ``host:port`` cannot be bound (in use, not this machine's address),
+    instead of uvicorn's start-up log, its error and exit 3."""
+    import socket
+
+    try:
+        infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)
+        family, kind, proto, _, addr = infos[0]
+        with socket.socket(family, kind, proto) as sock:
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as uvicorn does
+            sock.bind(addr)
+    except OSError as exc:
+        raise OutputError(f"cannot listen on {host}:{port}: {exc.strerror or exc}") from None
+
+
 def cmd_serve(args: argparse.Namespace) -> int:
     from ttvs.web import serve
 
+    _check_listen(args.host, args.port)
     serve(host=args.host, port=args.port, allowed_hosts=args.allowed_host)
     return 0
 
