@@ -376,10 +376,15 @@ def write_outputs(
         export.write_fap(anim.track, fap, name=_fap_name(fap))
     if visemes:
         export.write_timeline_json(
-            visemes, tl, anim.keyframes, fps=anim.params.fps, params=anim.params.to_dict()
+            visemes,
+            tl,
+            anim.keyframes,
+            fps=anim.params.fps,
+            params=anim.params.to_dict(),
+            gestures=anim.gestures,
         )
     if textgrid:  # the viseme tier as the face shows it (led, with holds); phones are the audio's
-        export.write_textgrid(textgrid, tl, anim.visual_keyframes)
+        export.write_textgrid(textgrid, tl, anim.visual_keyframes, anim.gestures)
     if csv:
         export.write_csv(csv, anim.track)
     if plot:
@@ -389,7 +394,11 @@ def write_outputs(
 def timeline_dict(anim: Animation) -> dict:
     """The timeline JSON document (as ``ttvs fap --visemes`` writes it) of an animation."""
     return export.timeline_to_dict(
-        anim.speech.timeline, anim.keyframes, fps=anim.params.fps, params=anim.params.to_dict()
+        anim.speech.timeline,
+        anim.keyframes,
+        fps=anim.params.fps,
+        params=anim.params.to_dict(),
+        gestures=anim.gestures,
     )
 
 
@@ -410,13 +419,15 @@ def face_dict(face_model: Face) -> dict:
     the video renderer crops it), ``default_framing`` and ``roll_deg`` (the head's roll: the
     matrix already moves the mesh along the face's own axes). ``mouth`` is the renderer's mouth
     model (data/render/mouth.toml) with this face's sampled colours (``mouth["face"]``: sclera,
-    lip), so the page draws the same interior.
+    lip), so the page draws the same interior; ``head`` the head rig (weights and depths per
+    vertex, pivot) of the head turn (FAPs 48-50).
     """
     doc = face.deformer(face_model).to_dict()
     doc["mouth"] = render.mouth_document(face_model)
     doc["framings"] = {name: list(render.framing_crop(face_model, name)) for name in FRAMINGS}
     doc["default_framing"] = DEFAULT_FRAMING
     doc["roll_deg"] = round(float(np.degrees(face_model.roll_rad)), 4)
+    doc["head"] = face.head_rig(face_model).to_dict()
     return doc
 
 
@@ -469,7 +480,10 @@ def frames(
     """FAP track -> RGB frames, uint8 ``(size, size, 3)``, one per track frame."""
     _check_size(size)
     deformer = face.deformer(face_model)
-    renderer = render.Renderer(face_model, size=size, crop=framing_crop(face_model, framing))
+    head = face.head_rig(face_model) if track.mask[47:50].any() else None
+    renderer = render.Renderer(
+        face_model, size=size, crop=framing_crop(face_model, framing), head=head
+    )
     for values in track.values:
         yield renderer.frame(deformer(values), values)
 
@@ -667,12 +681,17 @@ def animation_from_file(
     audio: str | Path | None = None,
     paper: bool | None = None,
     lead_ms: float | None = None,
+    still: bool | None = None,
+    expression: str | None = None,
+    seed: int | None = None,
 ) -> Animation:
     """An existing animation: a timeline JSON (re-interpolated) or an MPEG-4 ``.fap`` stream.
 
     A timeline JSON is animated with the ``params`` it records (``interp``, ``paper``,
-    ``lead_ms``, ...); ``fps``, ``interp``, ``paper`` and ``lead_ms`` override them when given. A
-    value of the wrong type in the file is a :class:`DataFileError` naming the key.
+    ``lead_ms``, ``still``, ``expression``, ``seed``, ...) and gets its motion (head, brows, gaze,
+    expression) rebuilt from its syllables (and ``audio``); the arguments override the file's
+    values when given. A value of the wrong type in the file is a :class:`DataFileError` naming
+    the key. A ``.fap`` stream is played as it is.
     """
     path = Path(path)
     if path.suffix.lower() not in (".fap", ".json"):
@@ -698,7 +717,13 @@ def animation_from_file(
         if paper is not None:  # the command line wins; a new mode takes its own default lead
             file_params["paper"] = paper
             file_params.pop("lead_ms", None)
-        given = {"interp": interp, "lead_ms": lead_ms}  # None: the file's own value
+        given = {  # None: the file's own value
+            "interp": interp,
+            "lead_ms": lead_ms,
+            "still": still,
+            "expression": expression,
+            "seed": seed,
+        }
         try:
             params = AnimationParams.from_mapping(
                 file_params,
@@ -707,7 +732,8 @@ def animation_from_file(
                 **{k: v for k, v in given.items() if v is not None},
             ).validate()
         except UsageError as exc:
-            if fps is not None or any(v is not None for v in (interp, lead_ms, paper)):
+            options = (fps, interp, lead_ms, paper, still, expression, seed)
+            if any(v is not None for v in options):
                 raise  # may be the option's value
             raise DataFileError(path, str(exc), "params") from None
         duration_s = float(doc["duration_s"])
