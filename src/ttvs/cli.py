@@ -65,7 +65,7 @@ def _speech_args(p: argparse.ArgumentParser, *, default_engine: str) -> None:
         default=default_engine,
         choices=pipeline.engine_names(),
         help=f"speech engine giving audio and timing (default: {default_engine}); 'silent' "
-        "gives timing only; 'aligned' takes --audio and --alignment",
+        "gives timing only; 'aligned' takes --audio (and optionally --alignment)",
     )
     g.add_argument(
         "--rate", type=float, default=1.0, help="speaking rate, >1 is faster (default 1)"
@@ -73,12 +73,15 @@ def _speech_args(p: argparse.ArgumentParser, *, default_engine: str) -> None:
     g.add_argument("--pitch", type=float, default=1.0, help="pitch scale (default 1)")
     g.add_argument("--energy", type=float, default=1.0, help="energy (loudness) scale (default 1)")
     g.add_argument(
-        "--audio", metavar="REC.wav", help="your own recording (implies --engine aligned)"
+        "--audio",
+        metavar="REC.wav",
+        help="your own recording of the text (implies --engine aligned); without --alignment "
+        "it is aligned to the text automatically (8-48 kHz, up to 10 minutes)",
     )
     g.add_argument(
         "--alignment",
         metavar="FILE",
-        help="timing of --audio: a Praat TextGrid (syllable tier in pinyin), a ttvs timeline "
+        help="optional timing of --audio: a Praat TextGrid (syllable tier in pinyin), a ttvs timeline "
         "JSON, or a Crystal TTVS syllable .txt",
     )
 
@@ -327,9 +330,9 @@ def _read_text_arg(args: argparse.Namespace) -> tuple[str | None, str | None]:
 
 def _speech_options(args: argparse.Namespace) -> tuple[str, SpeechOptions]:
     engine = args.engine
-    if args.audio or args.alignment:
-        if not (args.audio and args.alignment):
-            raise UsageError("--audio and --alignment go together")
+    if args.alignment and not args.audio:
+        raise UsageError("--alignment describes a recording: give it with --audio FILE")
+    if args.audio:  # with --alignment, its timing; without, the text is aligned automatically
         engine = "aligned"
     for name in ("rate", "pitch", "energy"):
         v = getattr(args, name)

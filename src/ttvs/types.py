@@ -105,6 +105,9 @@ class Timeline:
     phones: tuple[Phone, ...]
     duration_s: float
     engine: str
+    #: per syllable, how sure an automatic alignment is of its timing (0-1); None when the
+    #: timing is exact (a speech engine's own) or given (an alignment file)
+    confidence: tuple[float, ...] | None = None
 
     @cached_property
     def _spans(self) -> np.ndarray:

@@ -137,8 +137,9 @@ def _fields(
 
 def _syllable_items(timeline: Timeline) -> Iterator[dict[str, Any]]:
     spans = timeline.syllable_spans()
-    for s, (start_s, end_s) in zip(timeline.syllables, spans, strict=True):
-        yield {
+    conf = timeline.confidence
+    for k, (s, (start_s, end_s)) in enumerate(zip(timeline.syllables, spans, strict=True)):
+        item = {
             "text": s.text,
             "pinyin": s.pinyin,
             "initial": s.initial,
@@ -147,6 +148,9 @@ def _syllable_items(timeline: Timeline) -> Iterator[dict[str, Any]]:
             "start_s": _t(float(start_s)),
             "end_s": _t(float(end_s)),
         }
+        if conf is not None:  # automatic alignment: how sure it is of this syllable's timing
+            item["confidence"] = float(conf[k])
+        yield item
 
 
 def _phone_items(timeline: Timeline) -> Iterator[dict[str, Any]]:

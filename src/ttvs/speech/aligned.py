@@ -25,6 +25,7 @@ them, with a phrase boundary where a pause of 0.2 s or more follows.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import math
@@ -281,9 +282,11 @@ class AlignedEngine:
     ) -> Speech:
         """Read ``options.audio_path`` and ``options.alignment_path``; see the module docstring."""
         options = options or SpeechOptions()
-        if not options.audio_path or not options.alignment_path:
-            raise UsageError("the aligned engine needs both --audio FILE and --alignment FILE")
+        if not options.audio_path:
+            raise UsageError("the aligned engine needs --audio FILE (and the text, or --alignment)")
         audio, rate = read_audio(options.audio_path)
+        if not options.alignment_path:
+            return self._auto(syllables, audio, rate)
         aligned = read_alignment(options.alignment_path)
         if not syllables:
             syllables = syllables_from_alignment(aligned)
@@ -317,3 +320,13 @@ class AlignedEngine:
             t = end
         spans.pause(n_audio - t)
         return Speech(spans.timeline(syllables, self.name), audio, rate)
+
+    def _auto(self, syllables: Sequence[Syllable], audio: np.ndarray, rate: int) -> Speech:
+        """No alignment file: align the recording to the text (see :mod:`.autoalign`)."""
+        from ttvs.speech import autoalign
+
+        if not syllables:
+            raise UsageError("give the text the recording says (or --alignment FILE)")
+        result = autoalign.align(audio, rate, syllables)
+        tl = dataclasses.replace(result.timeline, confidence=result.confidence)
+        return Speech(tl, audio, rate)
