@@ -49,13 +49,23 @@ STEP_PENALTY = 0.2
 VAD_MISMATCH = 1.5
 #: A silence in the recording at least this long becomes a pause phone.
 MIN_PAUSE_S = 0.12
+#: Initials with a long voiceless part (fricatives, affricates, aspirated stops): weak enough for
+#: the energy cue to miss them in noise. Sonorants and the unaspirated b/d/g start with energy.
+WEAK_INITIALS = frozenset("f s sh x h c ch q p t k z zh j".split())
+#: How long such an initial may reach back into what the energy cue calls silence (s).
+MASKED_INITIAL_S = 0.12
 #: How far a boundary may move during refinement (seconds).
 REFINE_S = 0.03
-#: Path cost of the text over the cost of its syllables shuffled above which the recording is
-#: taken not to say the text. Measured (bench/bench_align.py): recordings of the text 0.07-0.40
-#: (neural voice), 0.81-0.86 (the Crystal TTVS speaker, clean to 10 dB SNR), 0.81-0.88 (eSpeak NG
-#: at 0.6-1x); another text 0.93-1.02, music 0.93.
-MISMATCH_RATIO = 0.91
+#: Path cost of the text over the best cost of its syllables in three shuffled orders, above
+#: which the recording is taken not to say the text. Measured (bench/bench_align.py):
+#: recordings of the text 0.09-0.41 (neural voice), 0.82 (the Crystal TTVS speaker), 0.84-0.90
+#: (eSpeak NG at 0.6-1x; 0.93-0.94 at 1.6x, refused); another text 0.91-1.07, music 0.99.
+MISMATCH_RATIO = 0.92
+#: In noise every match gets worse (the Crystal speaker at 10 dB SNR: 0.87-0.95 over four noise
+#: draws): the limit rises linearly to this at a speech-to-noise range of 12 dB or less
+#: (about 10 dB SNR), from :data:`MISMATCH_RATIO` at 22 dB or more. Another text in such noise
+#: may then pass: its syllables get a low confidence instead.
+MISMATCH_RATIO_NOISY = 0.98
 #: Longest recording aligned (seconds).
 MAX_RECORDING_S = 600.0
 
@@ -168,12 +178,25 @@ def voice_activity(energy_db: np.ndarray) -> np.ndarray:
 
     Silence is what stays near the noise floor (the 10th percentile): the threshold is 4 dB or a
     fifth of the range to the loud speech level (95th percentile) above it, and at least 40 dB
-    under the loud level (clean recordings). Weak speech (nasals, fricatives) stays speech even at
-    10 dB SNR. Runs shorter than 50 ms are merged into their surroundings.
+    under the loud level (clean recordings), on the energy averaged over 50 ms. Weak speech
+    (nasals, fricatives) stays speech even at 10 dB SNR. Runs shorter than 50 ms are merged
+    into their surroundings; in noise, a hangover gives back the quiet edges.
     """
-    lo, hi = np.percentile(energy_db, [10, 95])
+    from scipy.ndimage import uniform_filter1d
+
+    # a 50 ms average first: frame energies of noise scatter by a few dB
+    e = uniform_filter1d(energy_db.astype(np.float64), 5, mode="nearest")
+    lo, hi = np.percentile(e, [10, 95])
     thr = max(lo + max(4.0, 0.2 * (hi - lo)), hi - 40.0)
-    return _smooth_runs(energy_db > thr, 5)
+    vad = _smooth_runs(e > thr, 5)
+    # in noise the threshold cuts the quiet onsets and tails of speech: a hangover of up to
+    # 40 ms (none above a 30 dB range) gives them back
+    hang = int(np.clip((30.0 - (hi - lo)) / 4.0, 0, 4))
+    if hang:
+        from scipy.ndimage import binary_dilation
+
+        vad = binary_dilation(vad, iterations=hang)
+    return vad
 
 
 def _runs(mask: np.ndarray) -> np.ndarray:
@@ -286,6 +309,14 @@ def _reference(syllables: Sequence[Syllable], rate: float) -> Speech:
     return eng.synthesize(tuple(syllables), SpeechOptions(rate=rate))
 
 
+def _model_speech_s(syllables: Sequence[Syllable]) -> float:
+    """Seconds of speech (pauses left out) the ``silent`` duration model gives the syllables."""
+    from ttvs.speech import get_engine
+
+    tl = get_engine("silent").synthesize(tuple(syllables), SpeechOptions()).timeline
+    return float(sum(p.end_s - p.start_s for p in tl.phones if p.kind != "pause"))
+
+
 def _boundaries_s(tl: Timeline) -> np.ndarray:
     """Start times of every phone, then the end: shape ``(n_phones + 1,)`` seconds."""
     return np.array([p.start_s for p in tl.phones] + [tl.duration_s])
@@ -326,20 +357,20 @@ def align(audio: np.ndarray, rate: int, syllables: Sequence[Syllable]) -> Alignm
         )
 
     # a first reference at rate 1 tells the speaking rate; the second one matches it
-    ref = _reference(syllables, 1.0)
-    ref_mel = mel_power(ref.audio, ref.sample_rate, a_rate)
-    ref_vad = voice_activity(speech_energy_db(ref_mel, a_rate))
-    speed = float(ref_vad.sum()) / max(float(rec_vad.sum()), 1.0)
+    # the speaking rate: the recording's speech (pauses left out) against the syllable
+    # durations of the duration model measured on the neural voice (no synthesis needed); the
+    # reference is then spoken at that rate, so the warp is near-diagonal
+    rec_speech_s = float(_speech_frames(rec_vad).sum()) * HOP_S
+    model_s = _model_speech_s(syllables)
+    speed = model_s / max(rec_speech_s, 1e-3)
     if not (0.33 <= speed <= 3.0):
         raise InputError(
-            f"the recording has {rec_vad.sum() * HOP_S:.1f} s of speech where the text takes "
-            f"about {ref_vad.sum() * HOP_S:.1f} s: it does not seem to say this text"
+            f"the recording has {rec_speech_s:.1f} s of speech where the text takes about "
+            f"{model_s:.1f} s: it does not seem to say this text"
         )
-    speed = float(np.clip(speed, 0.5, 2.0))
-    if abs(speed - 1.0) > 0.08:
-        ref = _reference(syllables, speed)
-        ref_mel = mel_power(ref.audio, ref.sample_rate, a_rate)
-        ref_vad = voice_activity(speech_energy_db(ref_mel, a_rate))
+    ref = _reference(syllables, float(np.clip(speed, 0.5, 2.0)))
+    ref_mel = mel_power(ref.audio, ref.sample_rate, a_rate)
+    ref_vad = voice_activity(speech_energy_db(ref_mel, a_rate))
     rec_f = features(rec_mel)
     ref_f = features(_match_noise(ref_mel, rec_mel))
 
@@ -351,28 +382,36 @@ def align(audio: np.ndarray, rate: int, syllables: Sequence[Syllable]) -> Alignm
     rec_n = _normalize(rec_f, rec_vad)[rec_idx]
     ref_n = _normalize(ref_f, ref_vad)[ref_idx]
     rv, fv = rec_vad[rec_idx], ref_vad[ref_idx]
+    # the loud half of the recording's dynamic range (vowels, mostly): the frames whose match
+    # tells whether the text is right, whatever the noise does to the quiet ones
+    lo, hi = np.percentile(rec_e, [10, 95])
+    strong = (rec_e > lo + 0.5 * (hi - lo))[rec_idx]
     # long recordings: average frames so the DTW matrix stays bounded
     step = max(1, int(np.ceil(np.sqrt(len(rec_n) * len(ref_n) / MAX_DTW_CELLS))))
     if step > 1:
         rec_n, ref_n = _pool(rec_n, step), _pool(ref_n, step)
         rv = _pool(rv[:, None].astype(float), step)[:, 0] > 0.5
         fv = _pool(fv[:, None].astype(float), step)[:, 0] > 0.5
+        strong = _pool(strong[:, None].astype(float), step)[:, 0] > 0.5
+    if not strong.any():
+        strong[:] = True
     cost, _ = cost_matrix(rec_n, ref_n, rv, fv)
     # normalized path cost: local cost over the median cost of that recording frame against all
     # reference frames (what an unrelated pairing costs); matched speech is well below 1
     path, local = _path_cost(cost)
-    mean_cost = float(local.mean())
-    # the same recording against the same syllables in a shuffled order (the same sounds, the
+    mean_cost = float(local[strong[path[:, 0]]].mean())
+    # the same recording against the same syllables in shuffled orders (the same sounds, the
     # wrong sequence): a recording of the text matches its reference clearly better than that,
-    # one of another text (or music) matches both about as badly
-    null_cost = _null_cost(syllables, speed, rec_mel, rec_n, rv, step, a_rate)
+    # one of another text (or music) matches all of them about as badly
+    null_cost = _null_cost(cost, ref.timeline, ref_idx, step, strong)
     self_ratio = mean_cost / max(null_cost, 1e-6)
     log.info("alignment: speed %.2f, path cost %.3f, shuffled %.3f", speed, mean_cost, null_cost)
-    if self_ratio > MISMATCH_RATIO:
+    limit = _mismatch_limit(_range_db(rec_mel, a_rate))
+    if self_ratio > limit:
         raise InputError(
             f"the recording does not seem to say this text (it fits the text {self_ratio:.2f} "
             f"times as badly as the same syllables shuffled; a match is under "
-            f"{MISMATCH_RATIO:.2f}): check the text, or give --alignment"
+            f"{limit:.2f}): check the text, or give --alignment"
         )
 
     # reference phone boundaries -> compressed reference frames -> path -> recording time
@@ -396,6 +435,28 @@ def align(audio: np.ndarray, rate: int, syllables: Sequence[Syllable]) -> Alignm
     return Alignment(tl, conf, mean_cost, self_ratio)
 
 
+def _range_db(mel: np.ndarray, analysis_rate: int) -> float:
+    """Loud speech (95th percentile) over the noise floor (10th) of the speech-band energy, dB:
+    about the SNR + 2 dB for white noise, 90 dB and more for a clean recording."""
+    import librosa
+
+    freqs = librosa.mel_frequencies(n_mels=N_MELS, fmin=MEL_FMIN, fmax=_fmax(analysis_rate))
+    band = (freqs >= 300) & (freqs <= 3400)
+    e = 10.0 * np.log10(mel[band].sum(axis=0) + 1e-10)
+    lo, hi = np.percentile(e, [10, 95])
+    return float(hi - lo)
+
+
+def _mismatch_limit(range_db: float) -> float:
+    """:data:`MISMATCH_RATIO` for clean recordings, up to :data:`MISMATCH_RATIO_NOISY` in noise.
+
+    >>> _mismatch_limit(60.0), _mismatch_limit(17.0), _mismatch_limit(5.0)
+    (0.92, 0.95, 0.98)
+    """
+    w = float(np.clip((22.0 - range_db) / 10.0, 0.0, 1.0))
+    return round(MISMATCH_RATIO + w * (MISMATCH_RATIO_NOISY - MISMATCH_RATIO), 4)
+
+
 def _path_cost(cost: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The DTW path and its local costs relative to each recording frame's median cost."""
     path = dtw_path(cost)
@@ -404,32 +465,44 @@ def _path_cost(cost: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _null_cost(
-    syllables: Sequence[Syllable],
-    speed: float,
-    rec_mel: np.ndarray,
-    rec_n: np.ndarray,
-    rv: np.ndarray,
+    cost: np.ndarray,
+    ref_tl: Timeline,
+    ref_idx: np.ndarray,
     step: int,
-    a_rate: int,
+    strong: np.ndarray,
+    n_shuffles: int = 3,
 ) -> float:
-    """Mean normalized path cost of the recording against its syllables in a fixed shuffled
-    order (reversed when there are fewer than three)."""
-    order = np.random.default_rng(0).permutation(len(syllables))
-    if len(syllables) < 3 or (order == np.arange(len(syllables))).all():
-        order = np.arange(len(syllables))[::-1]
-    ref = _reference([syllables[i] for i in order], speed)
-    ref_mel = mel_power(ref.audio, ref.sample_rate, a_rate)
-    ref_vad = voice_activity(speech_energy_db(ref_mel, a_rate))
-    ref_idx = np.flatnonzero(_speech_frames(ref_vad))
-    ref_n = _normalize(features(_match_noise(ref_mel, rec_mel)), ref_vad)[ref_idx]
-    fv = ref_vad[ref_idx]
-    if len(syllables) < 3:
-        ref_n, fv = ref_n[::-1], fv[::-1]
-    if step > 1:
-        ref_n = _pool(ref_n, step)
-        fv = _pool(fv[:, None].astype(float), step)[:, 0] > 0.5
-    cost, _ = cost_matrix(rec_n, ref_n, rv, fv)
-    return float(_path_cost(cost)[1].mean())
+    """The best mean normalized path cost of the recording against the reference's syllables
+    spliced in shuffled orders (fixed seeds; the same sounds in a wrong sequence).
+
+    Columns of ``cost`` (compressed reference frames) are permuted syllable by syllable, so no
+    new synthesis is needed.
+    """
+    spans = ref_tl.syllable_spans()
+    # syllable k covers compressed reference columns [cuts[k], cuts[k + 1])
+    frames = np.round(spans[:, 0] / HOP_S).astype(np.int64)
+    cuts = np.searchsorted(ref_idx, frames) // step
+    cuts = np.clip(np.r_[cuts, cost.shape[1]], 0, cost.shape[1])
+    cuts[0] = 0
+    keys = [s.toneless for s in ref_tl.syllables]
+    kept = [k for k in range(len(spans)) if cuts[k + 1] > cuts[k]]
+    segments = [np.arange(cuts[k], cuts[k + 1]) for k in kept]
+    if len(segments) < 2:
+        path, local = _path_cost(cost[:, ::-1])
+        return float(local[strong[path[:, 0]]].mean())
+    # orders that move every syllable to a place where another one stood: with repeated
+    # syllables (ge ... ge ... ge) a random shuffle could leave the sequence almost unchanged
+    rng = np.random.default_rng(0)
+    identity = np.arange(len(segments))
+    cands = [rng.permutation(len(segments)) for _ in range(24)] + [identity[::-1]]
+    same = [sum(keys[kept[i]] == keys[kept[j]] for j, i in enumerate(o)) for o in cands]
+    orders = [cands[i] for i in np.argsort(same, kind="stable")[:n_shuffles]]
+    best = np.inf
+    for order in orders:
+        cols = np.concatenate([segments[i] for i in order])
+        path, local = _path_cost(cost[:, cols])
+        best = min(best, float(local[strong[path[:, 0]]].mean()))
+    return best
 
 
 def _pool(x: np.ndarray, step: int) -> np.ndarray:
@@ -519,7 +592,13 @@ def _build_timeline(
             if ends[k] <= a or starts[k] >= b:
                 continue  # no overlap
             if starts[k] >= a - tol:  # the syllable starts in (or just before) the silence
-                starts[k] = min(b, ends[k])
+                onset = b
+                if sylls[k].initial in WEAK_INITIALS:
+                    # a voiceless initial (s, sh, h, an aspirated stop) can be too weak for the
+                    # voice-activity cue, in noise most of all: the DTW start is kept up to
+                    # MASKED_INITIAL_S before the voiced onset
+                    onset = max(starts[k], b - MASKED_INITIAL_S)
+                starts[k] = min(onset, ends[k])
             elif ends[k] <= b + tol:  # it ends in (or just after) it
                 ends[k] = max(a, starts[k])
             # else: a silence deep inside one syllable (a long stop closure): left alone
