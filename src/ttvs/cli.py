@@ -18,8 +18,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ttvs import __version__, export, pipeline
-from ttvs.errors import InputError, TtvsError, UsageError
-from ttvs.kernel.paths import check_distinct
+from ttvs.errors import InputError, TtvsError, UsageError, one_line
+from ttvs.kernel.paths import check_distinct, check_names
 from ttvs.types import SpeechOptions
 
 _LOGGER = logging.getLogger("ttvs")
@@ -122,6 +122,26 @@ def _anim_args(p: argparse.ArgumentParser, *, title: str = "animation") -> None:
         "--profile", metavar="FILE", help="TOML viseme profile overriding the 26 vectors"
     )
     g.add_argument("--no-blink", action="store_true", help="no eye blinks")
+    _mode_args(g)
+
+
+def _mode_args(g, *, from_file: bool = False) -> None:
+    """--paper and --lead-ms (the improved mode's visual lead)."""
+    default = "the file's" if from_file else f"{pipeline.DEFAULT_LEAD_MS:g}; 0 with --paper"
+    g.add_argument(
+        "--paper",
+        action="store_true",
+        default=None,
+        help="the paper's method exactly: keyframes at the voice's phone timing, formula 5, "
+        "the interpolation, no visual lead, no closure holds, no head motion",
+    )
+    g.add_argument(
+        "--lead-ms",
+        type=float,
+        default=None,
+        metavar="MS",
+        help=f"how far the mouth moves ahead of the sound, in ms (default {default})",
+    )
 
 
 def _side_outputs(p: argparse.ArgumentParser, *, fap: bool) -> None:
@@ -262,6 +282,7 @@ def get_parser() -> argparse.ArgumentParser:
         help="interpolation (default: the file's)",
     )
     g.add_argument("--no-blink", action="store_true", help="no eye blinks")
+    _mode_args(g, from_file=True)
     p.set_defaults(func=cmd_render)
 
     p = sub.add_parser(
@@ -308,12 +329,33 @@ def get_parser() -> argparse.ArgumentParser:
         "the HTTP API (OpenAPI docs at /docs).",
     )
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
-    p.add_argument("--port", type=int, default=8000, help="port (default 8000)")
+    p.add_argument(
+        "--port", type=_port, default=8000, help="port, 0-65535 (0: any free one; default 8000)"
+    )
+    p.add_argument(
+        "--allowed-host",
+        action="append",
+        metavar="HOST",
+        help="accept only requests whose Host header is HOST (a name or *.domain; repeat for "
+        "more); others get 400. Default: any host",
+    )
     p.set_defaults(func=cmd_serve)
     return parser
 
 
 # --- helpers ---------------------------------------------------------------------------------
+
+
+def _port(value: str) -> int:
+    """argparse type of ``--port``: a TCP port number (a usage error otherwise)."""
+    try:
+        port = int(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{value!r} is not a port number") from None
+    if not 0 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"{port} is not a TCP port; use 0 to 65535")
+    return port
+
 
 #: Options that name files a command writes, and how the user spelled them.
 OUTPUT_ARGS = {
@@ -345,7 +387,9 @@ def _files(args: argparse.Namespace, names: dict[str, str]) -> dict[str, str | N
 def check_files(args: argparse.Namespace, *more_inputs: tuple[str, str | None]) -> None:
     """The one output-safety check of every subcommand: no output is an input or another output
     (same path, symlink or hard link); :class:`UsageError` naming both otherwise."""
-    check_distinct(_files(args, OUTPUT_ARGS), {**_files(args, INPUT_ARGS), **dict(more_inputs)})
+    inputs = {**_files(args, INPUT_ARGS), **dict(more_inputs)}
+    check_names(inputs)
+    check_distinct(_files(args, OUTPUT_ARGS), inputs)
 
 
 def _check_face_photo(args: argparse.Namespace, face_model) -> None:
@@ -409,7 +453,13 @@ def _speech_options(args: argparse.Namespace) -> tuple[str, SpeechOptions]:
     )
 
 
+def _check_mode(args: argparse.Namespace) -> None:
+    if args.paper and args.lead_ms not in (None, 0.0):
+        raise UsageError(f"--paper has no visual lead; drop --lead-ms {args.lead_ms:g}")
+
+
 def _anim_params(args: argparse.Namespace) -> pipeline.AnimationParams:
+    _check_mode(args)
     return pipeline.AnimationParams.from_mapping(vars(args), blink=not args.no_blink).validate()
 
 
@@ -515,10 +565,17 @@ def cmd_say(args: argparse.Namespace) -> int:
 
 def cmd_render(args: argparse.Namespace) -> int:
     pipeline.check_video_output(args.output, fps=args.fps, size=args.size)
+    _check_mode(args)
     face_model = pipeline.load_face(args.face)
     _check_face_photo(args, face_model)
     anim = pipeline.animation_from_file(
-        args.input, fps=args.fps, interp=args.interp, blink=not args.no_blink, audio=args.audio
+        args.input,
+        fps=args.fps,
+        interp=args.interp,
+        blink=not args.no_blink,
+        audio=args.audio,
+        paper=args.paper,
+        lead_ms=args.lead_ms,
     )
     pipeline.check_video_output(args.output, fps=anim.track.fps, size=args.size)
     pipeline.write_video(
@@ -576,7 +633,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
 def cmd_serve(args: argparse.Namespace) -> int:
     from ttvs.web import serve
 
-    serve(host=args.host, port=args.port)
+    serve(host=args.host, port=args.port, allowed_hosts=args.allowed_host)
     return 0
 
 
@@ -612,7 +669,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except TtvsError as exc:
         if debug:
             raise
-        sys.stderr.write(f"ttvs: error: {exc}\n")
+        sys.stderr.write(f"ttvs: error: {one_line(str(exc))}\n")
         return exc.exit_code
     except Terminated:
         sys.stderr.write("ttvs: terminated\n")
@@ -622,6 +679,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         return 0
+    except OSError as exc:  # the environment (disk full, a name too long): one line, not a bug
+        if debug:
+            raise
+        where = f": {exc.filename}" if exc.filename else ""
+        sys.stderr.write(f"ttvs: error: {one_line(f'{exc.strerror or exc}{where}')}\n")
+        return 1
     except Exception as exc:  # a bug: still one line, with the way to see more
         if debug:
             raise
