@@ -24,6 +24,7 @@ import numpy as np
 
 from ttvs import pipeline, speech
 from ttvs.errors import InputError
+from ttvs.kernel.audio import resample
 from ttvs.speech import aligned, autoalign
 from ttvs.types import SpeechOptions
 
@@ -96,8 +97,8 @@ def main() -> None:
                 continue
             pad = np.zeros(int(0.8 * r), np.float32)
             run(tag + " +sil 10dB", noisy(np.r_[pad, a], 10.0), r, sylls, want + 0.8, errors, rtfs)
-            run(tag + " 8 kHz", autoalign._resample(a, r, 8000), 8000, sylls, want, errors, rtfs)
-            run(tag + " 48 kHz", autoalign._resample(a, r, 48000), 48000, sylls, want, errors, rtfs)
+            run(tag + " 8 kHz", resample(a, r, 8000), 8000, sylls, want, errors, rtfs)
+            run(tag + " 48 kHz", resample(a, r, 48000), 48000, sylls, want, errors, rtfs)
     e = np.concatenate(errors)
     print(
         f"all: {len(e)} boundaries, median {1000 * np.median(e):.0f} ms, "

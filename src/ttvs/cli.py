@@ -93,8 +93,8 @@ def _speech_args(p: argparse.ArgumentParser, *, default_engine: str) -> None:
     g.add_argument(
         "--alignment",
         metavar="FILE",
-        help="optional timing of --audio: a Praat TextGrid (syllable tier in pinyin), a ttvs timeline "
-        "JSON, or a Crystal TTVS syllable .txt",
+        help="optional timing of --audio: a Praat TextGrid (syllable tier in pinyin), a ttvs "
+        "timeline JSON, or a Crystal TTVS syllable .txt",
     )
 
 

@@ -17,6 +17,7 @@ import soundfile as sf
 
 from ttvs import cli, pipeline, speech
 from ttvs.errors import InputError
+from ttvs.kernel.audio import resample
 from ttvs.speech import aligned, autoalign
 from ttvs.types import SpeechOptions
 
@@ -95,7 +96,7 @@ def test_silence_noise_resampling_and_an_unwritten_pause():
     )
     want = spans + 0.8
     want[7:] += 0.5
-    audio8 = autoalign._resample(_noisy(audio, 10.0), r, 8000)
+    audio8 = resample(_noisy(audio, 10.0), r, 8000)
     res = autoalign.align(audio8, 8000, sylls)
     got = np.asarray(res.timeline.syllable_spans())
     med, p90 = _errors(got, want)
@@ -129,7 +130,7 @@ def test_cli_fap_with_a_recording_alone(tmp_path, capsys):
     """The new user's command: a 24-bit stereo 44.1 kHz recording and its text, no alignment."""
     sylls = pipeline.syllables("你好，欢迎你。")
     sp = speech.synthesize(sylls, engine="fastspeech2", options=SpeechOptions(rate=1.2))
-    st = autoalign._resample(sp.audio, sp.sample_rate, 44100)
+    st = resample(sp.audio, sp.sample_rate, 44100)
     rec = tmp_path / "rec.wav"
     sf.write(rec, np.stack([st, 0.5 * st], axis=1), 44100, subtype="PCM_24")
     out_json = tmp_path / "x.json"

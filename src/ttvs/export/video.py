@@ -47,6 +47,7 @@ import numpy as np
 
 from ttvs import timebase
 from ttvs.errors import OutputError, UsageError
+from ttvs.kernel.audio import resample
 
 from .atomic import atomic_folder, atomic_output, check_writable, is_special
 
@@ -434,12 +435,7 @@ def _to_aac_rate(audio: np.ndarray, sample_rate: int) -> tuple[np.ndarray, int]:
     rate = aac_rate(sample_rate)
     if rate == sample_rate or audio.size == 0:
         return audio, sample_rate
-    from math import gcd
-
-    from scipy.signal import resample_poly
-
-    g = gcd(rate, sample_rate)
-    out = resample_poly(audio, rate // g, sample_rate // g).astype(np.float32)
+    out = resample(audio, sample_rate, rate)
     log.info("audio at %d Hz resampled to %d Hz for AAC", sample_rate, rate)
     return np.clip(out, -1.0, 1.0), rate
 

@@ -64,3 +64,19 @@ def read_audio(path: str | os.PathLike[str]) -> tuple[np.ndarray, int]:
         bad = int(np.count_nonzero(~np.isfinite(mono)))
         raise AudioFileError(p, f"{bad} of {mono.size} samples are NaN or infinite")
     return np.clip(mono, -1.0, 1.0).astype(np.float32, copy=False), int(sr)
+
+
+def resample(audio: np.ndarray, rate: int, target: int) -> np.ndarray:
+    """``audio`` (float32, shape ``(n,)``) from ``rate`` to ``target`` Hz, polyphase (scipy).
+
+    >>> resample(np.ones(8000, np.float32), 8000, 16000).shape
+    (16000,)
+    """
+    if int(rate) == int(target):
+        return audio.astype(np.float32, copy=False)
+    from math import gcd
+
+    from scipy.signal import resample_poly
+
+    g = gcd(int(rate), int(target))
+    return resample_poly(audio, int(target) // g, int(rate) // g).astype(np.float32)

@@ -33,6 +33,7 @@ import numpy as np
 
 from ttvs import timebase
 from ttvs.errors import InputError
+from ttvs.kernel.audio import resample
 from ttvs.types import Speech, SpeechOptions, Syllable, Timeline
 
 log = logging.getLogger(__name__)
@@ -83,17 +84,6 @@ class Alignment:
 # -- features -----------------------------------------------------------------------------------
 
 
-def _resample(audio: np.ndarray, rate: int, target: int) -> np.ndarray:
-    from math import gcd
-
-    from scipy.signal import resample_poly
-
-    if rate == target:
-        return audio.astype(np.float32, copy=False)
-    g = gcd(int(rate), int(target))
-    return resample_poly(audio, target // g, rate // g).astype(np.float32)
-
-
 N_MELS = 40
 MEL_FMIN = 60.0
 
@@ -116,7 +106,7 @@ def mel_power(audio: np.ndarray, rate: int, analysis_rate: int) -> np.ndarray:
     """
     import librosa
 
-    y = _resample(audio, rate, analysis_rate)
+    y = resample(audio, rate, analysis_rate)
     y = np.append(y[:1], y[1:] - 0.97 * y[:-1])  # pre-emphasis: the spectral tilt of voices varies
     return librosa.feature.melspectrogram(
         y=y, sr=analysis_rate, n_fft=512 if analysis_rate > 8000 else 256,
