@@ -17,7 +17,7 @@ from ttvs.errors import UsageError
 from ttvs.web.errors import install_handlers
 from ttvs.web.limits import STATIC_DIR, Limits
 from ttvs.web.middleware import JSON_POSTS, BodyGuard
-from ttvs.web.routes import faces, pages, results, speak
+from ttvs.web.routes import faces, pages, recordings, results, speak
 from ttvs.web.schemas import build_models
 from ttvs.web.security import SecurityHeaders
 from ttvs.web.service import Service
@@ -78,7 +78,7 @@ def create_app(
     app.add_middleware(BodyGuard, limits=lim)
     app.add_middleware(SecurityHeaders, allowed_hosts=allowed_hosts)  # outermost
     install_handlers(app, svc, JSON_POSTS)
-    for module in (pages, speak, results, faces):
+    for module in (pages, speak, recordings, results, faces):
         app.include_router(module.router(svc, models))
     app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
     return app

@@ -36,3 +36,5 @@ class Limits:
     cache_bytes: int = 256 * 1024 * 1024
     max_faces: int = 16
     body_timeout_s: float = 30.0
+    max_recording_bytes: int = 32 * 1024 * 1024
+    max_recording_s: float = 60.0

@@ -15,6 +15,8 @@ from ttvs.web.limits import API, Limits
 #: POST routes with a JSON body, and the photo upload (multipart).
 JSON_POSTS = frozenset({f"{API}/speak", f"{API}/speak/stream", f"{API}/video"})
 UPLOAD_POSTS = frozenset({f"{API}/faces"})
+#: A recording and its request (multipart: ``audio`` file + ``request`` JSON field).
+RECORDING_POSTS = frozenset({f"{API}/speak/recording"})
 
 
 class _TooLarge(StarletteHTTPException):
@@ -63,6 +65,15 @@ class BodyGuard:
                     415,
                     f"content type {ctype or 'none'!r} is not accepted; send "
                     "multipart/form-data with a 'photo' file",
+                )(scope, receive, send)
+                return
+        elif path in RECORDING_POSTS:
+            limit = self.limits.max_recording_bytes + self.limits.max_json_bytes
+            if ctype != "multipart/form-data":
+                await _error(
+                    415,
+                    f"content type {ctype or 'none'!r} is not accepted; send "
+                    "multipart/form-data with an 'audio' file and a 'request' JSON field",
                 )(scope, receive, send)
                 return
         else:

@@ -191,12 +191,15 @@ class Service:
     def compute(self, rid: str, body: dict) -> Result:
         """Speech + animation + payload for one normalized body (runs in a worker)."""
         profile = self._profile_path(body.get("profile"))
-        sp = pipeline.speak(
-            body["text"],
-            pinyin=body["pinyin"],
-            engine=body["engine"],
-            options=SpeechOptions(rate=body["rate"]),
-        )
+        recording = body.get("recording")
+        if recording is not None:  # an uploaded recording, aligned to the text
+            path = self.recording_path(recording)
+            if not path.exists():
+                raise ApiError(404, "the recording is no longer kept; upload it again")
+            engine, options = "aligned", SpeechOptions(audio_path=str(path))
+        else:
+            engine, options = body["engine"], SpeechOptions(rate=body["rate"])
+        sp = pipeline.speak(body["text"], pinyin=body["pinyin"], engine=engine, options=options)
         params = pipeline.AnimationParams.from_mapping(body, profile=profile)
         anim = pipeline.animate(sp, params)
         result = build_result(rid, body, anim, f"{API}/results")
@@ -370,6 +373,20 @@ class Service:
             self.upload_files.trim(keep=saved if saved.exists() else None)
         self.faces.put(face_id, fitted, deep_nbytes(fitted))
         return face_id
+
+    def recording_path(self, rec_id: str) -> Path:
+        """Where an uploaded recording is kept (named by its generated id, never the client's)."""
+        return self.uploads / f"{rec_id}.recording"
+
+    def keep_recording(self, upload: Path, rec_id: str) -> Path:
+        """Move a received recording to its id's name (kept with the uploads' disk budget)."""
+        final = self.recording_path(rec_id)
+        if final.exists():
+            upload.unlink(missing_ok=True)
+        else:
+            upload.replace(final)
+            self.upload_files.trim(keep=final)
+        return final
 
     def upload_path(self) -> Path:
         """A fresh temporary file name in the uploads folder (for a photo being received)."""

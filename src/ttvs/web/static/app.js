@@ -805,6 +805,22 @@ async function speakWhole(body) {
   const r = await api("/speak", {
     method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body),
   });
+  return showResult(r);
+}
+
+/* The user's recording and its text: the server aligns them; the face speaks the recording. */
+async function speakRecording(body) {
+  const file = $("recording").files[0];
+  if (!file) throw new Error("choose your recording first (WAV, FLAC or OGG)");
+  const form = new FormData();
+  form.append("audio", file);
+  delete body.engine;  // the recording is the voice
+  delete body.rate;
+  form.append("request", JSON.stringify(body));
+  return showResult(await api("/speak/recording", { method: "POST", body: form }));
+}
+
+async function showResult(r) {
   state.result = r;
   await waitAudio(r.audio_url);
   addChunk({ offset: 0, duration: r.duration_s, track: decodeTrack(r.track),
@@ -853,25 +869,25 @@ async function speakStream(body) {
   state.streamDone = true;
 }
 
-async function speak() {
-  const btn = $("speak");
+async function speak(event, fromRecording = false) {
+  const btn = fromRecording ? $("speak-recording") : $("speak");
   btn.disabled = true;
   state.playing = false;
   audio.pause();
   state.error = null;
   state.result = null;
   resetChunks();
-  setStatus("synthesizing…");
+  setStatus(fromRecording ? "aligning your recording to the text…" : "synthesizing…");
   const t0 = performance.now();
   try {
     const body = requestBody();
     const src = body.text !== undefined ? body.text : body.pinyin;
-    if (src.length > STREAM_CHARS) {
+    if (!fromRecording && src.length > STREAM_CHARS) {
       await speakStream(body);
       setStatus(`${state.syllables.length} syllables in ${state.chunks.length} sentences, ` +
                 `${duration().toFixed(2)} s (streamed)`);
     } else {
-      const r = await speakWhole(body);
+      const r = fromRecording ? await speakRecording(body) : await speakWhole(body);
       const ms = Math.round(performance.now() - t0);
       setStatus(`${r.display.syllables.length} syllables, ${r.duration_s.toFixed(2)} s, ` +
                 `${r.track.n_frames} frames at ${r.track.fps} fps (${ms} ms)`);
@@ -922,6 +938,7 @@ async function init() {
     show();
   }
   $("speak").addEventListener("click", speak);
+  $("speak-recording").addEventListener("click", (ev) => speak(ev, true));
   $("replay").addEventListener("click", () => play(0));
   $("speed").addEventListener("change", () => {
     audio.playbackRate = speed();
