@@ -272,6 +272,12 @@ def get_parser() -> argparse.ArgumentParser:
     p.add_argument("input", metavar="TIMELINE.json|TRACK.fap", help="the animation to render")
     p.add_argument("-o", "--output", required=True, metavar="OUT.mp4", help="video to write")
     p.add_argument("--audio", metavar="A.wav", help="audio to mux into the video")
+    p.add_argument(
+        "--align",
+        action="store_true",
+        help="with --audio and a timeline JSON: your recording of the timeline's text; its "
+        "syllables are aligned to the recording automatically and animated anew",
+    )
     _face_args(p)
     g = p.add_argument_group("animation (timeline JSON input only)")
     g.add_argument("--fps", type=float, default=None, help="frame rate (default: the file's)")
@@ -576,6 +582,7 @@ def cmd_render(args: argparse.Namespace) -> int:
         audio=args.audio,
         paper=args.paper,
         lead_ms=args.lead_ms,
+        align=args.align,
     )
     pipeline.check_video_output(args.output, fps=anim.track.fps, size=args.size)
     pipeline.write_video(

@@ -642,8 +642,13 @@ def animation_from_file(
     audio: str | Path | None = None,
     paper: bool | None = None,
     lead_ms: float | None = None,
+    align: bool = False,
 ) -> Animation:
     """An existing animation: a timeline JSON (re-interpolated) or an MPEG-4 ``.fap`` stream.
+
+    ``align`` (a timeline JSON and ``audio`` only): ``audio`` is a recording of the timeline's
+    text; its syllables are aligned to it automatically and animated anew with the file's
+    params (the file's own times and keyframes are not used).
 
     A timeline JSON is animated with the ``params`` it records (``interp``, ``paper``,
     ``lead_ms``, ...); ``fps``, ``interp``, ``paper`` and ``lead_ms`` override them when given. A
@@ -655,6 +660,8 @@ def animation_from_file(
             f"{str(path)!r}: expected a timeline .json (from ttvs fap/speak --visemes) or an "
             "MPEG-4 .fap file"
         )
+    if align and (audio is None or path.suffix.lower() != ".json"):
+        raise UsageError("--align re-times a timeline .json to a recording: give --audio REC")
     samples, sr = (None, None) if audio is None else export.read_audio(audio)
     if path.suffix.lower() == ".fap":
         track = export.read_fap(path)
@@ -687,6 +694,10 @@ def animation_from_file(
             raise DataFileError(path, str(exc), "params") from None
         duration_s = float(doc["duration_s"])
         timeline = export.timeline_from_dict(doc)
+        if align:
+            options = SpeechOptions(audio_path=str(audio))
+            return animate(speech.synthesize(timeline.syllables, engine="aligned",
+                                             options=options), params)  # fmt: skip
         track, gestures = _track(kfs, timeline, params, Speech(timeline, samples, sr))
     if samples is not None:
         duration_s = max(duration_s, timebase.samples_to_seconds(len(samples), sr))

@@ -16,7 +16,7 @@ import pytest
 import soundfile as sf
 
 from ttvs import cli, pipeline, speech
-from ttvs.errors import InputError
+from ttvs.errors import InputError, UsageError
 from ttvs.kernel.audio import resample
 from ttvs.speech import aligned, autoalign
 from ttvs.types import SpeechOptions
@@ -159,3 +159,20 @@ def test_cli_mismatch_is_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 1 and len(err) == 1 and "does not seem to say this text" in err[0]
     assert not (tmp_path / "x.fap").exists()
+
+
+def test_render_align_retimes_a_timeline_to_a_recording(tmp_path, crystal, shared):
+    """``ttvs render T.json --audio REC --align``: the timeline's syllables on the recording."""
+    _, _, _, want = crystal
+    wav = shared / "data" / "crystal-ttvs" / "demoPutonghua.wav"
+    tl = tmp_path / "t.json"
+    pinyin = "zhei4 ge4 shi1 ge1 shi4 yi1 ge4 ce4 shi4"
+    assert cli.main(["fap", "--pinyin", pinyin, "--engine", "silent", "-o",
+                     str(tmp_path / "t.fap"), "--visemes", str(tl)]) == 0  # fmt: skip
+    anim = pipeline.animation_from_file(tl, audio=wav, align=True)
+    med, p90 = _errors(anim.speech.timeline.syllable_spans(), want)
+    assert med <= 0.02 and p90 <= 0.06
+    assert anim.speech.timeline.engine == "aligned"
+    assert anim.track.duration_s <= anim.speech.timeline.duration_s
+    with pytest.raises(UsageError, match="--audio"):
+        pipeline.animation_from_file(tl, align=True)
