@@ -262,6 +262,11 @@ class AlignedEngine:
         options = options or SpeechOptions()
         if not options.audio_path:
             raise UsageError("the aligned engine needs --audio FILE (and the text, or --alignment)")
+        if not options.alignment_path and not syllables:
+            raise UsageError(
+                "--audio without --alignment needs the text the recording says "
+                "(or give --alignment FILE)"
+            )
         audio, rate = read_audio(options.audio_path)
         if not options.alignment_path:
             return self._auto(syllables, audio, rate)
@@ -303,8 +308,6 @@ class AlignedEngine:
         """No alignment file: align the recording to the text (see :mod:`.autoalign`)."""
         from ttvs.speech import autoalign
 
-        if not syllables:
-            raise UsageError("give the text the recording says (or --alignment FILE)")
         result = autoalign.align(audio, rate, syllables)
         tl = dataclasses.replace(result.timeline, confidence=result.confidence)
         return Speech(tl, audio, rate)
