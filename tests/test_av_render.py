@@ -59,7 +59,9 @@ def test_mouth_pixels_follow_the_audio_envelope(face, tmp_path):
 @pytest.mark.parametrize("paper", [True, False])
 def test_lips_close_on_bpm(face, paper):
     speech = ttvs.speak(None, pinyin="ma1 ba4 ma1 pa4", engine="silent")
-    params = ttvs.AnimationParams(fps=100, blink=False, paper=paper)
+    # still: the fixed pixel box assumes the head does not move (closures under head motion and
+    # expressions are measured on the mesh in tests/motion)
+    params = ttvs.AnimationParams(fps=100, blink=False, paper=paper, still=True)
     anim = ttvs.animate(speech, params)
     frames = np.stack(list(ttvs.frames(anim.track, face, size=256)))
     mouth = openness(frames, mouth_box(face, 256))

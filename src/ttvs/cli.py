@@ -122,7 +122,30 @@ def _anim_args(p: argparse.ArgumentParser, *, title: str = "animation") -> None:
         "--profile", metavar="FILE", help="TOML viseme profile overriding the 26 vectors"
     )
     g.add_argument("--no-blink", action="store_true", help="no eye blinks")
+    _motion_args(g, d)
     _mode_args(g)
+
+
+def _motion_args(g: argparse._ArgumentGroup, d: pipeline.AnimationParams | None) -> None:
+    g.add_argument(
+        "--still",
+        action="store_true",
+        default=None if d is None else d.still,
+        help="no head, brow or gaze motion and no expression (blinks stay)",
+    )
+    g.add_argument(
+        "--expression",
+        metavar="NAME[:I]",
+        default=None if d is None else d.expression,
+        help="joy, sadness, anger, fear, disgust, surprise or neutral, intensity 0-2 "
+        "(default neutral); [joy]...[/joy] in the text changes it for a span",
+    )
+    g.add_argument(
+        "--seed",
+        type=int,
+        default=None if d is None else d.seed,
+        help="seed of the blinks and the head motion (default 0): same text + seed, same motion",
+    )
 
 
 def _mode_args(g, *, from_file: bool = False) -> None:
@@ -288,6 +311,7 @@ def get_parser() -> argparse.ArgumentParser:
         help="interpolation (default: the file's)",
     )
     g.add_argument("--no-blink", action="store_true", help="no eye blinks")
+    _motion_args(g, None)
     _mode_args(g, from_file=True)
     p.set_defaults(func=cmd_render)
 
@@ -580,6 +604,9 @@ def cmd_render(args: argparse.Namespace) -> int:
         interp=args.interp,
         blink=not args.no_blink,
         audio=args.audio,
+        still=args.still,
+        expression=args.expression,
+        seed=args.seed,
         paper=args.paper,
         lead_ms=args.lead_ms,
         align=args.align,
