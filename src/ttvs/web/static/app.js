@@ -114,6 +114,7 @@ function normalizeFace(doc) {
     mRows: Int32Array.from(rows), mCols: Int32Array.from(cols), mVals: Float64Array.from(vals),
     fp, fapu: doc.fapu || {}, inner, outer, photoUrl: doc.photo_url,
     innerUpper, centerX, contours, mouth: doc.mouth || null, mouthModel: null,
+    head: doc.head || null,
     framings: doc.framings || {}, defaultFraming: doc.default_framing || "portrait",
   };
 }
@@ -210,7 +211,86 @@ function draw() {
   }
   ctx.setTransform(1, 0, 0, 1, state.ox, state.oy);
   drawMouth(ctx, s);
+  turnHead(ctx, s);
   state.frameCount++;
+}
+
+/* The head turn (FAPs 48-50, 1e-5 rad), as the video renders it: the finished face is drawn
+ * again through the mesh, each vertex moved by w (R(roll) (p - pivot) + pivot - p + axes (yaw,
+ * pitch) depth) with the server's head rig (weights 0 on the torso and background). */
+function turnHead(ctx, s) {
+  const f = state.face, h = f && f.head, box = $("motion");
+  if (!h || (box && !box.checked)) return;
+  const au = h.rad_per_unit || 1e-5;
+  const pitch = state.fap[48] * au, yaw = state.fap[49] * au, roll = state.fap[50] * au;
+  if (!pitch && !yaw && !roll) return;
+  const canvas = ctx.canvas;
+  if (!state.layer) state.layer = document.createElement("canvas");
+  const layer = state.layer;
+  if (layer.width !== canvas.width || layer.height !== canvas.height) {
+    layer.width = canvas.width; layer.height = canvas.height;
+  }
+  const lctx = layer.getContext("2d");
+  lctx.setTransform(1, 0, 0, 1, 0, 0);
+  lctx.drawImage(canvas, 0, 0);
+  const N = f.neutral, W = h.weights, Dp = h.depth_px, P = h.pivot, A = h.axes;
+  const c = Math.cos(-roll), sn = Math.sin(-roll);
+  const sx = A[0][0] * yaw + A[0][1] * pitch, sy = A[1][0] * yaw + A[1][1] * pitch;
+  const n = f.nV, D = state.headVerts && state.headVerts.length === 2 * n
+    ? state.headVerts : (state.headVerts = new Float64Array(2 * n));
+  for (let i = 0; i < n; i++) {
+    const x = N[2 * i] - P[0], y = N[2 * i + 1] - P[1], w = W[i];
+    D[2 * i] = N[2 * i] + w * (c * x - sn * y - x + sx * Dp[i]);
+    D[2 * i + 1] = N[2 * i + 1] + w * (sn * x + c * y - y + sy * Dp[i]);
+  }
+  const ox = state.ox || 0, oy = state.oy || 0;
+  ctx.setTransform(1, 0, 0, 1, 0, 0);
+  ctx.fillStyle = "#333";
+  ctx.fillRect(0, 0, canvas.width, canvas.height);
+  ctx.setTransform(1, 0, 0, 1, ox, oy);
+  ctx.drawImage(state.photo, 0, 0, f.width * s, f.height * s);
+  const T = f.tri;
+  for (let t = 0; t < T.length; t += 3) {
+    const a = T[t], b = T[t + 1], q = T[t + 2];
+    if (!(W[a] > 0 || W[b] > 0 || W[q] > 0)) continue;
+    layerTriangle(ctx, layer,
+      N[2 * a] * s + ox, N[2 * a + 1] * s + oy, N[2 * b] * s + ox, N[2 * b + 1] * s + oy,
+      N[2 * q] * s + ox, N[2 * q + 1] * s + oy,
+      D[2 * a] * s + ox, D[2 * a + 1] * s + oy, D[2 * b] * s + ox, D[2 * b + 1] * s + oy,
+      D[2 * q] * s + ox, D[2 * q + 1] * s + oy);
+  }
+  ctx.setTransform(1, 0, 0, 1, 0, 0);
+}
+
+/* One triangle of the canvas-sized layer (s*, canvas px) onto the canvas (d*, canvas px). */
+function layerTriangle(ctx, src, s0x, s0y, s1x, s1y, s2x, s2y, d0x, d0y, d1x, d1y, d2x, d2y) {
+  const dx1 = s1x - s0x, dy1 = s1y - s0y, dx2 = s2x - s0x, dy2 = s2y - s0y;
+  const den = dx1 * dy2 - dx2 * dy1;
+  if (Math.abs(den) < 1e-9) return;
+  const D1x = d1x - d0x, D1y = d1y - d0y, D2x = d2x - d0x, D2y = d2y - d0y;
+  const a = (D1x * dy2 - D2x * dy1) / den, c = (dx1 * D2x - dx2 * D1x) / den;
+  const b = (D1y * dy2 - D2y * dy1) / den, d = (dx1 * D2y - dx2 * D1y) / den;
+  const e = d0x - a * s0x - c * s0y, f = d0y - b * s0x - d * s0y;
+  const cx = (d0x + d1x + d2x) / 3, cy = (d0y + d1y + d2y) / 3;
+  const g = (x, y) => {  // grown by ~0.7 px around the centroid to hide seams
+    const vx = x - cx, vy = y - cy, L = Math.hypot(vx, vy) || 1, k = (L + 0.7) / L;
+    return [cx + vx * k, cy + vy * k];
+  };
+  ctx.save();
+  ctx.setTransform(1, 0, 0, 1, 0, 0);
+  ctx.beginPath();
+  let p = g(d0x, d0y); ctx.moveTo(p[0], p[1]);
+  p = g(d1x, d1y); ctx.lineTo(p[0], p[1]);
+  p = g(d2x, d2y); ctx.lineTo(p[0], p[1]);
+  ctx.closePath();
+  ctx.clip();
+  ctx.setTransform(a, b, c, d, e, f);
+  const x0 = Math.max(0, Math.floor(Math.min(s0x, s1x, s2x)) - 2);
+  const y0 = Math.max(0, Math.floor(Math.min(s0y, s1y, s2y)) - 2);
+  const x1 = Math.min(src.width, Math.ceil(Math.max(s0x, s1x, s2x)) + 2);
+  const y1 = Math.min(src.height, Math.ceil(Math.max(s0y, s1y, s2y)) + 2);
+  if (x1 > x0 && y1 > y0) ctx.drawImage(src, x0, y0, x1 - x0, y1 - y0, x0, y0, x1 - x0, y1 - y0);
+  ctx.restore();
 }
 
 /* Draw the photo's triangle (s*) onto the deformed triangle (d*), in photo pixels times s. */
@@ -790,6 +870,7 @@ function requestBody() {
     beta0_fi: Number($("beta0_fi").value),
     rate: Number($("rate").value),
     blink: $("blink").checked,
+    still: $("motion") ? !$("motion").checked : undefined,
   };
   if ($("is-pinyin").checked) body.pinyin = src; else body.text = src;
   return body;
