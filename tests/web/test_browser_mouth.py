@@ -19,6 +19,8 @@ and strokes differed from the renderer by tens of levels inside the opening).
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import cv2
 import numpy as np
 import pytest
@@ -44,21 +46,18 @@ def _ssim(a: np.ndarray, b: np.ndarray) -> float:
     return float((2 * ma * mb + c1) * (2 * cov + c2) / ((ma**2 + mb**2 + c1) * (va + vb + c2)))
 
 
-def test_page_draws_the_renderers_mouth(server, page):  # noqa: F811
+def _compare(pg, face, png_name):
+    """Render every frame of VISEMES on ``face`` in the page and in Python; stats per frame."""
     from ttvs import face as face_mod
     from ttvs.render import Renderer
     from ttvs.types import VISEME_COLUMNS
     from ttvs.viseme import load_visemes
 
-    page.goto(server + "/")
-    page.wait_for_function("window.ttvs && window.ttvs.ready && window.ttvs.face", timeout=30000)
-    assert page.evaluate("window.ttvs.face.mouth && window.ttvs.face.mouth.face") is not None
-    face = face_mod.load_face()
     deform = face_mod.deformer(face)
     h, w = face.image.shape[:2]
     side = max(h, w)
     # the page draws the whole photo scaled to its 512 px canvas, from the origin
-    scale = page.evaluate("window.ttvs.scale")
+    scale = pg.evaluate("window.ttvs.scale")
     assert scale == pytest.approx(512 / side)
     r = Renderer(face, size=512, crop=(0, 0, side))
     lips = r.mouth.lips
@@ -79,7 +78,7 @@ def test_page_draws_the_renderers_mouth(server, page):  # noqa: F811
         pts = np.concatenate([up, lo[::-1]])
         x0, y0 = (np.floor(pts.min(0)) - [6, 8]).astype(int)
         x1, y1 = (np.ceil(pts.max(0)) + [7, 9]).astype(int)
-        data = page.evaluate(
+        data = pg.evaluate(
             """([vals, x, y, w, h]) => {
                 window.ttvs.renderFaps(vals);
                 const d = document.getElementById('face').getContext('2d')
@@ -109,8 +108,18 @@ def test_page_draws_the_renderers_mouth(server, page):  # noqa: F811
     out.mkdir(exist_ok=True)
     width = max(c.shape[1] for c in cells)
     sheet = np.vstack([np.pad(c, ((0, 4), (0, width - c.shape[1]), (0, 0))) for c in cells])
-    cv2.imwrite(str(out / "web-mouth-python-vs-chromium.png"), sheet[:, :, ::-1])
+    cv2.imwrite(str(out / png_name), sheet[:, :, ::-1])
     print({k: {a: round(float(b), 3) for a, b in v.items()} for k, v in stats.items()})
+    return stats
+
+
+def test_page_draws_the_renderers_mouth(server, page):  # noqa: F811
+    from ttvs import face as face_mod
+
+    page.goto(server + "/")
+    page.wait_for_function("window.ttvs && window.ttvs.ready && window.ttvs.face", timeout=30000)
+    assert page.evaluate("window.ttvs.face.mouth && window.ttvs.face.mouth.face") is not None
+    stats = _compare(page, face_mod.load_face(), "web-mouth-python-vs-chromium.png")
     for name, s in stats.items():
         if name == "I_bpm":
             assert s["n_inner"] == 0  # closed: nothing drawn on either side
@@ -118,6 +127,60 @@ def test_page_draws_the_renderers_mouth(server, page):  # noqa: F811
             assert s["n_inner"] > 20, name
             assert s["inner_mae"] <= 1.0, (name, s)
             assert s["inner_p99"] <= 4.0, (name, s)
+        assert s["box_mae"] <= 4.0, (name, s)
+        assert s["ssim"] >= 0.97, (name, s)
+    assert not page.errors, page.errors
+
+
+TILT_DEG = 10.0
+
+
+@pytest.fixture
+def tilted_fitter(monkeypatch):
+    """An 'uploaded' photo is the default face turned by TILT_DEG (photo and mesh together):
+    the page then draws a tilted face, whose interior both sides draw upright in the face's
+    axes and turn back (Renderer._draw_mouth_upright, app.js drawMouth)."""
+    import sys
+
+    from ttvs import face as face_mod
+    from ttvs import pipeline
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "render"))
+    from tilted import rotate_face
+
+    face = rotate_face(face_mod.load_face(), TILT_DEG)
+
+    def fit(photo, output, **kw):
+        Path(output).write_text("{}")
+        return face
+
+    monkeypatch.setattr(pipeline, "fit_face", fit)
+    return face
+
+
+@pytest.mark.parametrize("server", [{"fit_available": True}], indirect=True)
+def test_page_draws_the_renderers_mouth_on_a_tilted_face(tilted_fitter, server, page, tmp_path):  # noqa: F811
+    """Both sides resample the interior twice (into the upright patch and back), with bilinear
+    filters of their own (cv2 vs Skia). Measured: inside the opening mean 0.03-0.36 levels, 99 %
+    within 1-7.4; the box 1.0-1.8, SSIM >= 0.997. Tolerances: inside <= 1.5 on average, 99 %
+    within 16; the box <= 4; SSIM >= 0.97."""
+    photo = tmp_path / "me.png"
+    cv2.imwrite(str(photo), np.full((64, 48, 3), 150, np.uint8))
+    page.goto(server + "/")
+    page.wait_for_function("window.ttvs && window.ttvs.ready && window.ttvs.face", timeout=30000)
+    page.set_input_files("#photo", str(photo))
+    page.wait_for_function(
+        "window.ttvs.face && window.ttvs.face.id !== 'default' || window.ttvs.error", timeout=30000
+    )
+    assert page.evaluate("window.ttvs.error") is None
+    stats = _compare(page, tilted_fitter, "web-mouth-python-vs-chromium-tilted.png")
+    for name, s in stats.items():
+        if name == "I_bpm":
+            assert s["n_inner"] == 0
+        else:
+            assert s["n_inner"] > 20, name
+            assert s["inner_mae"] <= 1.5, (name, s)
+            assert s["inner_p99"] <= 16.0, (name, s)
         assert s["box_mae"] <= 4.0, (name, s)
         assert s["ssim"] >= 0.97, (name, s)
     assert not page.errors, page.errors

@@ -252,7 +252,7 @@ const cummax = (a) => { const o = a.slice(); for (let i = 1; i < o.length; i++) 
 const luma = (c) => 0.299 * c[0] + 0.587 * c[1] + 0.114 * c[2];
 
 /* Per face and canvas scale: the chains, the neutral lines and the colours (MouthModel.__init__). */
-function mouthModel(face, s, off) {
+function mouthModel(face, s, off, place) {
   const M = face.mouth;
   if (!M || !M.geometry || !M.teeth || !M.inner_lip) return null;
   let upper = M.upper, lower = M.lower;
@@ -262,7 +262,7 @@ function mouthModel(face, s, off) {
     if (!(Array.isArray(upper) && Array.isArray(lower) && upper.length >= 2)) return null;
   }
   const N = face.neutral;
-  const px = (i) => [(N[2 * i] + 0.5 - off[0]) * s - 0.5, (N[2 * i + 1] + 0.5 - off[1]) * s - 0.5];
+  const px = (i) => place((N[2 * i] + 0.5 - off[0]) * s - 0.5, (N[2 * i + 1] + 0.5 - off[1]) * s - 0.5);
   const byX = (ch) => (px(ch[0])[0] <= px(ch[ch.length - 1])[0] ? ch : ch.slice().reverse());
   upper = byX(upper); lower = byX(lower);
   const nu = upper.map(px), nl = lower.map(px);
@@ -284,15 +284,136 @@ function mouthModel(face, s, off) {
 
 const SUBCOLUMNS = [-0.375, -0.125, 0.125, 0.375];
 
+/* The face's roll (types.roll_of): the eye line from the right pupil (3.6) to the left (3.5). */
+function faceRoll(face) {
+  const fp = face.fp, N = face.neutral;
+  if (fp["3.5"] === undefined || fp["3.6"] === undefined) return 0;
+  const dx = N[2 * fp["3.5"]] - N[2 * fp["3.6"]], dy = N[2 * fp["3.5"] + 1] - N[2 * fp["3.6"] + 1];
+  return dx > 0 ? Math.atan2(dy, dx) : 0;
+}
+
+const UPRIGHT_ROLL_RAD = 0.5 * Math.PI / 180;  // as render/renderer.py
+
 function drawMouth(ctx, s) {
   const f = state.face;
   const off = state.viewOffset || [0, 0];  // photo px at the canvas origin (framing)
   const key = `${s},${off[0]},${off[1]}`;
-  if (f.mouthKey !== key) { f.mouthModel = mouthModel(f, s, off); f.mouthKey = key; }
+  if (f.mouthKey !== key) {
+    f.mouthKey = key;
+    f.mouthModel = null;
+    f.mouthPatch = null;
+    const roll = faceRoll(f);
+    if (Math.abs(roll) < UPRIGHT_ROLL_RAD) {
+      f.mouthModel = mouthModel(f, s, off, (x, y) => [x, y]);
+    } else {
+      f.mouthPatch = uprightPatch(f, s, off, roll);
+      if (f.mouthPatch) f.mouthModel = mouthModel(f, s, off, f.mouthPatch.toPatch);
+    }
+  }
   const m = f.mouthModel;
   if (!m) return;
-  const V = state.verts, fap = state.fap;
-  const pos = (i) => [(V[2 * i] + 0.5 - off[0]) * s - 0.5, (V[2 * i + 1] + 0.5 - off[1]) * s - 0.5];
+  const V = state.verts;
+  const canvasPos = (i) => [(V[2 * i] + 0.5 - off[0]) * s - 0.5, (V[2 * i + 1] + 0.5 - off[1]) * s - 0.5];
+  if (!f.mouthPatch) {
+    mouthInto(ctx, m, canvasPos);
+    return;
+  }
+  // a tilted face: the interior is drawn upright in a face-aligned patch and turned back into
+  // the frame over the opening, as Renderer._draw_mouth_upright does
+  const P = f.mouthPatch, A = P.axes;
+  const pc = P.canvas.getContext("2d", { willReadFrequently: true });
+  pc.setTransform(1, 0, 0, 1, 0, 0);
+  pc.clearRect(0, 0, P.w, P.h);
+  // patch q' = A^T (p' - 0.5 - c) + c + 0.5 - origin (continuous coordinates)
+  const tq = [0, 1].map((k) => -(A[0][k] * (0.5 + P.c[0]) + A[1][k] * (0.5 + P.c[1])) + P.c[k] + 0.5 - P.origin[k]);
+  pc.setTransform(A[0][0], A[0][1], A[1][0], A[1][1], tq[0], tq[1]);
+  pc.drawImage(ctx.canvas, 0, 0);
+  pc.setTransform(1, 0, 0, 1, 0, 0);
+  if (!mouthInto(pc, m, (i) => P.toPatch(...canvasPos(i)))) return;
+  const ring = m.upper.concat(m.lower.slice().reverse()).map(canvasPos);
+  let mnx = 1e9, mxx = -1e9, mny = 1e9, mxy = -1e9;
+  for (const [x, y] of ring) { mnx = Math.min(mnx, x); mxx = Math.max(mxx, x); mny = Math.min(mny, y); mxy = Math.max(mxy, y); }
+  const W = ctx.canvas.width, H = ctx.canvas.height;
+  const x0 = Math.max(Math.floor(mnx) - 2, 0), y0 = Math.max(Math.floor(mny) - 2, 0);
+  const x1 = Math.min(Math.ceil(mxx) + 3, W), y1 = Math.min(Math.ceil(mxy) + 3, H);
+  const w = x1 - x0, h = y1 - y0;
+  if (w <= 0 || h <= 0) return;
+  if (!P.back || P.back.width !== w || P.back.height !== h) {
+    P.back = document.createElement("canvas");
+    P.back.width = w; P.back.height = h;
+  }
+  const bc = P.back.getContext("2d", { willReadFrequently: true });
+  bc.setTransform(1, 0, 0, 1, 0, 0);
+  bc.clearRect(0, 0, w, h);
+  // box r' = A (q' - 0.5 + origin - c) + c - (x0, y0) + 0.5
+  const tb = [0, 1].map((k) => A[k][0] * (-0.5 + P.origin[0] - P.c[0]) + A[k][1] * (-0.5 + P.origin[1] - P.c[1]) + P.c[k] - [x0, y0][k] + 0.5);
+  bc.setTransform(A[0][0], A[1][0], A[0][1], A[1][1], tb[0], tb[1]);
+  bc.drawImage(P.canvas, 0, 0);
+  const drawn = bc.getImageData(0, 0, w, h).data;
+  const img = ctx.getImageData(x0, y0, w, h), d = img.data;
+  // the opening (pixel centres inside, even-odd), dilated by one pixel: its anti-aliased edge
+  const inside = new Uint8Array(w * h);
+  for (let r = 0; r < h; r++) {
+    const y = y0 + r;
+    for (let i = 0; i < w; i++) {
+      const x = x0 + i;
+      let c = false;
+      for (let a = 0, b = ring.length - 1; a < ring.length; b = a++) {
+        const [xa, ya] = ring[a], [xb, yb] = ring[b];
+        if ((ya > y) !== (yb > y) && x < xa + (y - ya) * (xb - xa) / (yb - ya)) c = !c;
+      }
+      inside[r * w + i] = c ? 1 : 0;
+    }
+  }
+  for (let r = 0; r < h; r++) {
+    for (let i = 0; i < w; i++) {
+      let hit = 0;
+      for (let dr = -1; dr <= 1 && !hit; dr++) {
+        for (let di = -1; di <= 1; di++) {
+          const rr = r + dr, ii = i + di;
+          if (rr >= 0 && rr < h && ii >= 0 && ii < w && inside[rr * w + ii]) { hit = 1; break; }
+        }
+      }
+      const p = 4 * (r * w + i);
+      if (hit && drawn[p + 3] > 0) { d[p] = drawn[p]; d[p + 1] = drawn[p + 1]; d[p + 2] = drawn[p + 2]; }
+    }
+  }
+  ctx.putImageData(img, x0, y0);
+}
+
+/* The face-aligned patch around the neutral mouth (Renderer._upright_frame): 2 MW0 wide, from
+ * 1.5 MNS0 above to 3.5 MNS0 below the mouth centre; toPatch maps canvas px into it. */
+function uprightPatch(face, s, off, roll) {
+  const M = face.mouth;
+  const upper = (M && M.upper) || (face.contours || {}).lip_inner_upper;
+  const lower = (M && M.lower) || (face.contours || {}).lip_inner_lower;
+  if (!Array.isArray(upper) || !Array.isArray(lower)) return null;
+  const N = face.neutral;
+  const ring = upper.concat(lower);
+  let cx = 0, cy = 0;
+  for (const i of ring) {
+    cx += (N[2 * i] + 0.5 - off[0]) * s - 0.5;
+    cy += (N[2 * i + 1] + 0.5 - off[1]) * s - 0.5;
+  }
+  const c = [cx / ring.length, cy / ring.length];
+  const mw = (face.fapu.MW0 || 0) * s, mns = (face.fapu.MNS0 || 0) * s;
+  const co = Math.cos(roll), si = Math.sin(roll);
+  const A = [[co, -si], [si, co]];  // types.rotation: the face's axes in the image
+  const origin = [Math.floor(c[0] - mw), Math.floor(c[1] - 1.5 * mns)];
+  const w = Math.ceil(2 * mw) + 1, h = Math.ceil(5 * mns) + 1;
+  const canvas = document.createElement("canvas");
+  canvas.width = w; canvas.height = h;
+  // u = A^T (p - c) + c - origin
+  const toPatch = (x, y) => {
+    const dx = x - c[0], dy = y - c[1];
+    return [A[0][0] * dx + A[1][0] * dy + c[0] - origin[0], A[0][1] * dx + A[1][1] * dy + c[1] - origin[1]];
+  };
+  return { axes: A, c, origin, w, h, canvas, toPatch, back: null };
+}
+
+/* Draw the interior into ctx (whose pixels the positions pos(i) are in); false if closed. */
+function mouthInto(ctx, m, pos) {
+  const fap = state.fap;
   const up = m.upper.map(pos), lo = m.lower.map(pos);
   // closed lips (shoelace area of upper, then lower reversed)
   const poly = up.concat(lo.slice().reverse());
@@ -301,14 +422,14 @@ function drawMouth(ctx, s) {
     const [x0, y0] = poly[i], [x1, y1] = poly[(i + 1) % poly.length];
     area += x0 * y1 - x1 * y0;
   }
-  if (Math.max(0.5 * area, 0) < m.M.light.min_opening_px2) return;
+  if (Math.max(0.5 * area, 0) < m.M.light.min_opening_px2) return false;
   const W = ctx.canvas.width, H = ctx.canvas.height;
   let mnx = 1e9, mxx = -1e9, mny = 1e9, mxy = -1e9;
   for (const [x, y] of poly) { mnx = Math.min(mnx, x); mxx = Math.max(mxx, x); mny = Math.min(mny, y); mxy = Math.max(mxy, y); }
   const x0 = Math.max(Math.floor(mnx), 0), x1 = Math.min(Math.ceil(mxx) + 1, W);
   const y0 = Math.max(Math.floor(mny) - 1, 0), y1 = Math.min(Math.ceil(mxy) + 2, H);
   const w = x1 - x0, h = y1 - y0;
-  if (w < 2 || h < 2) return;
+  if (w < 2 || h < 2) return false;
   const uX = cummax(up.map((p) => p[0])), uY = up.map((p) => p[1]);
   const lX = cummax(lo.map((p) => p[0])), lY = lo.map((p) => p[1]);
   const nsub = SUBCOLUMNS.length;
@@ -323,7 +444,7 @@ function drawMouth(ctx, s) {
       maxOpen = Math.max(maxOpen, ylS[j] - yuS[j]);
     }
   }
-  if (maxOpen <= 0.02) return;
+  if (maxOpen <= 0.02) return false;
   const cov = new Float64Array(w * h);
   let any = false;
   const yu = new Float64Array(w), yl = new Float64Array(w);
@@ -341,7 +462,7 @@ function drawMouth(ctx, s) {
       if (c > 0) any = true;
     }
   }
-  if (!any) return;
+  if (!any) return false;
   const img = ctx.getImageData(x0, y0, w, h), d = img.data;
   shadeMouth(m, x0, y0, w, h, yu, yl, fap, (r, i, rgb) => {
     const c = cov[r * w + i];
@@ -350,6 +471,7 @@ function drawMouth(ctx, s) {
     for (let ch = 0; ch < 3; ch++) d[p + ch] = clamp(Math.floor(rgb[ch] * c + d[p + ch] * (1 - c) + 0.5), 0, 255);
   });
   ctx.putImageData(img, x0, y0);
+  return true;
 }
 
 /* MouthModel.shade, pixel by pixel: cavity, tongue, lower teeth, gum, upper teeth, inner lips. */
