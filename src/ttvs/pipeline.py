@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ttvs import export, face, fap, motion, render, speech, text, timebase, viseme
-from ttvs.errors import InputError, OutputError, UsageError
+from ttvs.errors import DataFileError, InputError, OutputError, UsageError
 from ttvs.kernel.paths import check_distinct
 from ttvs.types import (
     VISEME_COLUMNS,
@@ -593,6 +593,46 @@ def write_text_sheet(
     export.write_sheet(path, images, labels, columns=columns, title=f"ttvs: {pinyin}")
 
 
+def _file_params(raw: Mapping, path: Path) -> dict:
+    """The ``params`` of a timeline JSON, each checked against the type of its
+    :class:`AnimationParams` field (a number, a bool, a string); unknown keys and ``profile``
+    (a path on the writer's machine) are dropped.
+
+    Raises
+    ------
+    DataFileError
+        Naming the key, for a value of the wrong type or a number out of any sane range.
+    """
+    defaults = AnimationParams()
+    out = {}
+    for f in fields(AnimationParams):
+        if f.name == "profile" or raw.get(f.name) is None:
+            continue
+        value, default = raw[f.name], getattr(defaults, f.name)
+        where = f"params.{f.name}"
+        if isinstance(default, bool):
+            ok = isinstance(value, bool)
+            want = "true or false"
+        elif isinstance(default, int | float):
+            ok = isinstance(value, int | float) and not isinstance(value, bool)
+            ok = ok and abs(value) < 2**63 and (isinstance(value, int) or np.isfinite(value))
+            if isinstance(default, int) and not isinstance(value, int):
+                ok = ok and float(value).is_integer()
+            want = "a number"
+        elif isinstance(default, str):
+            ok = isinstance(value, str)
+            want = "a string"
+        else:
+            ok, want = True, ""
+        if not ok:
+            shown = repr(value) if len(repr(value)) <= 40 else repr(value)[:37] + "..."
+            raise DataFileError(path, f"must be {want}, not {shown}", where)
+        out[f.name] = (
+            int(value) if isinstance(default, int) and not isinstance(default, bool) else value
+        )
+    return out
+
+
 def animation_from_file(
     path: str | Path,
     *,
@@ -605,8 +645,9 @@ def animation_from_file(
 ) -> Animation:
     """An existing animation: a timeline JSON (re-interpolated) or an MPEG-4 ``.fap`` stream.
 
-    A timeline JSON is animated with the ``params`` it records (``paper``, ``lead_ms``, ...);
-    ``fps``, ``interp``, ``paper`` and ``lead_ms`` override them when given.
+    A timeline JSON is animated with the ``params`` it records (``interp``, ``paper``,
+    ``lead_ms``, ...); ``fps``, ``interp``, ``paper`` and ``lead_ms`` override them when given. A
+    value of the wrong type in the file is a :class:`DataFileError` naming the key.
     """
     path = Path(path)
     if path.suffix.lower() not in (".fap", ".json"):
@@ -628,17 +669,22 @@ def animation_from_file(
     else:
         doc = export.read_timeline_json(path)
         kfs = tuple(export.keyframes_from_dict(doc))
-        file_params = {k: v for k, v in (doc.get("params") or {}).items() if k != "profile"}
+        file_params = _file_params(doc.get("params") or {}, path)
         if paper is not None:  # the command line wins; a new mode takes its own default lead
             file_params["paper"] = paper
             file_params.pop("lead_ms", None)
         given = {"interp": interp, "lead_ms": lead_ms}  # None: the file's own value
-        params = AnimationParams.from_mapping(
-            file_params,
-            fps=fps if fps is not None else doc["fps"],
-            blink=blink,
-            **{k: v for k, v in given.items() if v is not None},
-        ).validate()
+        try:
+            params = AnimationParams.from_mapping(
+                file_params,
+                fps=fps if fps is not None else doc["fps"],
+                blink=blink,
+                **{k: v for k, v in given.items() if v is not None},
+            ).validate()
+        except UsageError as exc:
+            if fps is not None or any(v is not None for v in (interp, lead_ms, paper)):
+                raise  # may be the option's value
+            raise DataFileError(path, str(exc), "params") from None
         duration_s = float(doc["duration_s"])
         timeline = export.timeline_from_dict(doc)
         track, gestures = _track(kfs, timeline, params, Speech(timeline, samples, sr))
