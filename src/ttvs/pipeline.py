@@ -406,11 +406,17 @@ def load_face(spec: str | Path | None = None) -> Face:
 def face_dict(face_model: Face) -> dict:
     """JSON-able mesh, deformation matrix, feature points and FAPUs for a browser renderer.
 
-    ``mouth`` is the renderer's mouth model (data/render/mouth.toml) with this face's sampled
-    colours (``mouth["face"]``: sclera, lip), so the page draws the same interior.
+    Also ``framings`` (name -> ``[x, y, side]``, the square of the photo each framing shows, as
+    the video renderer crops it), ``default_framing`` and ``roll_deg`` (the head's roll: the
+    matrix already moves the mesh along the face's own axes). ``mouth`` is the renderer's mouth
+    model (data/render/mouth.toml) with this face's sampled colours (``mouth["face"]``: sclera,
+    lip), so the page draws the same interior.
     """
     doc = face.deformer(face_model).to_dict()
     doc["mouth"] = render.mouth_document(face_model)
+    doc["framings"] = {name: list(render.framing_crop(face_model, name)) for name in FRAMINGS}
+    doc["default_framing"] = DEFAULT_FRAMING
+    doc["roll_deg"] = round(float(np.degrees(face_model.roll_rad)), 4)
     return doc
 
 
@@ -536,11 +542,21 @@ def say(
 
     ``framing``: ``portrait`` (head and shoulders, the default), ``photo`` (the whole photo) or
     ``mouth`` (the lower face). Returns the :class:`Animation`, so its track and timeline can be
-    written too.
+    written too. An ``output`` naming one of the inputs is a :class:`UsageError`.
     """
     check_video_output(output)
     check_framing(framing)
     face_model = face if isinstance(face, Face) else load_face(face)
+    opts = options or SpeechOptions()
+    check_distinct(  # the video may not replace the face, its photo or the recording
+        {"output": output},
+        {
+            "face": None if isinstance(face, Face) else face,
+            "photo of the face": face_model.photo,
+            "audio": opts.audio_path,
+            "alignment": opts.alignment_path,
+        },
+    )
     anim = animate(speak(text_in, pinyin=pinyin, engine=engine, options=options), params)
     write_video(anim, face_model, output, size=size, progress=progress, framing=framing)
     return anim

@@ -54,12 +54,12 @@ def _compare(pg, face, png_name):
     from ttvs.viseme import load_visemes
 
     deform = face_mod.deformer(face)
-    h, w = face.image.shape[:2]
-    side = max(h, w)
-    # the page draws the whole photo scaled to its 512 px canvas, from the origin
+    # the page draws the square of its framing (portrait by default) on its 512 px canvas
+    crop = tuple(pg.evaluate("window.ttvs.face.framings[window.ttvs.framing]"))
+    assert pg.evaluate("window.ttvs.framing") == "portrait"
     scale = pg.evaluate("window.ttvs.scale")
-    assert scale == pytest.approx(512 / side)
-    r = Renderer(face, size=512, crop=(0, 0, side))
+    assert scale == pytest.approx(512 / crop[2])
+    r = Renderer(face, size=512, crop=crop)
     lips = r.mouth.lips
     table = load_visemes()
     cells, stats = [], {}
