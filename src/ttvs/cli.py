@@ -77,7 +77,7 @@ def _speech_args(p: argparse.ArgumentParser, *, default_engine: str) -> None:
         default=default_engine,
         choices=pipeline.engine_names(),
         help=f"speech engine giving audio and timing (default: {default_engine}); 'silent' "
-        "gives timing only; 'aligned' takes --audio and --alignment",
+        "gives timing only; 'aligned' takes --audio (and optionally --alignment)",
     )
     g.add_argument(
         "--rate", type=float, default=1.0, help="speaking rate, >1 is faster (default 1)"
@@ -85,13 +85,16 @@ def _speech_args(p: argparse.ArgumentParser, *, default_engine: str) -> None:
     g.add_argument("--pitch", type=float, default=1.0, help="pitch scale (default 1)")
     g.add_argument("--energy", type=float, default=1.0, help="energy (loudness) scale (default 1)")
     g.add_argument(
-        "--audio", metavar="REC.wav", help="your own recording (implies --engine aligned)"
+        "--audio",
+        metavar="REC.wav",
+        help="your own recording of the text (implies --engine aligned); without --alignment "
+        "it is aligned to the text automatically (8-48 kHz, up to 10 minutes)",
     )
     g.add_argument(
         "--alignment",
         metavar="FILE",
-        help="timing of --audio: a Praat TextGrid (syllable tier in pinyin), a ttvs timeline "
-        "JSON, or a Crystal TTVS syllable .txt",
+        help="optional timing of --audio: a Praat TextGrid (syllable tier in pinyin), a ttvs "
+        "timeline JSON, or a Crystal TTVS syllable .txt",
     )
 
 
@@ -292,6 +295,12 @@ def get_parser() -> argparse.ArgumentParser:
     p.add_argument("input", metavar="TIMELINE.json|TRACK.fap", help="the animation to render")
     p.add_argument("-o", "--output", required=True, metavar="OUT.mp4", help="video to write")
     p.add_argument("--audio", metavar="A.wav", help="audio to mux into the video")
+    p.add_argument(
+        "--align",
+        action="store_true",
+        help="with --audio and a timeline JSON: your recording of the timeline's text; its "
+        "syllables are aligned to the recording automatically and animated anew",
+    )
     _face_args(p)
     g = p.add_argument_group("animation (timeline JSON input only)")
     g.add_argument("--fps", type=float, default=None, help="frame rate (default: the file's)")
@@ -457,9 +466,9 @@ def _read_text_arg(args: argparse.Namespace) -> tuple[str | None, str | None]:
 
 def _speech_options(args: argparse.Namespace) -> tuple[str, SpeechOptions]:
     engine = args.engine
-    if args.audio or args.alignment:
-        if not (args.audio and args.alignment):
-            raise UsageError("--audio and --alignment go together")
+    if args.alignment and not args.audio:
+        raise UsageError("--alignment describes a recording: give it with --audio FILE")
+    if args.audio:  # with --alignment, its timing; without, the text is aligned automatically
         engine = "aligned"
     for name in ("rate", "pitch", "energy"):
         v = getattr(args, name)
@@ -600,6 +609,7 @@ def cmd_render(args: argparse.Namespace) -> int:
         seed=args.seed,
         paper=args.paper,
         lead_ms=args.lead_ms,
+        align=args.align,
     )
     pipeline.check_video_output(args.output, fps=anim.track.fps, size=args.size)
     pipeline.write_video(
