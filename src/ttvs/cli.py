@@ -206,6 +206,13 @@ def _face_args(
         help="how much of the photo to show: portrait (head and shoulders), photo (the whole "
         f"photo) or mouth (the lower face, for lip-reading) (default {framing})",
     )
+    g.add_argument(
+        "--view",
+        default="front",
+        choices=pipeline.VIEWS,
+        help="front (the face), side (a midsagittal drawing of lips, teeth, tongue and velum) or "
+        "both side by side in one frame, twice as wide (default front)",
+    )
 
 
 def get_parser() -> argparse.ArgumentParser:
@@ -604,7 +611,13 @@ def cmd_say(args: argparse.Namespace) -> int:
     _check_face_photo(args, face_model)
     anim = _animation(args)
     pipeline.write_video(
-        anim, face_model, args.output, size=args.size, progress=True, framing=args.framing
+        anim,
+        face_model,
+        args.output,
+        size=args.size,
+        progress=True,
+        framing=args.framing,
+        view=args.view,
     )
     _write_side_outputs(args, anim)  # after the video: a failed run leaves no side files
     return 0
@@ -630,7 +643,13 @@ def cmd_render(args: argparse.Namespace) -> int:
     )
     pipeline.check_video_output(args.output, fps=anim.track.fps, size=args.size)
     pipeline.write_video(
-        anim, face_model, args.output, size=args.size, progress=True, framing=args.framing
+        anim,
+        face_model,
+        args.output,
+        size=args.size,
+        progress=True,
+        framing=args.framing,
+        view=args.view,
     )
     return 0
 
@@ -651,9 +670,16 @@ def cmd_visemes(args: argparse.Namespace) -> int:
         speech = pipeline.speak(args.text, pinyin=args.pinyin, engine="silent")
         anim = pipeline.animate(speech, pipeline.AnimationParams(profile=args.profile, blink=False))
         pipeline.write_text_sheet(
-            args.sheet, anim, pipeline.load_face(args.face), size=args.size, framing=args.framing
+            args.sheet,
+            anim,
+            pipeline.load_face(args.face),
+            size=args.size,
+            framing=args.framing,
+            view=args.view,
         )
         return 0
+    if args.view != "front":
+        raise UsageError("--view side/both shows an utterance: give --text (or --pinyin) too")
     table = pipeline.viseme_table(args.profile)
     if args.sheet:
         export.check_writable(args.sheet)

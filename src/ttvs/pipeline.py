@@ -560,6 +560,46 @@ def check_video_output(
         export.check_writable(path)
 
 
+#: What a video shows: the face, the side view (render/side.py), or both side by side.
+VIEWS: tuple[str, ...] = ("front", "side", "both")
+
+
+def check_view(view: str, anim: Animation | None = None) -> str:
+    """``view`` if it is one of :data:`VIEWS` (and ``anim`` has articulators for it)."""
+    if view not in VIEWS:
+        raise UsageError(f"unknown view {view!r}; choose one of: {', '.join(VIEWS)}")
+    if view != "front" and anim is not None and anim.articulators is None:
+        raise UsageError(f"--view {view} needs a timeline (text or a timeline .json), not a .fap")
+    return view
+
+
+def view_frames(
+    anim: Animation,
+    face_model: Face,
+    *,
+    size: int = 512,
+    framing: str = DEFAULT_FRAMING,
+    view: str = "front",
+) -> Iterator[np.ndarray]:
+    """The frames of ``anim`` as ``view`` shows them, one per track frame.
+
+    ``front``: the face, uint8 ``(size, size, 3)``; ``side``: the midsagittal drawing, same size;
+    ``both``: face and side view of the same instant side by side, ``(size, 2 * size, 3)``.
+    """
+    check_view(view, anim)
+    if view == "front":
+        yield from frames(anim.track, face_model, size=size, framing=framing)
+        return
+    _check_size(size)
+    side = render.side_frames(anim.articulators.values, size)
+    if view == "side":
+        yield from side
+        return
+    for front, back in zip(frames(anim.track, face_model, size=size, framing=framing), side,
+                           strict=True):  # fmt: skip
+        yield np.concatenate([front, back], axis=1)
+
+
 def write_video(
     anim: Animation,
     face_model: Face,
@@ -568,14 +608,20 @@ def write_video(
     size: int = 512,
     progress: bool = True,
     framing: str = DEFAULT_FRAMING,
+    view: str = "front",
 ) -> None:
-    """Render ``anim`` on ``face_model`` and write the video (with the speech audio, if any)."""
+    """Render ``anim`` on ``face_model`` and write the video (with the speech audio, if any).
+
+    ``view``: ``front`` (the face), ``side`` (the midsagittal drawing) or ``both`` (side by side,
+    the frame twice as wide as high).
+    """
     _check_size(size)
     check_framing(framing)
+    check_view(view, anim)
     sp = anim.speech
     export.write_video(
         path,
-        frames(anim.track, face_model, size=size, framing=framing),
+        view_frames(anim, face_model, size=size, framing=framing, view=view),
         fps=anim.track.fps,
         n_frames=anim.track.n_frames,
         audio=sp.audio,
@@ -596,6 +642,7 @@ def say(
     size: int = 512,
     progress: bool = False,
     framing: str = DEFAULT_FRAMING,
+    view: str = "front",
 ) -> Animation:
     """Text -> speech -> animation -> video at ``output`` (.mp4, .webm, .gif or a PNG folder/).
 
@@ -617,7 +664,7 @@ def say(
         },
     )
     anim = animate(speak(text_in, pinyin=pinyin, engine=engine, options=options), params)
-    write_video(anim, face_model, output, size=size, progress=progress, framing=framing)
+    write_video(anim, face_model, output, size=size, progress=progress, framing=framing, view=view)
     return anim
 
 
@@ -656,12 +703,19 @@ def write_text_sheet(
     size: int = 256,
     columns: int = 8,
     framing: str = SHEET_FRAMING,
+    view: str = "front",
 ) -> None:
     """The mouth shapes of an utterance, one labelled cell per keyframe (rests left out).
 
     Each cell shows the keyframe's coarticulated target, labelled ``pinyin viseme``: what a
-    learner should see for every syllable.
+    learner should see for every syllable. ``view="side"`` draws the midsagittal target instead
+    (plus a cell per offglide / nasal coda: an versus ang), ``both`` the two side by side.
     """
+    check_view(view)
+    if view != "front":
+        _write_side_sheet(path, anim, face_model, size=size, columns=columns, framing=framing,
+                          view=view)  # fmt: skip
+        return
     kfs = [k for k in anim.keyframes if k.part != "rest"]
     if not kfs:
         raise InputError("the text has no visible mouth shapes")
@@ -675,6 +729,31 @@ def write_text_sheet(
     images = viseme_images([k.faps for k in kfs], face_model, size=size, framing=framing)
     pinyin = " ".join(s.pinyin for s in sylls)
     export.write_sheet(path, images, labels, columns=columns, title=f"ttvs: {pinyin}")
+
+
+def _write_side_sheet(path, anim, face_model, *, size, columns, framing, view) -> None:
+    tl = anim.speech.timeline
+    kfs = anim.keyframes
+    plan = articulation.plan(kfs, tl)
+    rows = [j for j, n in enumerate(plan.lingual_source) if kfs[n].part != "rest"]
+    if not rows:
+        raise InputError("the text has no visible mouth shapes")
+    side = render.side_frames(plan.lingual_values[rows], size, labels=size >= 384)
+    labels = []
+    for j in rows:
+        k = kfs[plan.lingual_source[j]]
+        syl = tl.syllables[k.syllable]
+        coda = plan.lingual_coda[j]
+        what = "-" + coda.removeprefix("coda_") if coda else k.viseme
+        labels.append(f"{syl.text} {syl.pinyin} {what}")
+    images = list(side)
+    if view == "both":
+        fronts = viseme_images([kfs[plan.lingual_source[j]].faps for j in rows], face_model,
+                               size=size, framing=framing)  # fmt: skip
+        images = [np.concatenate([f, s], axis=1) for f, s in zip(fronts, images, strict=True)]
+        columns = max(1, columns // 2)
+    pinyin = " ".join(s.pinyin for s in tl.syllables)
+    export.write_sheet(path, images, labels, columns=columns, title=f"ttvs side view: {pinyin}")
 
 
 def _file_params(raw: Mapping, path: Path) -> dict:

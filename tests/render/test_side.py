@@ -33,3 +33,34 @@ def test_velum_lowers_and_the_arrow_is_drawn_for_nasals():
 def test_lips_closed_draws_no_gap():
     g = geometry(shape("b"))
     assert abs(g["upper_lip"][18][1] - g["lower_lip"][6][1]) < 1e-9
+
+
+def test_both_view_is_front_and_side_of_the_same_instant():
+    from ttvs import pipeline
+    from ttvs.render.side import side_frames
+
+    sp = pipeline.speak(pinyin="ma1 ba4", engine="silent")
+    anim = pipeline.animate(sp, pipeline.AnimationParams(blink=False, still=True))
+    face_model = pipeline.load_face()
+    both = list(pipeline.view_frames(anim, face_model, size=128, view="both"))
+    front = list(pipeline.frames(anim.track, face_model, size=128))
+    side = list(side_frames(anim.articulators.values, 128))
+    assert len(both) == anim.track.n_frames
+    for k in (0, len(both) // 2, len(both) - 1):
+        assert both[k].shape == (128, 256, 3)
+        np.testing.assert_array_equal(both[k][:, :128], front[k])
+        np.testing.assert_array_equal(both[k][:, 128:], side[k])
+
+
+def test_side_sheet_and_view_errors(tmp_path):
+    import subprocess
+    import sys
+
+    ttvs = [sys.executable, "-m", "ttvs.cli"]
+    out = tmp_path / "s.png"
+    r = subprocess.run([*ttvs, "visemes", "--sheet", str(out), "--text", "山上", "--view", "side"],
+                       capture_output=True, text=True)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert out.stat().st_size > 1000
+    r = subprocess.run([*ttvs, "visemes", "--view", "side"], capture_output=True, text=True)
+    assert r.returncode == 2 and "--text" in r.stderr and "Traceback" not in r.stderr

@@ -106,6 +106,10 @@ class ArticulatorPlan:
     lingual_times_s: np.ndarray
     lingual_parts: tuple[str, ...]
     lingual_values: np.ndarray
+    #: for each lingual keyframe, the index of the keyframe it comes from (a coda: its final's)
+    lingual_source: tuple[int, ...] = ()
+    #: for each lingual keyframe, its coda shape name (``coda_n``, ``coda_ng``, ...) or ""
+    lingual_coda: tuple[str, ...] = ()
 
 
 def plan(keyframes: Sequence[Keyframe], timeline: Timeline) -> ArticulatorPlan:
@@ -126,7 +130,7 @@ def plan(keyframes: Sequence[Keyframe], timeline: Timeline) -> ArticulatorPlan:
     r = _rules()
     rest = r.shapes["rest"]
     vals: list[np.ndarray] = []
-    codas: list[tuple[int, np.ndarray]] = []  # (index of the final's last keyframe, coda target)
+    codas: list[tuple[int, str]] = []  # (index of the final's last keyframe, coda target)
     kfs = list(keyframes)
     # which shape of its final each final keyframe is: a new viseme id starts the next shape
     shape_no: dict[int, int] = {}
@@ -150,24 +154,25 @@ def plan(keyframes: Sequence[Keyframe], timeline: Timeline) -> ArticulatorPlan:
         nxt = kfs[n + 1] if n + 1 < len(kfs) else None
         last_of_final = nxt is None or nxt.syllable != k.syllable or nxt.part != "final"
         if coda is not None and last_of_final:
-            codas.append((n, r.shapes[coda]))
+            codas.append((n, coda))
     times = np.array([k.t_s for k in kfs], dtype=np.float64)
     parts = tuple(k.part for k in kfs)
     lip_values = np.array(vals, dtype=np.float64).reshape(len(kfs), _K)
     # the lingual keyframes: the same, with each coda inserted after its final's last keyframe
     lt, lp, lv = list(times), list(parts), list(lip_values)
-    for n, target in reversed(codas):
+    src, names = list(range(len(kfs))), [""] * len(kfs)
+    for n, coda in reversed(codas):
         if n + 1 >= len(kfs):
             continue  # nothing after the final: no room for a coda movement
         t = times[n] + r.coda_at * (times[n + 1] - times[n])
         v = lip_values[n].copy()
-        v[LINGUAL_COLUMNS] = target[LINGUAL_COLUMNS]
-        lt.insert(n + 1, t)
-        lp.insert(n + 1, "final")
-        lv.insert(n + 1, v)
+        v[LINGUAL_COLUMNS] = r.shapes[coda][LINGUAL_COLUMNS]
+        for seq, item in ((lt, t), (lp, "final"), (lv, v), (src, n), (names, coda)):
+            seq.insert(n + 1, item)
     return ArticulatorPlan(
-        times, parts, lip_values, np.array(lt), tuple(lp), np.array(lv).reshape(len(lt), _K)
-    )
+        times, parts, lip_values, np.array(lt), tuple(lp), np.array(lv).reshape(len(lt), _K),
+        tuple(src), tuple(names),
+    )  # fmt: skip
 
 
 def _apply(values: np.ndarray, index: np.ndarray, weight: np.ndarray) -> np.ndarray:

@@ -1,7 +1,8 @@
 """ttvs.render (stage package): a face and deformed vertices -> RGB frames.
 
 :class:`Renderer` warps the moved triangles of the mesh from the neutral photo (piecewise affine,
-only the moving region) and draws the mouth interior in the lips' opening.
+only the moving region) and draws the mouth interior in the lips' opening. :class:`SideView`
+draws the learner's midsagittal view of an articulator track (:mod:`ttvs.render.side`).
 """
 
 from ttvs.render.framing import DEFAULT_FRAMING, FRAMINGS, framing_crop
@@ -13,10 +14,13 @@ from ttvs.render.mouth import (
     opening_area,
 )
 from ttvs.render.renderer import Renderer, default_crop
+from ttvs.render.side import SideView, side_frames
 from ttvs.render.warp import TriangleWarper, affine_to_source, rasterize
 
 __all__ = [
     "Renderer",
+    "SideView",
+    "side_frames",
     "default_crop",
     "FRAMINGS",
     "DEFAULT_FRAMING",

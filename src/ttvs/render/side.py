@@ -148,12 +148,13 @@ def geometry(values: np.ndarray) -> dict[str, np.ndarray]:
     root = np.array([48.0 + 9.0 * float(np.clip(v[_C["tongue_root_back"]], 0, 1)), -16.0])
     curl = float(np.clip(v[_C["tongue_tip_curl"]], 0.0, 1.0))
     # the tip's base: behind and below the apex when flat, below it when curled (tip up and back)
-    tip_base = tip + (1 - curl) * np.array([6.5, -3.0]) + curl * np.array([3.5, -6.5])
-    under_tip = tip + (1 - curl) * np.array([1.5, -3.0]) + curl * np.array([-1.0, -4.0])
+    tip_base = tip + (1 - curl) * np.array([5.0, -1.0]) + curl * np.array([3.5, -6.0])
+    under_tip = tip + (1 - curl) * np.array([0.5, -3.5]) + curl * np.array([-1.5, -3.5])
+    under2 = tip + (1 - curl) * np.array([4.0, -9.0]) + curl * np.array([2.0, -10.0])
     # keep the blade behind the tip base (no loops when the blade is far)
     blade = np.array([max(blade[0], tip_base[0] + 3.0), blade[1]])
     upper = np.array([tip, tip_base, blade, dorsum, root, [50.0, -30.0]])
-    lower = np.array([floor[2], floor[1], low_inc[4] + [1.5, 0.0], under_tip])
+    lower = np.array([floor[2], floor[1], under2, under_tip])
     tongue = np.concatenate([_spline(upper, 8), _spline(lower, 6)])
     # lips: the lower lip's top at its gap from the upper incisor's edge, the upper lip above it
     lt = v[_C["lip_teeth_gap_mm"]]
@@ -176,6 +177,7 @@ def geometry(values: np.ndarray) -> dict[str, np.ndarray]:
         "lower_incisor": low_inc,
         "mandible": mand,
         "floor": floor,
+        "under": np.array([under2, under_tip]),
         "tip": tip[None],
         "blade": blade[None],
         "dorsum": dorsum[None],
@@ -273,6 +275,10 @@ class SideView:
         bone = np.concatenate([_PALATE[2:], _PALATE[2:][::-1] + [0.0, 3.5]])
         self._fill(img, bone, _RGB["bone"], _RGB["skin_edge"], 1.0)
         self._fill(img, g["velum"], _RGB["velum"], _RGB["skin_edge"], 1.0)
+        # the floor of the mouth under the tongue (soft tissue, not air)
+        fl = g["floor"]
+        sub = np.concatenate([[lo[5], lo[4]], fl, [[50.0, -30.0]], g["under"]])
+        self._fill(img, sub, _RGB["skin"])
         # tongue, teeth, lips
         self._fill(img, g["tongue"], _RGB["tongue"], _RGB["tongue_edge"], 1.5)
         self._fill(img, _UPPER_INCISOR, _RGB["teeth"], _RGB["teeth_edge"], 1.0)
