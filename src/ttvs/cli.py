@@ -370,6 +370,32 @@ def get_parser() -> argparse.ArgumentParser:
         "more); others get 400. Default: any host",
     )
     p.set_defaults(func=cmd_serve)
+
+    p = sub.add_parser(
+        "batch",
+        help="run many jobs (JSON Lines) on local workers or a Ray cluster",
+        description="Run every job of JOBS.jsonl into OUTDIR (OUTDIR/<id>.<ext>, byte-identical "
+        "to the single commands' files) with workers that load the voice and faces once. One job "
+        'per line: {"id": "l1", "text": "你好", "outputs": ["mp4", "fap", "json", "wav", '
+        '"TextGrid", "csv", "png"], "engine": ..., "face": ..., "size": ..., "framing": ..., and '
+        "every animation option of the web API}. OUTDIR/results.jsonl gets a line per job; a "
+        "rerun skips unchanged finished jobs. Exit 0 when all succeeded, 1 when some failed.",
+    )
+    p.add_argument("jobs", metavar="JOBS.jsonl", help="the job file (UTF-8 JSON Lines)")
+    p.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="output folder")
+    p.add_argument(
+        "--workers", type=int, default=1, help="worker processes (or Ray actors), default 1"
+    )
+    p.add_argument(
+        "--ray",
+        metavar="local|auto|ADDRESS",
+        help="run on Ray ([ray] extra): 'local' starts a local cluster, 'auto' or an address "
+        "joins a running one (ray start --head); files come back to OUTDIR as bytes",
+    )
+    p.add_argument(
+        "--timeout", type=float, default=600.0, help="per-job limit in seconds (default 600)"
+    )
+    p.set_defaults(func=cmd_batch)
     return parser
 
 
@@ -662,6 +688,21 @@ def cmd_fit(args: argparse.Namespace) -> int:
     _check_outputs(args.output, args.preview)
     pipeline.fit_face(args.photo, args.output, points=args.points, preview=args.preview)
     return 0
+
+
+def cmd_batch(args: argparse.Namespace) -> int:
+    from ttvs import batch
+
+    summary = batch.batch(
+        args.jobs, args.output, workers=args.workers, ray=args.ray, timeout_s=args.timeout,
+        progress=sys.stderr.isatty(),
+    )  # fmt: skip
+    print(
+        f"{summary.done} done, {summary.failed} failed, {summary.skipped} unchanged "
+        f"(results in {Path(args.output) / batch.RESULTS})",
+        file=sys.stderr,
+    )
+    return summary.exit_code
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
