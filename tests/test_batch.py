@@ -144,11 +144,13 @@ def test_usage_errors(tmp_path):
     assert cli.main(["batch", str(jobs), "-o", str(tmp_path / "o"), "--workers", "0"]) == 2
 
 
-def test_ray_local_cluster_gives_the_same_files(first_run, tmp_path):
+def test_ray_local_cluster_gives_the_same_files(tmp_path):
     pytest.importorskip("ray")
-    _, _, out, _ = first_run
     jobs = _write_jobs(tmp_path / "j.jsonl", [JOBS[1], JOBS[2], JOBS[3]])
     s = batch.batch(jobs, tmp_path / "ray", workers=2, ray="local", progress=False)
     assert (s.done, s.failed) == (2, 1)
+    local = batch.batch(jobs, tmp_path / "local", workers=1, progress=False)
+    assert (local.done, local.failed) == (2, 1)
     for name in ("b.fap", "b.csv", "v.mp4", "v.fap"):
-        assert (tmp_path / "ray" / name).read_bytes() == (out / name).read_bytes(), name
+        assert (tmp_path / "ray" / name).read_bytes() == (tmp_path / "local" / name).read_bytes()
+    assert _results(tmp_path / "ray")["empty"]["status"] == "error"
