@@ -142,15 +142,12 @@ def _mode_args(g, *, from_file: bool = False) -> None:
 
 
 def _side_outputs(p: argparse.ArgumentParser, *, fap: bool) -> None:
+    """One flag per registered exporter with a ``dest`` (``--fap`` only where ``fap``)."""
     g = p.add_argument_group("extra outputs")
-    if fap:
-        g.add_argument("--fap", metavar="OUT.fap", help="also write the MPEG-4 FAP stream")
-    g.add_argument("--visemes", metavar="OUT.json", help="viseme timeline JSON")
-    g.add_argument(
-        "--textgrid", metavar="OUT.TextGrid", help="Praat TextGrid (syllables, phones, visemes)"
-    )
-    g.add_argument("--csv", metavar="OUT.csv", help="the FAP track, one row per frame")
-    g.add_argument("--plot", metavar="OUT.png", help="plot of the main FAP curves")
+    for dest, e in export.by_dest().items():
+        if dest == "fap" and not fap:
+            continue
+        g.add_argument(f"--{dest}", metavar=e.metavar, help=e.help)
 
 
 def _face_args(
@@ -235,8 +232,8 @@ def get_parser() -> argparse.ArgumentParser:
     )
     _text_args(p)
     p.add_argument("-o", "--output", required=True, metavar="OUT.wav", help="the WAV file to write")
-    p.add_argument("--visemes", metavar="OUT.json", help="viseme timeline JSON of this audio")
-    _anim_args(p, title="animation (only for the --visemes timeline)")
+    _side_outputs(p, fap=True)
+    _anim_args(p, title="animation (only for the extra outputs: the timeline of this audio)")
     _speech_args(p, default_engine=pipeline.DEFAULT_ENGINE)
     p.set_defaults(func=cmd_speak)
 
@@ -280,6 +277,7 @@ def get_parser() -> argparse.ArgumentParser:
     )
     g.add_argument("--no-blink", action="store_true", help="no eye blinks")
     _mode_args(g, from_file=True)
+    _side_outputs(p, fap=True)
     p.set_defaults(func=cmd_render)
 
     p = sub.add_parser(
@@ -357,11 +355,7 @@ def _port(value: str) -> int:
 #: Options that name files a command writes, and how the user spelled them.
 OUTPUT_ARGS = {
     "output": "-o",
-    "fap": "--fap",
-    "visemes": "--visemes",
-    "textgrid": "--textgrid",
-    "csv": "--csv",
-    "plot": "--plot",
+    **{dest: f"--{dest}" for dest in export.by_dest()},  # every exporter's flag
     "preview": "--preview",
     "sheet": "--sheet",
 }
@@ -474,19 +468,16 @@ def _animation(args: argparse.Namespace) -> pipeline.Animation:
     return pipeline.animate(sp, params)
 
 
-def _write_side_outputs(args: argparse.Namespace, anim: pipeline.Animation) -> None:
-    pipeline.write_outputs(
-        anim,
-        fap=getattr(args, "fap", None),
-        visemes=getattr(args, "visemes", None),
-        textgrid=getattr(args, "textgrid", None),
-        csv=getattr(args, "csv", None),
-        plot=getattr(args, "plot", None),
-    )
+def _write_side_outputs(
+    args: argparse.Namespace, anim: pipeline.Animation, sound_file: str | None = None
+) -> None:
+    """Every extra output flag given, each written by its registered exporter."""
+    paths = {dest: getattr(args, dest, None) for dest in pipeline.output_formats()}
+    pipeline.write_outputs(anim, sound_file=sound_file, **paths)
 
 
 def _side_paths(args: argparse.Namespace) -> list[str | None]:
-    return [getattr(args, k, None) for k in ("fap", "visemes", "textgrid", "csv", "plot")]
+    return [getattr(args, dest, None) for dest in pipeline.output_formats()]
 
 
 # --- commands --------------------------------------------------------------------------------
@@ -533,7 +524,7 @@ def cmd_fap(args: argparse.Namespace) -> int:
 
 def cmd_speak(args: argparse.Namespace) -> int:
     _check_suffix(args.output, ".wav", "for a video use 'ttvs say'")
-    _check_outputs(args.output, args.visemes)
+    _check_outputs(args.output, *_side_paths(args))
     params = _anim_params(args)
     engine, options = _speech_options(args)
     if not pipeline.engine_capabilities(engine).makes_audio:
@@ -541,8 +532,8 @@ def cmd_speak(args: argparse.Namespace) -> int:
     text, pinyin = _read_text_arg(args)
     sp = pipeline.speak(text, pinyin=pinyin, engine=engine, options=options)
     export.write_wav(args.output, sp.audio, sp.sample_rate)
-    if args.visemes:
-        pipeline.write_outputs(pipeline.animate(sp, params), visemes=args.visemes)
+    if any(_side_paths(args)):
+        _write_side_outputs(args, pipeline.animate(sp, params), sound_file=args.output)
     return 0
 
 
@@ -556,12 +547,14 @@ def cmd_say(args: argparse.Namespace) -> int:
     pipeline.write_video(
         anim, face_model, args.output, size=args.size, progress=True, framing=args.framing
     )
-    _write_side_outputs(args, anim)  # after the video: a failed run leaves no side files
+    # after the video: a failed run leaves no side files
+    _write_side_outputs(args, anim, sound_file=args.output)
     return 0
 
 
 def cmd_render(args: argparse.Namespace) -> int:
     pipeline.check_video_output(args.output, fps=args.fps, size=args.size)
+    _check_outputs(*_side_paths(args))
     _check_mode(args)
     face_model = pipeline.load_face(args.face)
     _check_face_photo(args, face_model)
@@ -575,9 +568,12 @@ def cmd_render(args: argparse.Namespace) -> int:
         lead_ms=args.lead_ms,
     )
     pipeline.check_video_output(args.output, fps=anim.track.fps, size=args.size)
+    sides = {dest: getattr(args, dest, None) for dest in pipeline.output_formats()}
+    pipeline.check_outputs(anim, **sides)  # e.g. --azure needs phones: a .fap input has none
     pipeline.write_video(
         anim, face_model, args.output, size=args.size, progress=True, framing=args.framing
     )
+    _write_side_outputs(args, anim, sound_file=args.audio)
     return 0
 
 

@@ -6,7 +6,6 @@ Everything the CLI and the web server do goes through these functions.
 from __future__ import annotations
 
 import logging
-import re
 from collections.abc import Iterator, Mapping
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
@@ -352,9 +351,29 @@ def viseme_table(profile: str | None = None) -> Mapping[str, np.ndarray]:
 # --- outputs -------------------------------------------------------------------------------
 
 
-def _fap_name(path: str | Path) -> str:
-    """A one-token ``.fap`` header name from the output file name."""
-    return re.sub(r"\s+", "_", Path(path).stem) or "ttvs"
+def export_input(
+    anim: Animation, *, name: str | None = None, sound_file: str | Path | None = None
+) -> export.ExportInput:
+    """The one record every exporter writes from (:class:`ttvs.export.ExportInput`)."""
+    sp = anim.speech
+    return export.ExportInput(
+        track=anim.track,
+        timeline=sp.timeline,
+        keyframes=tuple(anim.keyframes),
+        visual_keyframes=tuple(anim.visual_keyframes),
+        fps=anim.params.fps,
+        params=anim.params.to_dict(),
+        gestures=tuple(anim.gestures),
+        audio=sp.audio,
+        sample_rate=sp.sample_rate,
+        name=name,
+        sound_file=None if sound_file is None else str(sound_file),
+    )
+
+
+def output_formats() -> dict[str, str]:
+    """The side outputs :func:`write_outputs` takes: keyword (CLI flag without ``--``) -> help."""
+    return {dest: e.help for dest, e in export.by_dest().items()}
 
 
 def write_outputs(
@@ -365,25 +384,74 @@ def write_outputs(
     textgrid: str | Path | None = None,
     csv: str | Path | None = None,
     plot: str | Path | None = None,
+    sound_file: str | Path | None = None,
+    **more: str | Path | None,
 ) -> None:
-    """Write whichever of the FAP file, timeline JSON, TextGrid, CSV and plot are asked for.
+    """Write whichever registered outputs are asked for, each through its exporter.
 
-    Two of them naming one file is a :class:`UsageError` (before anything is written).
+    Keywords are the exporters' ``dest`` names (:func:`output_formats`): ``fap``, ``visemes``
+    (timeline JSON), ``textgrid``, ``csv``, ``plot``, ``arkit``, ``ovr``, ``rhubarb``, ``azure``,
+    and any format registered later. ``sound_file`` is the audio named in formats that record it
+    (Rhubarb). Two of them naming one file, or an unknown keyword, is a :class:`UsageError`
+    (before anything is written); so is an output the animation lacks the data for.
     """
-    check_distinct({"fap": fap, "visemes": visemes, "textgrid": textgrid, "csv": csv, "plot": plot})
-    tl = anim.speech.timeline
-    if fap:
-        export.write_fap(anim.track, fap, name=_fap_name(fap))
-    if visemes:
-        export.write_timeline_json(
-            visemes, tl, anim.keyframes, fps=anim.params.fps, params=anim.params.to_dict()
+    paths = {"fap": fap, "visemes": visemes, "textgrid": textgrid, "csv": csv, "plot": plot}
+    paths.update(more)
+    rec = check_outputs(anim, sound_file=sound_file, **paths)
+    exporters = export.by_dest()
+    for dest, path in paths.items():
+        if path:
+            exporters[dest].write(path, rec)
+
+
+def check_outputs(
+    anim: Animation, *, sound_file: str | Path | None = None, **paths: str | Path | None
+) -> export.ExportInput:
+    """Refuse, before anything is written, the outputs :func:`write_outputs` could not write.
+
+    An unknown keyword, two outputs naming one file, or an output whose format needs what the
+    animation lacks (phones, keyframes, audio) is a :class:`UsageError`. Returns the record.
+    """
+    exporters = export.by_dest()
+    unknown = sorted(set(paths) - set(exporters))
+    if unknown:
+        raise UsageError(
+            f"unknown output {unknown[0]!r}; choose from: {', '.join(sorted(exporters))}"
         )
-    if textgrid:  # the viseme tier as the face shows it (led, with holds); phones are the audio's
-        export.write_textgrid(textgrid, tl, anim.visual_keyframes)
-    if csv:
-        export.write_csv(csv, anim.track)
-    if plot:
-        export.write_plot(plot, anim.track, anim.visual_keyframes, tl)
+    wanted = {k: v for k, v in paths.items() if v}
+    check_distinct({f"--{k}": v for k, v in wanted.items()})
+    rec = export_input(anim, sound_file=sound_file)
+    for dest in wanted:
+        exporters[dest].check(rec)
+    return rec
+
+
+def download_formats() -> dict[str, tuple[str, str, str]]:
+    """Every registered format a web client may download: result URL extension
+    (``"TextGrid"``, ``"arkit.csv"``) -> ``(media type, button label, title)``."""
+    out = {}
+    for ext, e in export.web_formats().items():
+        media = "text/tab-separated-values; charset=utf-8" if ext.endswith(".tsv") else e.media_type
+        label = e.label or e.name
+        if len(e.web_exts) > 1:  # one format, several files: tell them apart by extension
+            label = f"{label} {ext.rsplit('.', 1)[-1].upper()}"
+        out[ext] = (media, label, e.help)
+    return out
+
+
+def write_download(anim: Animation, ext: str, path: str | Path, *, name: str = "ttvs") -> None:
+    """Write the result file ``ext`` (a key of :func:`download_formats`) of ``anim`` at ``path``.
+
+    ``path`` must end in one of the format's suffixes (the writer may choose by it, as Rhubarb's
+    JSON or TSV). Raises :class:`UsageError` for an unknown ``ext`` or missing data.
+    """
+    formats = export.web_formats()
+    if ext not in formats:
+        raise UsageError(f"unknown result type {ext!r}; choose one of: {', '.join(formats)}")
+    e = formats[ext]
+    rec = export_input(anim, name=name)
+    e.check(rec)
+    e.write(path, rec)
 
 
 def timeline_dict(anim: Animation) -> dict:

@@ -21,6 +21,7 @@ reads the choices from it and :func:`exporter_for_path` picks one by extension.
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,6 +33,7 @@ from .atomic import atomic_output, check_writable, is_special
 from .csv_track import write_csv
 from .fap_file import read_fap, write_fap
 from .plot import write_plot
+from .record import ExportInput
 from .textgrid import write_textgrid
 from .timeline_json import (
     keyframes_from_dict,
@@ -46,25 +48,106 @@ from .wav import read_audio, write_wav
 
 @dataclass(frozen=True)
 class Exporter:
-    """One output format: its name, the file suffixes it owns, and its writer."""
+    """One output format: its name, the file suffixes it owns, and ``write(path, record)``.
+
+    ``write`` takes the output path and an :class:`ExportInput`; ``dest`` names the CLI flag
+    (``--<dest>``) and the :func:`ttvs.pipeline.write_outputs` keyword; ``web_exts`` are the
+    result URL extensions of the web API (``/api/v1/results/<id>.<ext>``), each ending in one of
+    ``suffixes``.
+    """
 
     name: str
     suffixes: tuple[str, ...]  #: lower-case, with the dot: ``(".fap",)``
     write: Callable[..., None]
-    inputs: str  #: what the writer takes, e.g. ``"track"``, ``"timeline, keyframes"``
+    inputs: str  #: what the writer reads, e.g. ``"track"``, ``"timeline, keyframes"``
+    dest: str | None = None  #: CLI flag ``--dest`` / write_outputs keyword; None: no flag
+    metavar: str = ""  #: the flag's metavar, e.g. ``OUT.csv``
+    help: str = ""  #: the flag's help and the page's download title
+    web_exts: tuple[str, ...] = ()  #: result URL extensions; () = not offered on the web
+    media_type: str = "text/plain; charset=utf-8"
+    label: str = ""  #: the page's download button
+    needs: tuple[str, ...] = ()  #: what the record must have: keyframes, phones, audio
+
+    def check(self, rec: ExportInput) -> None:
+        """:class:`UsageError` when ``rec`` lacks what this format needs (before any writing)."""
+        for what in self.needs:
+            rec.need(what, self.label or self.name)
 
 
-#: Output formats by name. Other modules of this package register their own (video, sheet).
+def _fap_name(path: str | os.PathLike[str]) -> str:
+    """A one-token ``.fap`` header name from the output file name."""
+    return re.sub(r"\s+", "_", Path(path).stem) or "ttvs"
+
+
+def _w_fap(path, rec: ExportInput) -> None:
+    write_fap(rec.track, path, name=rec.name or _fap_name(path))
+
+
+def _w_json(path, rec: ExportInput) -> None:
+    rec.need("keyframes", "timeline JSON")
+    write_timeline_json(path, rec.timeline, rec.keyframes, fps=rec.fps, params=rec.params)
+
+
+def _w_textgrid(path, rec: ExportInput) -> None:
+    # the viseme tier as the face shows it (led, with holds); phones are the audio's
+    write_textgrid(path, rec.timeline, rec.shown_keyframes)
+
+
+def _w_csv(path, rec: ExportInput) -> None:
+    write_csv(path, rec.track)
+
+
+def _w_plot(path, rec: ExportInput) -> None:
+    write_plot(path, rec.track, rec.shown_keyframes, rec.timeline)
+
+
+def _w_wav(path, rec: ExportInput) -> None:
+    rec.need("audio", "WAV")
+    write_wav(path, rec.audio, rec.sample_rate)
+
+
+#: Output formats by name. Other modules of this package register their own (video, avatars).
 EXPORTERS: Registry[Exporter] = Registry("output format")
+
+
+def register(exporter: Exporter) -> Exporter:
+    """Add ``exporter`` to :data:`EXPORTERS` (the one line a new format needs)."""
+    EXPORTERS.add(exporter.name, exporter)
+    return exporter
+
+
 for _e in (
-    Exporter("fap", (".fap",), write_fap, "track"),
-    Exporter("json", (".json",), write_timeline_json, "timeline, keyframes, fps, params"),
-    Exporter("textgrid", (".textgrid",), write_textgrid, "timeline, keyframes"),
-    Exporter("csv", (".csv",), write_csv, "track"),
-    Exporter("plot", (".png",), write_plot, "track, keyframes, timeline"),
-    Exporter("wav", (".wav",), write_wav, "audio, sample_rate"),
-):
-    EXPORTERS.add(_e.name, _e)
+    Exporter("fap", (".fap",), _w_fap, "track", "fap", "OUT.fap",
+             "also write the MPEG-4 FAP stream", ("fap",), label=".fap"),
+    Exporter("json", (".json",), _w_json, "timeline, keyframes, fps, params", "visemes",
+             "OUT.json", "viseme timeline JSON", ("json",), "application/json", "JSON",
+             ("keyframes",)),
+    Exporter("textgrid", (".textgrid",), _w_textgrid, "timeline, keyframes", "textgrid",
+             "OUT.TextGrid", "Praat TextGrid (syllables, phones, visemes)", ("TextGrid",),
+             label="TextGrid"),
+    Exporter("csv", (".csv",), _w_csv, "track", "csv", "OUT.csv",
+             "the FAP track, one row per frame", ("csv",), "text/csv; charset=utf-8", "FAP CSV"),
+    Exporter("plot", (".png",), _w_plot, "track, keyframes, timeline", "plot", "OUT.png",
+             "plot of the main FAP curves"),
+    Exporter("wav", (".wav",), _w_wav, "audio, sample_rate", None, "OUT.wav", "the speech audio",
+             ("wav",), "audio/wav", "WAV", ("audio",)),
+):  # fmt: skip
+    register(_e)
+
+
+def by_dest() -> dict[str, Exporter]:
+    """The exporters that have a CLI flag, by ``dest`` (``"visemes"`` -> the timeline JSON)."""
+    return {e.dest: e for e in (EXPORTERS.get(n) for n in EXPORTERS.names()) if e.dest}
+
+
+def web_formats() -> dict[str, Exporter]:
+    """Result URL extension (``"TextGrid"``, ``"arkit.csv"``) -> its exporter."""
+    out = {}
+    for n in EXPORTERS.names():
+        e = EXPORTERS.get(n)
+        for ext in e.web_exts:
+            out[ext] = e
+    return out
 
 
 def exporter_for_path(
@@ -91,6 +174,7 @@ def exporter_for_path(
 
 
 # Re-exports of the video and contact-sheet writers (export/video.py, export/sheet.py) go here.
+from . import avatars  # noqa: E402,F401  (registers arkit, ovr, rhubarb, azure)
 from .sheet import compose_sheet, write_sheet  # noqa: E402
 from .video import VIDEO_FORMATS, read_video_info, video_format, write_video  # noqa: E402
 
@@ -102,7 +186,11 @@ __all__ = [
     "write_sheet",
     "write_video",
     "EXPORTERS",
+    "ExportInput",
     "Exporter",
+    "by_dest",
+    "register",
+    "web_formats",
     "atomic_output",
     "is_special",
     "check_writable",

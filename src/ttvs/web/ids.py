@@ -16,19 +16,30 @@ import re
 import secrets
 from typing import Any
 
+from ttvs import pipeline
+
 #: Result and face ids: 24 lowercase hex digits.
 ID_RE = re.compile(r"^[0-9a-f]{24}$")
-#: Result file names a client may ask for.
-RESULT_RE = re.compile(r"^(?P<id>[0-9a-f]{24})\.(?P<ext>wav|fap|json|TextGrid|mp4|webm)$")
-#: Media types of the result files.
-MEDIA_TYPES = {
-    "wav": "audio/wav",
-    "fap": "text/plain; charset=utf-8",
-    "json": "application/json",
-    "TextGrid": "text/plain; charset=utf-8",
-    "mp4": "video/mp4",
-    "webm": "video/webm",
-}
+#: The rendered videos (everything else is one of the exporter registry's formats).
+VIDEO_MEDIA_TYPES = {"mp4": "video/mp4", "webm": "video/webm"}
+
+
+def media_types() -> dict[str, str]:
+    """Result URL extension -> media type: every registered download format, and the videos."""
+    return {ext: m for ext, (m, _, _) in pipeline.download_formats().items()} | VIDEO_MEDIA_TYPES
+
+
+def result_re() -> re.Pattern[str]:
+    """Result file names a client may ask for: ``<id>.<ext>`` with a registered ``ext``."""
+    exts = sorted(media_types(), key=len, reverse=True)
+    alt = "|".join(re.escape(e) for e in exts)
+    return re.compile(rf"^(?P<id>[0-9a-f]{{24}})\.(?P<ext>{alt})$")
+
+
+#: Result file names a client may ask for (the formats registered at import; see result_re()).
+RESULT_RE = result_re()
+#: Media types of the result files (as registered at import; see media_types()).
+MEDIA_TYPES = media_types()
 #: Bumped when the result format changes (part of every id).
 ID_VERSION = 2
 #: Hex digits of an id.

@@ -101,6 +101,12 @@ def build_result(rid: str, body: dict, anim: pipeline.Animation, base_url: str) 
             "fap_url": f"{base}.fap",
             "textgrid_url": f"{base}.TextGrid",
             "json_url": f"{base}.json",
+            # every registered download format (the page lists them all)
+            "downloads": [
+                {"ext": ext, "label": label, "title": title, "url": f"{base}.{ext}"}
+                for ext, (_, label, title) in pipeline.download_formats().items()
+                if has_audio or ext != "wav"
+            ],
         }
     )
     res = Result(

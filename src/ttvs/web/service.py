@@ -20,8 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from ttvs import export, pipeline, resources
-from ttvs.errors import TtvsError
+from ttvs import pipeline, resources
+from ttvs.errors import TtvsError, UsageError
 from ttvs.types import SpeechOptions
 from ttvs.web.cache import LRU, FileCache, deep_nbytes
 from ttvs.web.errors import ApiError, one_line
@@ -248,20 +248,11 @@ class Service:
         tmp = self.files.tmp_path(name)
         anim = res.anim
         try:
-            if ext == "wav":
-                sp = anim.speech
-                if sp.audio is None:
-                    raise ApiError(
-                        404, f"result {res.id} has no audio (engine {res.body['engine']!r})"
-                    )
-                export.write_wav(tmp, sp.audio, sp.sample_rate)
-            elif ext == "fap":
-                export.write_fap(anim.track, tmp, name="ttvs")
-            elif ext == "json":
+            if ext == "wav" and anim.speech.audio is None:
+                raise ApiError(404, f"result {res.id} has no audio (engine {res.body['engine']!r})")
+            if ext == "json":  # the /speak document itself: the timeline JSON and the URLs
                 doc = json.loads(res.doc)
                 tmp.write_text(json.dumps(doc, ensure_ascii=False, indent=1), encoding="utf-8")
-            elif ext == "TextGrid":
-                export.write_textgrid(tmp, anim.speech.timeline, anim.keyframes)
             elif ext in ("mp4", "webm"):
                 if anim.speech.timeline.duration_s > self.limits.max_video_s:
                     raise ApiError(
@@ -272,8 +263,11 @@ class Service:
                 pipeline.write_video(
                     anim, self.face(face_id), tmp, size=size, progress=False, framing=framing
                 )
-            else:  # pragma: no cover - RESULT_RE admits only the above
-                raise ApiError(404, f"unknown result type {ext!r}")
+            else:  # every other registered format, through its exporter
+                try:
+                    pipeline.write_download(anim, ext, tmp, name="ttvs")
+                except UsageError as exc:  # unknown type, or data the result lacks
+                    raise ApiError(404, f"result {res.id}: {exc}") from None
             return self.files.commit(tmp, name)
         finally:
             tmp.unlink(missing_ok=True)

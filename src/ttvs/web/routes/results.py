@@ -8,7 +8,7 @@ from fastapi.responses import FileResponse
 
 from ttvs import pipeline
 from ttvs.web.errors import ApiError
-from ttvs.web.ids import ID_RE, MEDIA_TYPES, RESULT_RE
+from ttvs.web.ids import ID_RE, media_types, result_re
 from ttvs.web.limits import API
 from ttvs.web.schemas import ErrorBody, Models
 from ttvs.web.service import Service
@@ -35,11 +35,10 @@ def router(svc: Service, models: Models) -> APIRouter:
             description="videos: portrait (head and shoulders), photo or mouth (lower face)",
         ),
     ) -> FileResponse:
-        m = RESULT_RE.fullmatch(name)
+        media = media_types()  # the registry's formats now, incl. any registered after import
+        m = result_re().fullmatch(name)
         if m is None:
-            raise ApiError(
-                404, "no such result (expected <24 hex digits>.<wav|fap|json|TextGrid|mp4|webm>)"
-            )
+            raise ApiError(404, f"no such result (expected <24 hex digits>.<{'|'.join(media)}>)")
         video = m["ext"] in ("mp4", "webm")
         if video and face_id is not None:
             await asyncio.to_thread(svc.face, face_id)  # 404 before any rendering
@@ -52,7 +51,7 @@ def router(svc: Service, models: Models) -> APIRouter:
         )
         return FileResponse(
             path,
-            media_type=MEDIA_TYPES[m["ext"]],
+            media_type=media[m["ext"]],
             filename=f"ttvs-{m['id']}.{m['ext']}" if download else None,
             headers={"Cache-Control": "max-age=3600"},
         )

@@ -811,6 +811,12 @@ function setDownloads(r, sentence = -1) {
     }
     else { a.removeAttribute("href"); a.classList.add("disabled"); }
   }
+  // every other format of the server's exporter registry (ARKit, OVR, Rhubarb, Azure, ...)
+  const fixed = ["wav", "fap", "json", "TextGrid"];
+  $("dl-more").replaceChildren(...(r.downloads || []).filter((d) => !fixed.includes(d.ext))
+    .map((d) => Object.assign(document.createElement("a"), {
+      className: "button", href: `${d.url}?download=true`, textContent: d.label,
+      title: d.title, download: "" })));
   $("dl-note").textContent = sentence >= 0 ? `(sentence ${sentence + 1})` : "";
 }
 
