@@ -477,7 +477,11 @@ def _write_side_outputs(
 
 
 def _side_paths(args: argparse.Namespace) -> list[str | None]:
-    return [getattr(args, dest, None) for dest in pipeline.output_formats()]
+    """The extra output paths given, after refusing any its format cannot write (before any
+    synthesis: every command checks them first)."""
+    paths = {dest: getattr(args, dest, None) for dest in pipeline.output_formats()}
+    pipeline.check_output_paths(**paths)
+    return list(paths.values())
 
 
 # --- commands --------------------------------------------------------------------------------

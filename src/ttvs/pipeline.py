@@ -404,6 +404,15 @@ def write_outputs(
             exporters[dest].write(path, rec)
 
 
+def check_output_paths(**paths: str | Path | None) -> None:
+    """:class:`UsageError` for an output path its format cannot write (Rhubarb: .json or .tsv);
+    needs no animation, so callers refuse before synthesis."""
+    exporters = export.by_dest()
+    for dest, path in paths.items():
+        if path and dest in exporters:
+            exporters[dest].check_path(path)
+
+
 def check_outputs(
     anim: Animation, *, sound_file: str | Path | None = None, **paths: str | Path | None
 ) -> export.ExportInput:
@@ -419,6 +428,7 @@ def check_outputs(
             f"unknown output {unknown[0]!r}; choose from: {', '.join(sorted(exporters))}"
         )
     wanted = {k: v for k, v in paths.items() if v}
+    check_output_paths(**wanted)
     check_distinct({f"--{k}": v for k, v in wanted.items()})
     rec = export_input(anim, sound_file=sound_file)
     for dest in wanted:

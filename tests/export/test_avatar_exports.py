@@ -272,6 +272,12 @@ def test_cli_writes_every_avatar_format(tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 2 and "--ovr" in err and "--arkit" in err and "Traceback" not in err
     assert not (tmp_path / "same.csv").exists() and not (tmp_path / "y.fap").exists()
+    # Rhubarb writes by extension: another is a usage error before any synthesis
+    argv = ["fap", "不怕", "-o", str(tmp_path / "z.fap"), "--engine", "silent"]
+    code = main([*argv, "--rhubarb", str(tmp_path / "cues.txt")])
+    err = capsys.readouterr().err
+    assert code == 2 and ".tsv" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "z.fap").exists() and not (tmp_path / "cues.txt").exists()
 
 
 def test_output_over_input_is_refused(tmp_path, capsys):

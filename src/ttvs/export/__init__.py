@@ -26,7 +26,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from ttvs.errors import OutputError
+from ttvs.errors import OutputError, UsageError
 from ttvs.registry import Registry
 
 from .atomic import atomic_output, check_writable, is_special
@@ -67,6 +67,16 @@ class Exporter:
     media_type: str = "text/plain; charset=utf-8"
     label: str = ""  #: the page's download button
     needs: tuple[str, ...] = ()  #: what the record must have: keyframes, phones, audio
+    strict_suffix: bool = False  #: the writer chooses by extension: others are refused
+
+    def check_path(self, path: str | os.PathLike[str]) -> None:
+        """:class:`UsageError` for a path this (``strict_suffix``) format cannot write."""
+        if self.strict_suffix and not is_special(path):
+            if Path(path).suffix.lower() not in self.suffixes:
+                raise UsageError(
+                    f"--{self.dest or self.name} {os.fspath(path)!r}: write "
+                    + " or ".join(self.suffixes)
+                )
 
     def check(self, rec: ExportInput) -> None:
         """:class:`UsageError` when ``rec`` lacks what this format needs (before any writing)."""

@@ -11,48 +11,17 @@ from .rhubarb import write_rhubarb
 CSV = "text/csv; charset=utf-8"
 JSON = "application/json"
 
-register(
-    Exporter(
-        "arkit",
-        (".csv",),
-        write_arkit,
-        "track",
-        "arkit",
-        "OUT.csv",
-        "ARKit blendshapes, Live Link Face CSV",
-        ("arkit.csv",),
-        CSV,
-        "ARKit CSV",
-    )
-)
-register(
-    Exporter(
-        "ovr",
-        (".csv",),
-        write_ovr,
-        "keyframes",
-        "ovr",
-        "OUT.csv",
-        "OVR LipSync viseme weights per frame (CSV)",
-        ("ovr.csv",),
-        CSV,
-        "OVR CSV",
-    )
-)
-register(
-    Exporter(
-        "rhubarb",
-        (".json", ".tsv"),
-        write_rhubarb,
-        "keyframes",
-        "rhubarb",
-        "OUT.json|OUT.tsv",
-        "Rhubarb Lip Sync mouth cues (JSON or TSV)",
-        ("rhubarb.json", "rhubarb.tsv"),
-        JSON,
-        "Rhubarb",
-    )
-)
+# fmt: off
+register(Exporter("arkit", (".csv",), write_arkit, "track", "arkit", "OUT.csv",
+                  "ARKit blendshapes, Live Link Face CSV", ("arkit.csv",), CSV, "ARKit CSV"))
+register(Exporter("ovr", (".csv",), write_ovr, "keyframes", "ovr", "OUT.csv",
+                  "OVR LipSync viseme weights per frame (CSV)", ("ovr.csv",), CSV, "OVR CSV",
+                  needs=("keyframes",)))
+register(Exporter("rhubarb", (".json", ".tsv"), write_rhubarb, "keyframes", "rhubarb",
+                  "OUT.json|OUT.tsv", "Rhubarb Lip Sync mouth cues (JSON or TSV)",
+                  ("rhubarb.json", "rhubarb.tsv"), JSON, "Rhubarb", needs=("keyframes",),
+                  strict_suffix=True))
 register(Exporter("azure", (".json",), write_azure, "timeline", "azure", "OUT.json",
                   "Azure Speech viseme events (JSON)", ("azure.json",), JSON, "Azure",
-                  ("phones",)))  # fmt: skip
+                  needs=("phones",)))
+# fmt: on
