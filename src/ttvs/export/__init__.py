@@ -95,12 +95,14 @@ def _w_fap(path, rec: ExportInput) -> None:
 
 def _w_json(path, rec: ExportInput) -> None:
     rec.need("keyframes", "timeline JSON")
-    write_timeline_json(path, rec.timeline, rec.keyframes, fps=rec.fps, params=rec.params)
+    write_timeline_json(
+        path, rec.timeline, rec.keyframes, fps=rec.fps, params=rec.params, gestures=rec.gestures
+    )
 
 
 def _w_textgrid(path, rec: ExportInput) -> None:
     # the viseme tier as the face shows it (led, with holds); phones are the audio's
-    write_textgrid(path, rec.timeline, rec.shown_keyframes)
+    write_textgrid(path, rec.timeline, rec.shown_keyframes, rec.gestures)
 
 
 def _w_csv(path, rec: ExportInput) -> None:
