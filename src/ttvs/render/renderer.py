@@ -10,6 +10,7 @@ import numpy as np
 from ttvs.kernel.headpose import HEAD_COLUMNS, HeadRig
 from ttvs.render.framing import DEFAULT_FRAMING, framing_crop
 from ttvs.render.head import HeadWarper
+from ttvs.render.lids import LidLayer
 from ttvs.render.mouth import MouthModel, face_colors, find_inner_lips
 from ttvs.render.warp import TriangleWarper
 from ttvs.types import N_FAPS, Face
@@ -106,6 +107,7 @@ class Renderer:
                 neutral = self._upright_frame(lips, mns, mw)
             self.mouth = MouthModel(lips, neutral, mns, mw, face_colors(face))
         self._tris = np.asarray(face.triangles, dtype=np.intp)
+        self.lids = LidLayer(face)
         self._head = (
             None
             if head is None
@@ -224,7 +226,10 @@ class Renderer:
         if tris.size == 0:
             return out
         v_out = self.to_output(vertices)
-        self._warper.warp(v_out, out, tris)
+        lid = self.lids.is_lid[tris]
+        self._warper.warp(v_out, out, tris[~lid])
+        # the upper lids' skin slides over the (still) eye opening: drawn last, anti-aliased
+        self.lids.draw(self._warper, out, v_out, tris[lid])
         if self.mouth is not None:
             f = np.zeros(N_FAPS) if fap_values is None else np.asarray(fap_values, dtype=np.float64)
             if self._upright is None:
