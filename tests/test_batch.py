@@ -22,7 +22,8 @@ JOBS = [
     # call within one process, so its files are not byte-comparable)
     {"id": "a", "text": "你好，世界。", "outputs": ["fap", "json", "wav", "TextGrid"],
      "alpha": 0.2},
-    {"id": "b", "pinyin": "ni3 hao3", "outputs": ["fap", "csv"], "engine": "silent", "fps": 30},
+    {"id": "b", "pinyin": "ni3 hao3", "outputs": ["fap", "csv", "arkit.csv", "rhubarb.json"],
+     "engine": "silent", "fps": 30},
     {"id": "v", "text": "你好", "outputs": ["mp4", "fap"], "engine": "silent", "size": 128},
     {"id": "empty", "text": " ", "outputs": ["fap"]},
     {"id": "noface", "text": "你好", "outputs": ["mp4"], "engine": "silent", "face": "/no/f.json"},
@@ -72,10 +73,13 @@ def test_outputs_identical_to_single_commands(first_run, tmp_path):
                      str(s / "a.TextGrid")]) == 0  # fmt: skip
     assert cli.main(["speak", "你好，世界。", "-o", str(s / "a.wav")]) == 0
     assert cli.main(["fap", "--pinyin", "ni3 hao3", "--engine", "silent", "--fps", "30", "-o",
-                     str(s / "b.fap"), "--csv", str(s / "b.csv")]) == 0  # fmt: skip
+                     str(s / "b.fap"), "--csv", str(s / "b.csv"), "--arkit", str(s / "b.arkit.csv"),
+                     "--rhubarb", str(s / "b.rhubarb.json")]) == 0  # fmt: skip
     assert cli.main(["say", "你好", "--engine", "silent", "--size", "128", "-o",
                      str(s / "v.mp4"), "--fap", str(s / "v.fap")]) == 0  # fmt: skip
-    for name in ("a.fap", "a.json", "a.wav", "a.TextGrid", "b.fap", "b.csv", "v.mp4", "v.fap"):
+    names = ("a.fap", "a.json", "a.wav", "a.TextGrid", "b.fap", "b.csv", "b.arkit.csv",
+             "b.rhubarb.json", "v.mp4", "v.fap")  # fmt: skip
+    for name in names:
         assert (out / name).read_bytes() == (s / name).read_bytes(), name
 
 

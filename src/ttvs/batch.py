@@ -50,16 +50,26 @@ from ttvs.types import SpeechOptions
 
 _LOGGER = logging.getLogger(__name__)
 
-#: What a job may ask for (file extensions of ``OUTDIR/<id>.<ext>``).
+#: Videos a job may ask for (one per job); the other outputs come from the exporter registry.
 VIDEO_OUTPUTS = ("mp4", "webm", "gif")
-SIDE_OUTPUTS = {
-    "fap": "fap",
-    "json": "visemes",
-    "TextGrid": "textgrid",
-    "csv": "csv",
-    "png": "plot",
-}
-OUTPUTS = (*VIDEO_OUTPUTS, "wav", *SIDE_OUTPUTS)
+
+
+def side_outputs() -> dict[str, str]:
+    """Output kind (the file extension after ``<id>.``) -> :func:`pipeline.write_outputs`
+    keyword, for every registered format: ``fap``, ``json``, ``TextGrid``, ``csv``, ``png``,
+    ``arkit.csv``, ``ovr.csv``, ``rhubarb.json``/``.tsv``, ``azure.json``, ..."""
+    out: dict[str, str] = {}
+    for dest, exporter in export.by_dest().items():
+        for kind in exporter.web_exts or (exporter.suffixes[0].lstrip("."),):
+            out[kind] = dest
+    return out
+
+
+def output_kinds() -> tuple[str, ...]:
+    """Every output kind a job may list."""
+    return (*VIDEO_OUTPUTS, "wav", *side_outputs())
+
+
 #: Job keys besides the AnimationParams fields.
 JOB_KEYS = frozenset(
     {"id", "text", "pinyin", "outputs", "face", "engine", "rate", "pitch", "energy", "size",
@@ -127,11 +137,15 @@ def check_job(spec: Any) -> None:
     outs = spec.get("outputs", ["mp4"])
     if not isinstance(outs, list) or not outs or not all(isinstance(o, str) for o in outs):
         raise UsageError('\'outputs\' is a list of output kinds, e.g. ["mp4", "fap"]')
-    bad = [o for o in outs if o not in OUTPUTS]
+    kinds = output_kinds()
+    bad = [o for o in outs if o not in kinds]
     if bad:
-        raise UsageError(f"unknown output {bad[0]!r}; choose from: " + ", ".join(OUTPUTS))
+        raise UsageError(f"unknown output {bad[0]!r}; choose from: " + ", ".join(kinds))
     if len([o for o in outs if o in VIDEO_OUTPUTS]) > 1:
         raise UsageError("one video output per job")
+    dests = [side_outputs()[o] for o in outs if o in side_outputs()]
+    if len(dests) != len(set(dests)) or len(outs) != len(set(outs)):
+        raise UsageError("each output format once per job")
     for k in ("rate", "pitch", "energy"):
         v = spec.get(k, 1.0)
         if isinstance(v, bool) or not isinstance(v, int | float) or not (0.25 <= v <= 4.0):
@@ -171,9 +185,9 @@ def read_jobs(path: str | Path) -> Iterator[Job | tuple[int, str]]:
 def output_names(spec: dict) -> list[str]:
     """``<id>.<ext>`` of the job's (known) outputs."""
     outs = spec.get("outputs", ["mp4"])
-    return [
-        f"{spec['id']}.{ext}" for ext in (outs if isinstance(outs, list) else []) if ext in OUTPUTS
-    ]
+    outs = outs if isinstance(outs, list) else []
+    kinds = output_kinds()
+    return [f"{spec['id']}.{ext}" for ext in outs if isinstance(ext, str) and ext in kinds]
 
 
 # -- the work of one job (in a worker) ------------------------------------------------------------
@@ -219,7 +233,8 @@ def run_job(spec: dict, outdir: Path) -> list[str]:
         if sp.audio is None:
             raise UsageError(f"the {engine} engine makes no audio; drop 'wav' from the outputs")
         export.write_wav(path["wav"], sp.audio, sp.sample_rate)
-    side = {SIDE_OUTPUTS[o]: path[o] for o in outs if o in SIDE_OUTPUTS}
+    dest = side_outputs()
+    side = {dest[o]: path[o] for o in outs if o in dest}
     if side:
         pipeline.write_outputs(anim, **side)
     return [p.name for p in path.values()]
