@@ -344,7 +344,7 @@ N_ARTICULATOR_CSV = 9
 class ArticulatorTrack:
     """Midsagittal articulator values sampled at a fixed frame rate.
 
-    ``values[k, j]`` is :data:`ARTICULATOR_COLUMNS` ``[j]`` at time ``k / fps``; float64, shape
+    ``values[k, j]`` is :data:`ARTICULATOR_COLUMNS` ``[j]`` at time ``k / fps``; float32, shape
     ``(n_frames, len(ARTICULATOR_COLUMNS))``. Millimetres for an average adult; curl, velum,
     place, back and root are unitless.
     """

@@ -200,7 +200,7 @@ def track(
     Returns
     -------
     ArticulatorTrack
-        ``values`` ``(n, len(ARTICULATOR_COLUMNS))``, gaps clipped at 0 (contact).
+        ``values`` float32 ``(n, len(ARTICULATOR_COLUMNS))``, gaps clipped at 0 (contact).
     """
     n = len(lip_weights[0])
     if len(p.lip_values) == 0:
@@ -208,5 +208,6 @@ def track(
     out = _apply(p.lip_values, *lip_weights)
     out[:, LINGUAL_COLUMNS] = _apply(p.lingual_values, *lingual_weights)[:, LINGUAL_COLUMNS]
     np.maximum(out[:, :7], 0.0, out=out[:, :7])
+    out = out.astype(np.float32)  # 0.01 mm is plenty; halves what a web result keeps
     out.flags.writeable = False
     return ArticulatorTrack(float(fps), out)

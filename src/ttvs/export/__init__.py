@@ -145,8 +145,10 @@ for _e in (
              label="TextGrid"),
     Exporter("csv", (".csv",), _w_csv, "track", "csv", "OUT.csv",
              "the FAP track, one row per frame", ("csv",), "text/csv; charset=utf-8", "FAP CSV"),
-    Exporter("articulators", (".csv",), _w_articulators, "articulator track", "articulators",
-             "OUT.csv", "the side view's jaw, lips, tongue and velum per frame (mm; see README)",
+    # its own kind for batch jobs (``<id>.articulators.csv``); any .csv path is written as given
+    Exporter("articulators", (".articulators.csv",), _w_articulators, "articulator track",
+             "articulators", "OUT.csv",
+             "the side view's jaw, lips, tongue and velum per frame (mm; see README)",
              needs=("articulators",)),
     Exporter("plot", (".png",), _w_plot, "track, keyframes, timeline", "plot", "OUT.png",
              "plot of the main FAP curves"),
