@@ -164,3 +164,36 @@ def test_uploads_are_not_kept_in_memory(fit_client):
     assert svc.faces.get(small_id) is not None
     assert svc.memory.total_bytes >= 100 * 100 * 3
     assert not [p for p in svc.uploads.iterdir() if p.name.startswith(".tmp-")]
+
+
+def test_large_photos_are_scaled_down_upright(fit_client):
+    from PIL import Image
+
+    client = fit_client(fit_available=True, max_face_pixels=1_000_000)
+    svc = client.app.state.service
+    # a 1,600 x 1,200 JPEG stored sideways: EXIF orientation 6 (turn 90 degrees to view)
+    yy, xx = np.mgrid[0:1200, 0:1600]
+    img = np.dstack([xx % 256, yy % 256, (xx + yy) % 256]).astype(np.uint8)
+    im = Image.fromarray(img)
+    exif = im.getexif()
+    exif[0x0112] = 6
+    import io
+
+    buf = io.BytesIO()
+    im.save(buf, "JPEG", quality=90, exif=exif)
+    r = client.post("/api/v1/faces", files={"photo": ("p.jpg", buf.getvalue(), "image/jpeg")})
+    assert r.status_code == 201, r.text
+    d = r.json()
+    assert (d["uploaded_width"], d["uploaded_height"]) == (1600, 1200)
+    w, h = d["width"], d["height"]
+    assert h > w and w * h <= 1_000_000 and w * h > 0.95 * 1_000_000  # upright, at the cap
+    assert h / w == pytest.approx(1600 / 1200, rel=0.01)
+    stored = Image.open(svc.uploads / f"{d['face_id']}.jpg")
+    assert stored.size == (w, h) and 0x0112 not in stored.getexif()
+    doc = client.get(f"/api/v1/face?face_id={d['face_id']}").json()
+    assert doc["image_size"] == [w, h]
+    # a photo under the cap is stored as uploaded
+    ok_small = fit_client(fit_available=True).post(
+        "/api/v1/faces", files={"photo": ("q.jpg", buf.getvalue(), "image/jpeg")}
+    )
+    assert (ok_small.json()["width"], ok_small.json()["height"]) == (1600, 1200)

@@ -33,7 +33,8 @@ Limits (defaults; every one is a keyword of :func:`create_app`)
 - ``max_json_bytes`` = 256 KiB: a JSON request body (413 above); ``max_profile_chars`` = 64 KiB.
 - ``max_upload_bytes`` = 10 MiB: a photo upload (413 above, checked on Content-Length and while
   reading); ``max_upload_pixels`` = 40 MP, read from the image header before anything decodes it
-  (image bombs: 413); content types: JSON endpoints need ``application/json``, the upload
+  (image bombs: 413); photos over ``max_face_pixels`` = 16 MP are scaled down before fitting
+  (videos are at most 1024 px); content types: JSON endpoints need ``application/json``, the upload
   ``multipart/form-data`` with a JPEG or PNG file (415 otherwise, also when the bytes are not one).
 - ``max_jobs`` = 2 pipeline jobs at once (the machine's cores), ``max_queue`` = 16 more waiting
   for a slot; beyond that 503 with ``Retry-After``. Identical requests in flight are computed

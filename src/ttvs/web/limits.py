@@ -26,6 +26,7 @@ class Limits:
     max_profile_chars: int = 64 * 1024
     max_upload_bytes: int = 10 * 1024 * 1024
     max_upload_pixels: int = 40_000_000
+    max_face_pixels: int = 16_000_000
     max_jobs: int = 2
     max_queue: int = 16
     timeout_s: float = 60.0

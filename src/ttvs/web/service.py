@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import concurrent.futures
+import ctypes
 import importlib.util
 import json
 import logging
@@ -32,6 +33,49 @@ from ttvs.web.profiles import check_profile, dict_to_toml
 from ttvs.web.results import Result, build_result, dumps
 
 _LOGGER = logging.getLogger("ttvs.web")
+
+
+#: After a job this large (bytes held by its result), freed heap is handed back to the OS.
+_TRIM_AFTER_BYTES = 8 << 20
+
+
+def _release_heap() -> None:
+    """Return freed heap pages to the OS (glibc keeps them: 404 -> 355 MiB RSS measured after
+    twelve 2,000-character texts); nothing elsewhere."""
+    try:
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):  # not glibc
+        pass
+
+
+def shrink_photo(path: Path, max_pixels: int) -> bool:
+    """Scale the photo at ``path`` down in place to at most ``max_pixels`` (True if it was).
+
+    Videos are at most 1024 px, so the pixels of a 39 MP phone photo beyond that only cost
+    memory (111 MiB held per face) and rendering time; 16 MP is 4,600 x 3,460 px. JPEGs are
+    decoded at a reduced scale (``draft``); the EXIF orientation is applied, as the fitter
+    applies it.
+    """
+    from PIL import Image, ImageOps
+
+    with Image.open(path) as im:
+        w, h = im.size
+        if w * h <= max_pixels:
+            return False
+        fmt = im.format
+        scale = (max_pixels / (w * h)) ** 0.5
+        im.draft("RGB", (int(w * scale), int(h * scale)))  # JPEG: decode at 1/2, 1/4, 1/8
+        out = ImageOps.exif_transpose(im).convert("RGB")
+    tw, th = out.size  # after the draft scale and the orientation
+    k = min(1.0, (max_pixels / (tw * th)) ** 0.5)
+    out = out.resize((max(64, int(tw * k)), max(64, int(th * k))), Image.Resampling.LANCZOS)
+    tmp = path.with_name(f".tmp-{threading.get_ident()}-{path.name}")
+    if fmt == "JPEG":
+        out.save(tmp, "JPEG", quality=95)
+    else:
+        out.save(tmp, "PNG")
+    tmp.replace(path)
+    return True
 
 
 def web_engines() -> list[str]:
@@ -202,6 +246,8 @@ class Service:
         result = build_result(rid, body, anim, f"{API}/results")
         self.results.put(rid, result, result.nbytes)
         self.bodies.put(rid, body, len(dumps(body)) + 512)
+        if result.nbytes > _TRIM_AFTER_BYTES:
+            _release_heap()
         return result
 
     async def result(self, body: dict, timeout_s: float | None = None) -> Result:
@@ -298,7 +344,7 @@ class Service:
         saved = self.uploads / f"{face_id}.json"
         if saved.exists():
             f = pipeline.load_face(str(saved))
-            self.faces.put(face_id, f, deep_nbytes(f))
+            self._keep_face(face_id, f)
             return f
         raise ApiError(404, f"no face {face_id}; upload the photo again (POST /api/v1/faces)")
 
@@ -362,14 +408,24 @@ class Service:
             return face_id
         upload.replace(photo)
         try:
+            shrink_photo(photo, self.limits.max_face_pixels)
             fitted = pipeline.fit_face(str(photo), str(saved))
         except BaseException:
             photo.unlink(missing_ok=True)  # a photo that did not fit is not kept
             raise
         finally:
             self.upload_files.trim(keep=saved if saved.exists() else None)
-        self.faces.put(face_id, fitted, deep_nbytes(fitted))
+        self._keep_face(face_id, fitted)
+        _release_heap()  # fitting a large photo leaves a large freed heap
         return face_id
+
+    def _keep_face(self, face_id: str, f: Any) -> None:
+        """Keep an uploaded face in memory unless it would take over an eighth of the budget
+        (a 39 MP photo is 111 MiB of pixels): those are read from disk each time they are
+        used (a video, the photo), which costs a fraction of rendering."""
+        n = deep_nbytes(f)
+        if n <= self.limits.memory_bytes // 8:
+            self.faces.put(face_id, f, n)
 
     def upload_path(self) -> Path:
         """A fresh temporary file name in the uploads folder (for a photo being received)."""

@@ -92,6 +92,12 @@ def router(svc: Service, models: Models) -> APIRouter:
                 return svc.fit(tmp, ext, face_id)
 
             face_id = await svc.run("face:" + face_id, fit, lim.timeout_s)
+            try:
+                _ext, stored_w, stored_h = await asyncio.to_thread(
+                    sniff_image, svc.uploads / f"{face_id}.{ext}"
+                )
+            except (OSError, ApiError):  # trimmed meanwhile: report the upload's size
+                stored_w, stored_h = w, h
         finally:
             if not owned:
                 tmp.unlink(missing_ok=True)
@@ -100,8 +106,10 @@ def router(svc: Service, models: Models) -> APIRouter:
                 "face_id": face_id,
                 "face_url": f"{API}/face?face_id={face_id}",
                 "photo_url": f"{API}/face/photo?face_id={face_id}",
-                "width": w,
-                "height": h,
+                "width": stored_w,  # scaled down over max_face_pixels, turned upright
+                "height": stored_h,
+                "uploaded_width": w,
+                "uploaded_height": h,
             },
             status_code=201,
         )
