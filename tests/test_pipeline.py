@@ -13,6 +13,7 @@ import pytest
 import ttvs
 from ttvs import export
 from ttvs.cli import main
+from ttvs.pipeline import track_keyframes
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from make_golden import GOLDEN, SENTENCES, build  # noqa: E402
@@ -27,10 +28,11 @@ def test_golden_fap_and_timeline(name, tmp_path):
     assert json.loads(js.read_text()) == json.loads((GOLDEN / f"{name}.json").read_text())
 
 
+@pytest.mark.parametrize("paper", [True, False])
 @pytest.mark.parametrize("fps", [25, 30, 60, 12.5])
-def test_frame_count_and_hold(fps, tmp_path):
+def test_frame_count_and_hold(fps, paper, tmp_path):
     speech = ttvs.speak("你好", engine="silent")
-    anim = ttvs.animate(speech, ttvs.AnimationParams(fps=fps, blink=False))
+    anim = ttvs.animate(speech, ttvs.AnimationParams(fps=fps, blink=False, paper=paper))
     dur = speech.timeline.duration_s
     assert anim.track.n_frames == math.floor(dur * fps + 1e-9) + 1
     out = tmp_path / "x.fap"
@@ -43,21 +45,30 @@ def test_frame_count_and_hold(fps, tmp_path):
     assert np.allclose(anim.track.values[0], 0) and np.allclose(anim.track.values[-1], 0)
 
 
-def test_interpolation_kinds_differ_and_agree_at_keyframes():
+@pytest.mark.parametrize("paper", [True, False])
+def test_interpolation_kinds_differ_and_agree_at_keyframes(paper):
     speech = ttvs.speak("大家好", engine="silent")
     tracks = {
-        k: ttvs.animate(speech, ttvs.AnimationParams(interp=k, fps=100, blink=False)).track
+        k: ttvs.animate(
+            speech, ttvs.AnimationParams(interp=k, fps=100, blink=False, paper=paper)
+        ).track
         for k in ("linear", "hermite", "quadratic")
     }
     assert not np.allclose(tracks["linear"].values, tracks["hermite"].values)
     assert not np.allclose(tracks["hermite"].values, tracks["quadratic"].values)
 
 
-def test_bilabial_lips_close_in_the_track():
+@pytest.mark.parametrize("paper", [True, False])
+def test_bilabial_lips_close_in_the_track(paper):
     speech = ttvs.speak(None, pinyin="ma1 ma1", engine="silent")
-    anim = ttvs.animate(speech, ttvs.AnimationParams(fps=100, blink=False))
-    kf = [k for k in anim.keyframes if k.viseme == "I_bpm"]
-    assert len(kf) == 2
+    params = ttvs.AnimationParams(fps=100, blink=False, paper=paper)
+    anim = ttvs.animate(speech, params)
+    # the keyframes the track interpolates: the engine's timing in paper mode; in the default
+    # mode each m is a hold (two keyframes), led ahead of the audio
+    kf = [
+        k for k in track_keyframes(anim.keyframes, speech.timeline, params) if k.viseme == "I_bpm"
+    ]
+    assert len(kf) == (2 if paper else 4)
     for k in kf:
         frame = int(round(k.t_s * 100))
         # FAP 5 (raise_b_midlip) back near the closed-lip value at the m keyframe

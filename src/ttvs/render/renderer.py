@@ -8,7 +8,7 @@ import cv2
 import numpy as np
 
 from ttvs.render.framing import DEFAULT_FRAMING, framing_crop
-from ttvs.render.mouth import MouthModel, find_inner_lips
+from ttvs.render.mouth import MouthModel, face_colors, find_inner_lips
 from ttvs.render.warp import TriangleWarper
 from ttvs.types import N_FAPS, Face
 
@@ -95,7 +95,7 @@ class Renderer:
             neutral = self.neutral
             if abs(face.roll_rad) >= UPRIGHT_ROLL_RAD:
                 neutral = self._upright_frame(lips, mns, mw)
-            self.mouth = MouthModel(lips, neutral, mns, mw)
+            self.mouth = MouthModel(lips, neutral, mns, mw, face_colors(face))
         self._tris = np.asarray(face.triangles, dtype=np.intp)
 
     def _upright_frame(self, lips, mns: float, mw: float) -> np.ndarray:
