@@ -197,3 +197,27 @@ def test_large_photos_are_scaled_down_upright(fit_client):
         "/api/v1/faces", files={"photo": ("q.jpg", buf.getvalue(), "image/jpeg")}
     )
     assert (ok_small.json()["width"], ok_small.json()["height"]) == (1600, 1200)
+
+
+def test_face_checks_decode_nothing(fit_client, monkeypatch):
+    import cv2
+
+    from ttvs.web.errors import ApiError
+
+    client = fit_client(fit_available=True, memory_bytes=4_000_000)
+    svc = client.app.state.service
+    img = np.random.default_rng(1).integers(0, 255, (1200, 1600, 3), dtype=np.uint8)
+    ok, buf = cv2.imencode(".png", img)
+    face_id = client.post(
+        "/api/v1/faces", files={"photo": ("p.png", buf.tobytes(), "image/png")}
+    ).json()["face_id"]
+    assert svc.faces.get(face_id) is None  # over an eighth of the budget: on disk only
+
+    def no_decoding(*a, **k):
+        raise AssertionError("the face was decoded")
+
+    monkeypatch.setattr(pipeline, "load_face", no_decoding)
+    svc.check_face(face_id)  # the /video and /results checks run on the event loop
+    svc.check_face(None)
+    with pytest.raises(ApiError, match="no face"):
+        svc.check_face("0" * 24)

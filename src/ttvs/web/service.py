@@ -365,6 +365,14 @@ class Service:
             return f
         raise ApiError(404, f"no face {face_id}; upload the photo again (POST /api/v1/faces)")
 
+    def check_face(self, face_id: str | None) -> None:
+        """ApiError 404 unless ``face_id`` names a face (a file check: nothing is decoded, so
+        it may run on the event loop)."""
+        if face_id in (None, "default") or self.faces.get(face_id) is not None:
+            return
+        if not (self.uploads / f"{face_id}.json").exists():
+            raise ApiError(404, f"no face {face_id}; upload the photo again (POST /api/v1/faces)")
+
     def face_json(self, face_id: str | None) -> bytes:
         """The face document for the page (mesh, deformation, feature points), JSON bytes."""
         key = face_id or "default"

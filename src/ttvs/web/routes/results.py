@@ -1,6 +1,5 @@
 """``/results/{id}.{ext}``: the files of a result under its generated id."""
 
-import asyncio
 from typing import Literal
 
 from fastapi import APIRouter, Query
@@ -42,7 +41,7 @@ def router(svc: Service, models: Models) -> APIRouter:
             )
         video = m["ext"] in ("mp4", "webm")
         if video and face_id is not None:
-            await asyncio.to_thread(svc.face, face_id)  # 404 before any rendering
+            svc.check_face(face_id)  # 404 before any rendering
         res = await svc.result_by_id(m["id"])
         path = await svc.result_file(
             res,

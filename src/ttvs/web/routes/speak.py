@@ -118,7 +118,7 @@ def router(svc: Service, models: Models) -> APIRouter:
     async def video(req: VideoRequest) -> FileResponse:
         svc.check_length(req, lim.max_text_chars)
         if req.face_id is not None:
-            svc.face(req.face_id)  # 404 now rather than after synthesis
+            svc.check_face(req.face_id)  # 404 now rather than after synthesis
         res = await svc.result(req.key_body())
         path = await svc.result_file(res, req.format, req.face_id, req.size, req.framing)
         return FileResponse(
