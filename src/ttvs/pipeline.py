@@ -684,8 +684,13 @@ def animation_from_file(
     still: bool | None = None,
     expression: str | None = None,
     seed: int | None = None,
+    align: bool = False,
 ) -> Animation:
     """An existing animation: a timeline JSON (re-interpolated) or an MPEG-4 ``.fap`` stream.
+
+    ``align`` (a timeline JSON and ``audio`` only): ``audio`` is a recording of the timeline's
+    text; its syllables are aligned to it automatically and animated anew with the file's
+    params (the file's own times and keyframes are not used).
 
     A timeline JSON is animated with the ``params`` it records (``interp``, ``paper``,
     ``lead_ms``, ``still``, ``expression``, ``seed``, ...) and gets its motion (head, brows, gaze,
@@ -699,6 +704,8 @@ def animation_from_file(
             f"{str(path)!r}: expected a timeline .json (from ttvs fap/speak --visemes) or an "
             "MPEG-4 .fap file"
         )
+    if align and (audio is None or path.suffix.lower() != ".json"):
+        raise UsageError("--align re-times a timeline .json to a recording: give --audio REC")
     samples, sr = (None, None) if audio is None else export.read_audio(audio)
     if path.suffix.lower() == ".fap":
         track = export.read_fap(path)
@@ -738,6 +745,10 @@ def animation_from_file(
             raise DataFileError(path, str(exc), "params") from None
         duration_s = float(doc["duration_s"])
         timeline = export.timeline_from_dict(doc)
+        if align:
+            rec = SpeechOptions(audio_path=str(audio))
+            return animate(speech.synthesize(timeline.syllables, engine="aligned",
+                                             options=rec), params)  # fmt: skip
         timed = track_keyframes(kfs, timeline, params)
         track, gestures = _track(timed, duration_s, params, Speech(timeline, samples, sr))
     if samples is not None:

@@ -25,12 +25,15 @@ them, with a phrase boundary where a pause of 0.2 s or more follows.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
+
+import numpy as np
 
 from ttvs import resources, timebase
 from ttvs.errors import DataFileError, InputError, UsageError
@@ -257,9 +260,16 @@ class AlignedEngine:
     ) -> Speech:
         """Read ``options.audio_path`` and ``options.alignment_path``; see the module docstring."""
         options = options or SpeechOptions()
-        if not options.audio_path or not options.alignment_path:
-            raise UsageError("the aligned engine needs both --audio FILE and --alignment FILE")
+        if not options.audio_path:
+            raise UsageError("the aligned engine needs --audio FILE (and the text, or --alignment)")
+        if not options.alignment_path and not syllables:
+            raise UsageError(
+                "--audio without --alignment needs the text the recording says "
+                "(or give --alignment FILE)"
+            )
         audio, rate = read_audio(options.audio_path)
+        if not options.alignment_path:
+            return self._auto(syllables, audio, rate)
         aligned = read_alignment(options.alignment_path)
         if not syllables:
             syllables = syllables_from_alignment(aligned)
@@ -293,3 +303,11 @@ class AlignedEngine:
             t = end
         spans.pause(n_audio - t)
         return Speech(spans.timeline(syllables, self.name), audio, rate)
+
+    def _auto(self, syllables: Sequence[Syllable], audio: np.ndarray, rate: int) -> Speech:
+        """No alignment file: align the recording to the text (see :mod:`.autoalign`)."""
+        from ttvs.speech import autoalign
+
+        result = autoalign.align(audio, rate, syllables)
+        tl = dataclasses.replace(result.timeline, confidence=result.confidence)
+        return Speech(tl, audio, rate)
