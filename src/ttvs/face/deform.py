@@ -16,7 +16,9 @@
   2.1; the lower lip follows only its own FAPs (5, 10, 11, 52, 57, 58), never FAP 3 a second time;
   the skin ring between lower lip and chin blends both;
 - cheeks follow the lip corners and the lower cheeks the jaw; eyelids close onto each other at
-  1024 units of FAPs 19-22; the static skull (forehead, nose, neck, margin) never moves.
+  1024 units of FAPs 19-22 (the upper lid's lash line and lash row slide down, the eye opening's
+  own upper edge, ``eye_*_ball_upper``, stays: the lid skin covers a still eye); the static skull
+  (forehead, nose, neck, margin) never moves.
 
 Every vertex only listens to FAPs of its own region, so the upper lip is never dragged by
 lower-lip points nor the skull by the jaw. Depth FAPs act through visible cues (16/17 thicken and
@@ -309,6 +311,14 @@ def _eyes(acc: _Acc, face: Face, cfg: dict[str, Any]) -> None:
 
         ui, li = up[1:-1], lo[1:-1]
         pupil = np.asarray(c[f"eye_{side}_pupil"])
+        # With the eyeball's own upper edge (eye_*_ball_upper, never moved) the upper lid's skin
+        # slides over a still eye: the lid and the lash row above it move, the pupil does not
+        # follow the upper lid; only the lower lid's small share squeezes the opening, and the
+        # pupil rises with it in proportion so that no triangle of the opening folds.
+        ball = f"eye_{side}_ball_upper" in c
+        lash = np.asarray(c.get(f"eye_{side}_lash", ()), dtype=np.intp)
+        if lash.size and lash.size != ui.size:
+            lash = np.zeros(0, dtype=np.intp)
         if len(up) == len(lo):
             # The fit puts both lids on shared columns through the pupil
             # (mesh.align_lid_columns): each lid vertex closes onto its partner across the eye
@@ -317,19 +327,26 @@ def _eyes(acc: _Acc, face: Face, cfg: dict[str, Any]) -> None:
             down = acc.v[li] - acc.v[ui]
             down[down[:, 1] < 0] = 0.0
             acc.vector(up_fap, ui, down * acc.dirs[up_fap - 1, 1] / irisd0)
+            if lash.size:  # the lash row rides with the lid vertex below it
+                acc.vector(up_fap, lash, down * acc.dirs[up_fap - 1, 1] / irisd0)
             acc.vector(lo_fap, li, -down * acc.dirs[lo_fap - 1, 1] / irisd0)
             m = (len(up) - 1) // 2  # the pupil's column
             to_lo = acc.v[[lo[m]]] - acc.v[pupil]
             to_up = acc.v[[up[m]]] - acc.v[pupil]
-            acc.vector(up_fap, pupil, to_lo * (to_lo[:, 1:] > 0) * acc.dirs[up_fap - 1, 1] / irisd0)
+            if not ball:
+                acc.vector(
+                    up_fap, pupil, to_lo * (to_lo[:, 1:] > 0) * acc.dirs[up_fap - 1, 1] / irisd0
+                )
             acc.vector(
                 lo_fap, pupil, -to_up * (to_up[:, 1:] < 0) * acc.dirs[lo_fap - 1, 1] / irisd0
             )
         else:  # lids without shared columns: straight down/up the face by the gap
-            acc.along(up_fap, ui, np.nan_to_num(gap_at(acc.v[ui, 0])) / irisd0)
+            moving = np.concatenate([ui, lash])
+            acc.along(up_fap, moving, np.nan_to_num(gap_at(acc.v[moving, 0])) / irisd0)
             acc.along(lo_fap, li, np.nan_to_num(gap_at(acc.v[li, 0])) / irisd0)
             px, py = acc.v[pupil, 0], acc.v[pupil, 1]
-            acc.along(up_fap, pupil, np.clip(np.interp(px, lx, ly) - py, 0, None) / irisd0)
+            if not ball:
+                acc.along(up_fap, pupil, np.clip(np.interp(px, lx, ly) - py, 0, None) / irisd0)
             acc.along(lo_fap, pupil, np.clip(py - np.interp(px, ux, uy), 0, None) / irisd0)
         for ring, fap, gain in (
             ("above", up_fap, cfg["above_gain"]),
