@@ -49,14 +49,20 @@ def noisy(audio: np.ndarray, snr_db: float, seed: int = 0) -> np.ndarray:
     return np.clip(audio + noise, -1, 1).astype(np.float32)
 
 
+#: CPU seconds (all threads of this process) per recording second: what the wall-clock
+#: real-time factor is on an otherwise idle machine, when the machine is shared.
+cpu_rtfs: list[float] = []
+
+
 def run(name, audio, rate, sylls, want, errors, rtfs) -> None:
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         res = autoalign.align(audio, rate, sylls)
     except InputError as exc:
         print(f"  {name:34s} refused: {exc}")
         return
     dt = time.perf_counter() - t0
+    cpu_rtfs.append((time.process_time() - c0) / (len(audio) / rate))
     e = np.abs(np.asarray(res.timeline.syllable_spans()) - want).ravel()
     errors.append(e)
     rtfs.append(dt / (len(audio) / rate))
@@ -110,7 +116,9 @@ def main() -> None:
             f"real speaker: median {1000 * np.median(h):.0f} ms, "
             f"p90 {1000 * np.percentile(h, 90):.0f} ms"
         )
-    print(f"real-time factor: median {np.median(rtfs):.3f}, max {max(rtfs):.3f} (aim <= 0.2)")
+    print(f"real-time factor: median {np.median(rtfs):.3f}, max {max(rtfs):.3f} (aim <= 0.2); "
+          f"CPU time per recording second: median {np.median(cpu_rtfs):.3f}, "
+          f"max {max(cpu_rtfs):.3f}")  # fmt: skip
 
     print("mismatch ratios (refused above 0.92 in clean audio):")
     keep = autoalign.MISMATCH_RATIO, autoalign.MISMATCH_RATIO_NOISY
