@@ -9,6 +9,23 @@ from typing import Any
 from ttvs.web.errors import ApiError, one_line
 
 
+async def receive(upload: Any, dest: Path, hasher: Any, limit_bytes: int, what: str) -> int:
+    """Write an upload to ``dest`` in 1 MiB chunks (never whole in memory), feeding ``hasher``
+    (its id) on the way; returns the byte count. ApiError 413 over ``limit_bytes``: ``dest`` is
+    then partial, and the caller removes it."""
+    import asyncio
+
+    n = 0
+    with dest.open("wb") as out:
+        while chunk := await upload.read(1 << 20):
+            n += len(chunk)
+            if n > limit_bytes:
+                raise ApiError(413, f"the {what} is over the limit of {limit_bytes} bytes")
+            hasher.update(chunk)
+            await asyncio.to_thread(out.write, chunk)
+    return n
+
+
 def sniff_image(data: bytes | Path) -> tuple[str, int, int]:
     """``(ext, width, height)`` of a JPEG or PNG (bytes, or a file) from its header.
 

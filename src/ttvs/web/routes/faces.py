@@ -14,7 +14,7 @@ from ttvs.web.limits import API
 from ttvs.web.routes import ERRORS
 from ttvs.web.schemas import ErrorBody, Models, Photo
 from ttvs.web.service import Service
-from ttvs.web.uploads import sniff_image
+from ttvs.web.uploads import receive, sniff_image
 
 
 def router(svc: Service, models: Models) -> APIRouter:
@@ -69,16 +69,7 @@ def router(svc: Service, models: Models) -> APIRouter:
         hasher = svc.ids.hasher("face")
         owned = []  # set once the fitting job has taken the file over
         try:
-            n = 0
-            with tmp.open("wb") as out:
-                while chunk := await photo.read(1 << 20):
-                    n += len(chunk)
-                    if n > lim.max_upload_bytes:
-                        raise ApiError(
-                            413, f"the photo is over the limit of {lim.max_upload_bytes} bytes"
-                        )
-                    hasher.update(chunk)
-                    await asyncio.to_thread(out.write, chunk)
+            await receive(photo, tmp, hasher, lim.max_upload_bytes, "photo")
             ext, w, h = await asyncio.to_thread(sniff_image, tmp)
             if w * h > lim.max_upload_pixels:
                 raise ApiError(

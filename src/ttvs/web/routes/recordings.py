@@ -21,6 +21,7 @@ from ttvs.web.limits import API
 from ttvs.web.routes import ERRORS
 from ttvs.web.schemas import Models
 from ttvs.web.service import Service
+from ttvs.web.uploads import receive
 
 Audio = Annotated[UploadFile, File(description="the recording: WAV, FLAC or OGG, 8-48 kHz")]
 RequestJson = Annotated[
@@ -48,17 +49,7 @@ def router(svc: Service, models: Models) -> APIRouter:
         tmp = svc.upload_path()
         hasher = svc.ids.hasher("recording")
         try:
-            n = 0
-            with tmp.open("wb") as out:
-                while chunk := await audio.read(1 << 20):
-                    n += len(chunk)
-                    if n > lim.max_recording_bytes:
-                        raise ApiError(
-                            413,
-                            f"the recording is over the limit of {lim.max_recording_bytes} bytes",
-                        )
-                    hasher.update(chunk)
-                    await asyncio.to_thread(out.write, chunk)
+            n = await receive(audio, tmp, hasher, lim.max_recording_bytes, "recording")
             if n == 0:
                 raise ApiError(422, "the recording is empty")
             try:
