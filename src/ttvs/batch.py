@@ -385,6 +385,9 @@ class LocalPool:
         for w in self.workers:
             w.proc.join(10)
             w.kill()
+            if interrupted and w.job is not None:  # an unfinished job leaves none of its files
+                for name in output_names(w.job.spec):
+                    (self.outdir / name).unlink(missing_ok=True)
 
 
 def _remove_temporaries(outdir: Path) -> None:
