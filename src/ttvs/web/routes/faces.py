@@ -14,7 +14,7 @@ from ttvs.web.limits import API
 from ttvs.web.routes import ERRORS
 from ttvs.web.schemas import ErrorBody, Models, Photo
 from ttvs.web.service import Service
-from ttvs.web.uploads import sniff_image
+from ttvs.web.uploads import receive, sniff_image
 
 
 def router(svc: Service, models: Models) -> APIRouter:
@@ -69,16 +69,7 @@ def router(svc: Service, models: Models) -> APIRouter:
         hasher = svc.ids.hasher("face")
         owned = []  # set once the fitting job has taken the file over
         try:
-            n = 0
-            with tmp.open("wb") as out:
-                while chunk := await photo.read(1 << 20):
-                    n += len(chunk)
-                    if n > lim.max_upload_bytes:
-                        raise ApiError(
-                            413, f"the photo is over the limit of {lim.max_upload_bytes} bytes"
-                        )
-                    hasher.update(chunk)
-                    await asyncio.to_thread(out.write, chunk)
+            await receive(photo, tmp, hasher, lim.max_upload_bytes, "photo")
             ext, w, h = await asyncio.to_thread(sniff_image, tmp)
             if w * h > lim.max_upload_pixels:
                 raise ApiError(
@@ -92,6 +83,12 @@ def router(svc: Service, models: Models) -> APIRouter:
                 return svc.fit(tmp, ext, face_id)
 
             face_id = await svc.run("face:" + face_id, fit, lim.timeout_s)
+            try:
+                _ext, stored_w, stored_h = await asyncio.to_thread(
+                    sniff_image, svc.uploads / f"{face_id}.{ext}"
+                )
+            except (OSError, ApiError):  # trimmed meanwhile: report the upload's size
+                stored_w, stored_h = w, h
         finally:
             if not owned:
                 tmp.unlink(missing_ok=True)
@@ -100,8 +97,10 @@ def router(svc: Service, models: Models) -> APIRouter:
                 "face_id": face_id,
                 "face_url": f"{API}/face?face_id={face_id}",
                 "photo_url": f"{API}/face/photo?face_id={face_id}",
-                "width": w,
-                "height": h,
+                "width": stored_w,  # scaled down over max_face_pixels, turned upright
+                "height": stored_h,
+                "uploaded_width": w,
+                "uploaded_height": h,
             },
             status_code=201,
         )

@@ -1,6 +1,5 @@
 """``/results/{id}.{ext}``: the files of a result under its generated id."""
 
-import asyncio
 from typing import Literal
 
 from fastapi import APIRouter, Query
@@ -41,7 +40,7 @@ def router(svc: Service, models: Models) -> APIRouter:
             raise ApiError(404, f"no such result (expected <24 hex digits>.<{'|'.join(media)}>)")
         video = m["ext"] in ("mp4", "webm")
         if video and face_id is not None:
-            await asyncio.to_thread(svc.face, face_id)  # 404 before any rendering
+            svc.check_face(face_id)  # 404 before any rendering
         res = await svc.result_by_id(m["id"])
         path = await svc.result_file(
             res,
