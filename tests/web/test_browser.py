@@ -360,3 +360,34 @@ def test_page_works_under_its_content_security_policy(server, page):
     )
     assert page.evaluate("window.inlineRan") is None
     assert page.csp_violations
+
+
+def test_current_syllable_stays_visible_in_the_strip_on_a_phone(server, page):
+    # A short text (one chunk) whose syllables overflow the 240 px strip on a narrow screen: the
+    # highlighted syllable used to stay hidden below the strip's fold (QA, issue 8).
+    page.set_viewport_size({"width": 390, "height": 844})
+    page.goto(server + "/")
+    page.wait_for_function("window.ttvs && window.ttvs.ready && window.ttvs.face", timeout=30000)
+    page.select_option("#engine", "silent")
+    page.fill("#text", "今天天气很好，我们一起去公园散步吧。妈妈买了苹果和面包。")
+    page.click("#speak")
+    page.wait_for_function("window.ttvs.result && window.ttvs.syllables.length > 20", timeout=60000)
+    assert page.evaluate("window.ttvs.chunks.length") == 1
+    box = page.locator("#syllables")
+    assert page.evaluate(
+        "(() => { const b = document.getElementById('syllables');"
+        " return b.scrollHeight > b.clientHeight; })()"
+    )
+    scroll_y = page.evaluate("window.scrollY")
+    last = page.evaluate(
+        "(() => { const s = window.ttvs.syllables; const x = s[s.length - 1];"
+        " return (x.start_s + x.end_s) / 2; })()"
+    )
+    page.evaluate(f"window.ttvs.seek({last})")
+    cur = page.locator(".syl.current")
+    assert cur.count() == 1
+    b, r = box.bounding_box(), cur.bounding_box()
+    assert b["y"] - 1 <= r["y"] and r["y"] + r["height"] <= b["y"] + b["height"] + 1, (b, r)
+    # only the strip scrolled, not the page
+    assert page.evaluate("window.scrollY") == scroll_y
+    assert not page.errors, page.errors

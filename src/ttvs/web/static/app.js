@@ -766,7 +766,14 @@ function highlight(t) {
     els[i].classList.toggle("done", t >= s.end_s);
   }
   const el = cur >= 0 ? els[cur] : null;
-  if (el && el.scrollIntoView && state.chunks.length > 1) el.scrollIntoView({ block: "nearest" });
+  // Keep the current syllable visible inside the strip (it scrolls past 240 px, e.g. on a
+  // phone), scrolling only the strip: scrollIntoView would also move the page away from the face.
+  if (el) {
+    const box = $("syllables");
+    const b = box.getBoundingClientRect(), r = el.getBoundingClientRect();
+    if (r.top < b.top) box.scrollTop -= b.top - r.top;
+    else if (r.bottom > b.bottom) box.scrollTop += r.bottom - b.bottom;
+  }
 }
 
 const KIND_COLOUR = { initial: "#f0c9a8", final: "#f6d9d3", pause: "#e6e6e6" };
