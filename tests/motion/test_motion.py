@@ -201,6 +201,12 @@ def test_bad_markup_is_a_usage_error(bad):
         pipeline.speak(bad, engine="silent")
 
 
+def test_bad_tag_is_quoted_as_written():
+    # "[/sad]" used to be reported as "[sad]", a tag the user never typed (QA)
+    with pytest.raises(UsageError, match=r"tag \[/sad\] in the text"):
+        motion.strip_markup("[joy]你好[/sad]")
+
+
 def test_expression_spec():
     assert motion.parse_expression("surprise:0.25") == ("surprise", 0.25)
     with pytest.raises(UsageError):

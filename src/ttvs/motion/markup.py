@@ -76,9 +76,9 @@ def strip_markup(text: str) -> tuple[str, tuple[Mark, ...]]:
             continue  # "[]" or "[:x]": not a tag, leave it to the text front end
         if name and name not in EXPRESSIONS:
             raise UsageError(
-                f"unknown expression tag [{m.group(2)}] in the text; tags are "
+                f"unknown expression tag {m.group(0)} in the text; tags are "
                 + ", ".join(f"[{e}]" for e in EXPRESSIONS)
-                + " (end with [/])"
+                + " (end a span with [/] or [/name])"
             )
         chunk = text[last : m.start()]
         out.append(chunk)
