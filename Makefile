@@ -17,7 +17,7 @@ $(VENV)/.stamp: pyproject.toml
 
 # The tests also exercise photo fitting: the optional [fit] extra (MediaPipe face landmarks)
 $(VENV)/.fit-stamp: $(VENV)/.stamp
-	$(PY) -m pip install -q -e '.[dev,fit]'
+	$(PY) -m pip install -q -e '.[dev,fit,ray]'
 	touch $@
 
 venv: $(VENV)/.stamp
