@@ -38,6 +38,8 @@ def test_parser_has_the_subcommands():
         assert cmd in text
     args = parser.parse_args(["fap", "你好", "-o", "x.fap", "--fps", "30", "--interp", "hermite"])
     assert args.fps == 30 and args.interp == "hermite" and args.beta0_if == 0.2
+    # render takes timeline JSON too, and says so in the command list (QA)
+    assert "render a timeline JSON or an MPEG-4 .fap" in text
 
 
 @pytest.mark.parametrize(

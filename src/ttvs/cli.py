@@ -285,7 +285,7 @@ def get_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser(
         "render",
-        help="drive the face from an existing FAP stream",
+        help="render a timeline JSON or an MPEG-4 .fap stream on the face",
         description="Render a timeline JSON (from ttvs fap/speak) or an MPEG-4 "
         ".fap file (ours or another tool's) on the face.",
     )
