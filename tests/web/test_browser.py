@@ -366,6 +366,8 @@ def test_current_syllable_stays_visible_in_the_strip_on_a_phone(server, page):
     # A short text (one chunk) whose syllables overflow the 240 px strip on a narrow screen: the
     # highlighted syllable used to stay hidden below the strip's fold (QA, issue 8).
     page.set_viewport_size({"width": 390, "height": 844})
+    warnings = []  # Chromium says it once per page, on the first slow readbacks
+    page.on("console", lambda m: "willReadFrequently" in m.text and warnings.append(m.text))
     page.goto(server + "/")
     page.wait_for_function("window.ttvs && window.ttvs.ready && window.ttvs.face", timeout=30000)
     page.select_option("#engine", "silent")
@@ -390,4 +392,10 @@ def test_current_syllable_stays_visible_in_the_strip_on_a_phone(server, page):
     assert b["y"] - 1 <= r["y"] and r["y"] + r["height"] <= b["y"] + b["height"] + 1, (b, r)
     # only the strip scrolled, not the page
     assert page.evaluate("window.scrollY") == scroll_y
+    # a whole playback reads the face canvas back every frame without Chromium's
+    # "willReadFrequently" performance warning (the face context asks for a CPU canvas)
+    page.click("#replay")
+    page.wait_for_function("window.ttvs.playing", timeout=30000)
+    page.wait_for_function("!window.ttvs.playing", timeout=60000)
+    assert not warnings, warnings
     assert not page.errors, page.errors

@@ -190,7 +190,8 @@ function deform() {
 /* ---------------------------------------------------------------------------------------- */
 /* Drawing                                                                                     */
 
-const faceCtx = () => $("face").getContext("2d");
+// read back every frame by the mouth pass: a CPU-backed canvas (and no Chromium warning)
+const faceCtx = () => $("face").getContext("2d", { willReadFrequently: true });
 
 function draw() {
   const ctx = faceCtx(), f = state.face, img = state.photo;
