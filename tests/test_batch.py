@@ -133,6 +133,7 @@ def test_ctrl_c_stops_cleanly(tmp_path):
     assert proc.returncode == 130, err.decode()
     assert len(err.decode().strip().splitlines()) <= 2  # no traceback
     assert not list(out.glob(".tmp-*"))
+    assert not list(out.glob(".*.tmp-*")), list(out.glob(".*"))  # the atomic writers' names
     rows = _results(out)
     for r in rows.values():  # every recorded job is complete; nothing half-written
         assert r["status"] == "ok" and all((out / n).exists() for n in r["outputs"])
@@ -158,3 +159,13 @@ def test_ray_local_cluster_gives_the_same_files(tmp_path):
     for name in ("b.fap", "b.csv", "v.mp4", "v.fap"):
         assert (tmp_path / "ray" / name).read_bytes() == (tmp_path / "local" / name).read_bytes()
     assert _results(tmp_path / "ray")["empty"]["status"] == "error"
+
+
+def test_remove_temporaries_knows_the_atomic_writers_names(tmp_path):
+    # a worker killed mid-write leaves ".j2.tmp-1__q4cbz.mp4" (seen in QA), not only ".tmp-*"
+    left = [".j2.tmp-1__q4cbz.mp4", ".tmp-123-results.jsonl", ".j3.tmp-abcd_123"]
+    kept = ["j1.mp4", ".hidden", "a.tmp-x.mp4"]
+    for n in left + kept:
+        (tmp_path / n).write_bytes(b"x")
+    batch._remove_temporaries(tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(kept)

@@ -387,9 +387,14 @@ class LocalPool:
             w.kill()
 
 
+_ATOMIC_TMP = re.compile(r"\..*\.tmp-[a-z0-9_]{8}(\.[A-Za-z0-9]+)?$")
+
+
 def _remove_temporaries(outdir: Path) -> None:
-    """Temporary files a killed worker left (the atomic writers' ``.tmp-`` names)."""
-    for p in outdir.glob(".tmp-*"):
+    """Temporary files a killed worker left: the results file's ``.tmp-*`` and the atomic
+    writers' ``.STEM.tmp-XXXXXXXX.EXT`` (8 random characters of :func:`tempfile.mkstemp`)."""
+    left = [p for p in outdir.glob(".*") if p.name.startswith(".tmp-") or _ATOMIC_TMP.match(p.name)]
+    for p in left:
         if p.is_dir():
             shutil.rmtree(p, ignore_errors=True)
         else:
