@@ -112,7 +112,17 @@ class HeadWarper:
         rows, cols = np.flatnonzero(moved.any(axis=1)), np.flatnonzero(moved.any(axis=0))
         y0, y1 = max(0, (rows[0] - 1) * GRID_PX), min(self.size, (rows[-1] + 2) * GRID_PX)
         x0, x1 = max(0, (cols[0] - 1) * GRID_PX), min(self.size, (cols[-1] + 2) * GRID_PX)
-        xy = self._upsample(src)[y0:y1, x0:x1] + self._corr[y0:y1, x0:x1]
+        # upsample only the coarse cells around the box (one cell of margin each side, where
+        # there is one): inside the margin bilinear resizing of the block equals resizing the
+        # whole grid, and at the frame's edge both clamp alike
+        r0, c0 = max(0, y0 // GRID_PX - 1), max(0, x0 // GRID_PX - 1)
+        r1, c1 = min(self._n, -(-y1 // GRID_PX) + 1), min(self._n, -(-x1 // GRID_PX) + 1)
+        block = np.ascontiguousarray(src[r0:r1, c0:c1])
+        full = cv2.resize(
+            block, ((c1 - c0) * GRID_PX, (r1 - r0) * GRID_PX), interpolation=cv2.INTER_LINEAR
+        )
+        oy, ox = y0 - r0 * GRID_PX, x0 - c0 * GRID_PX
+        xy = full[oy : oy + (y1 - y0), ox : ox + (x1 - x0)] + self._corr[y0:y1, x0:x1]
         return xy, (x0, y0, x1, y1)
 
     def vertex_shift(self, vertices_out: np.ndarray, angles_au: np.ndarray) -> np.ndarray:

@@ -165,7 +165,7 @@ class TriangleWarper:
         self.neutral = np.asarray(vertices, dtype=np.float64)
         self.triangles = np.asarray(triangles, dtype=np.intp)
         gy, gx = np.mgrid[0 : self.height, 0 : self.width].astype(np.float32)
-        self._grid_x, self._grid_y = gx, gy
+        self._grid = np.stack([gx, gy], axis=-1)  # (H, W, 2): the identity map
 
     def moving_triangles(self, vertices: np.ndarray, tol_px: float = 1e-6) -> np.ndarray:
         """Indices of the triangles with at least one vertex away from its neutral position."""
@@ -183,7 +183,7 @@ class TriangleWarper:
             Vertex positions in output pixels (where the triangles are drawn).
         tris : ndarray of int
             The triangles to draw.
-        xy : ndarray, float32, shape (h, w, 2)
+        xy : ndarray, float32, shape (h, w, 2), C-contiguous
             A backward map of the output region whose top-left pixel is ``(x0, y0)``; the pixels
             inside the triangles get their triangle's affine map, the others are left as they are.
         """
@@ -191,34 +191,12 @@ class TriangleWarper:
         if tris.size == 0:
             return
         sel = self.triangles[tris]
-        span_tri, row, start, stop = rasterize(vertices, sel, self.width, self.height)
-        keep = (row >= y0) & (row < y0 + h)
-        span_tri, row = span_tri[keep], row[keep]
-        start = np.clip(start[keep], x0, x0 + w)
-        stop = np.clip(stop[keep], x0, x0 + w)
-        ok = stop > start
-        span_tri, row, start, stop = span_tri[ok], row[ok], start[ok], stop[ok]
+        # only the rows and columns of the region are rasterized (the rest is not written)
+        span_tri, row, start, stop = rasterize(vertices - (x0, y0), sel, w, h)
         if span_tri.size == 0:
             return
-        a = affine_to_source(vertices[sel], self.neutral[sel])[span_tri]
-        length = stop - start
-        first = np.cumsum(length) - length
-        off = (np.arange(int(length.sum()), dtype=np.intp) - np.repeat(first, length)).astype(
-            np.float32
-        )
-        xs, ys = start.astype(np.float64), row.astype(np.float64)
-        sx0 = a[:, 0, 0] * xs + a[:, 0, 1] * ys + a[:, 0, 2]
-        sy0 = a[:, 1, 0] * xs + a[:, 1, 1] * ys + a[:, 1, 2]
-        flat = np.repeat((row - y0) * w + (start - x0), length) + off.astype(np.intp)
-        view = xy.reshape(-1, 2)
-        view[flat, 0] = (
-            np.repeat(sx0.astype(np.float32), length)
-            + np.repeat(a[:, 0, 0].astype(np.float32), length) * off
-        )
-        view[flat, 1] = (
-            np.repeat(sy0.astype(np.float32), length)
-            + np.repeat(a[:, 1, 0].astype(np.float32), length) * off
-        )
+        aff = affine_to_source(vertices[sel], self.neutral[sel])
+        _scatter_spans(xy, aff, span_tri, row, start, stop, x0, y0)
 
     def warp(
         self, vertices: np.ndarray, out: np.ndarray, tris: np.ndarray | None = None
@@ -249,36 +227,61 @@ class TriangleWarper:
             return None
         x0, x1 = int(start.min()), int(stop.max())
         y0, y1 = int(row.min()), int(row.max()) + 1
-        bw = x1 - x0
         aff = affine_to_source(vertices[sel], self.neutral[sel])  # (n, 2, 3)
-        length = stop - start
-        n_pix = int(length.sum())
-        first = np.cumsum(length) - length
-        off = np.arange(n_pix, dtype=np.intp) - np.repeat(first, length)
-        # per span: source position of its first pixel, and the step per pixel along x
-        a = aff[span_tri]
-        xs = start.astype(np.float64)
-        ys = row.astype(np.float64)
-        sx0 = a[:, 0, 0] * xs + a[:, 0, 1] * ys + a[:, 0, 2]
-        sy0 = a[:, 1, 0] * xs + a[:, 1, 1] * ys + a[:, 1, 2]
-        offf = off.astype(np.float32)
-        map_x = self._grid_x[y0:y1, x0:x1].copy()
-        map_y = self._grid_y[y0:y1, x0:x1].copy()
-        flat = np.repeat((row - y0) * bw + (start - x0), length) + off
-        map_x.reshape(-1)[flat] = (
-            np.repeat(sx0.astype(np.float32), length)
-            + np.repeat(a[:, 0, 0].astype(np.float32), length) * offf
-        )
-        map_y.reshape(-1)[flat] = (
-            np.repeat(sy0.astype(np.float32), length)
-            + np.repeat(a[:, 1, 0].astype(np.float32), length) * offf
-        )
+        xy = self._grid[y0:y1, x0:x1].copy()  # pixels outside the triangles map to themselves
+        _scatter_spans(xy, aff, span_tri, row - y0, start - x0, stop - x0, x0, y0)
         cv2.remap(
             self.image,
-            map_x,
-            map_y,
+            xy,
+            None,
             cv2.INTER_LINEAR,
             dst=out[y0:y1, x0:x1],
             borderMode=cv2.BORDER_REPLICATE,
         )
         return x0, y0, x1, y1
+
+
+def _scatter_spans(
+    xy: np.ndarray,
+    aff: np.ndarray,
+    span_tri: np.ndarray,
+    row: np.ndarray,
+    start: np.ndarray,
+    stop: np.ndarray,
+    x0: int,
+    y0: int,
+) -> None:
+    """Write each span's affine source positions into the map ``xy`` (the hot loop of a frame).
+
+    Parameters
+    ----------
+    xy : ndarray, float32, shape (h, w, 2), C-contiguous
+        The map; span pixel ``(row, c)`` (map coordinates) gets ``aff @ (c + x0, row + y0, 1)``.
+    aff : ndarray, float64, shape (n, 2, 3)
+        The triangles' maps in frame pixels (:func:`affine_to_source`).
+    span_tri, row, start, stop : ndarray, intp, shape (R,)
+        Spans in map coordinates (:func:`rasterize` of the vertices shifted by ``(x0, y0)``).
+
+    Notes
+    -----
+    Each (x, y) pair is written as one complex64 (a single scatter instead of two strided ones),
+    the spans' first positions are computed in float64 and the steps added in float32, as before.
+    """
+    a = aff[span_tri]
+    xs = (start + x0).astype(np.float64)
+    ys = (row + y0).astype(np.float64)
+    first_pos = np.empty(span_tri.size, dtype=np.complex64)
+    first_pos.real = a[:, 0, 0] * xs + a[:, 0, 1] * ys + a[:, 0, 2]
+    first_pos.imag = a[:, 1, 0] * xs + a[:, 1, 1] * ys + a[:, 1, 2]
+    step = np.empty(span_tri.size, dtype=np.complex64)
+    step.real = a[:, 0, 0]
+    step.imag = a[:, 1, 0]
+    length = stop - start
+    n_pix = int(length.sum())
+    span = np.repeat(np.arange(span_tri.size, dtype=np.intp), length)
+    first = np.cumsum(length) - length
+    off = np.arange(n_pix, dtype=np.intp) - first[span]
+    flat = (row * xy.shape[1] + start)[span] + off
+    values = first_pos[span]
+    values += step[span] * off.astype(np.float32)
+    xy.reshape(-1).view(np.complex64)[flat] = values
