@@ -69,6 +69,17 @@ class HeadWarper:
         # map except in the half-cell strips along the border, where cv2.resize clamps: there the
         # correction base - resize(base) is added back (it does not depend on the frame).
         self._corr = base - self._upsample(self._q.astype(np.float32))
+        # it is exactly zero inside [r0, r1) x [c0, c1): only the strips outside are added
+        nz_r = np.flatnonzero(np.abs(self._corr).max(axis=(1, 2)) > 0)
+        nz_c = np.flatnonzero(np.abs(self._corr).max(axis=(0, 2)) > 0)
+        inner_r = np.setdiff1d(np.arange(self.size), nz_r)
+        inner_c = np.setdiff1d(np.arange(self.size), nz_c)
+        self._corr_inner = (
+            (int(inner_r[0]), int(inner_r[-1]) + 1, int(inner_c[0]), int(inner_c[-1]) + 1)
+            if inner_r.size and inner_c.size
+            and not np.any(self._corr[inner_r[0] : inner_r[-1] + 1, inner_c[0] : inner_c[-1] + 1])
+            else (0, 0, 0, 0)
+        )
 
     def _upsample(self, coarse: np.ndarray) -> np.ndarray:
         full = cv2.resize(
@@ -122,8 +133,24 @@ class HeadWarper:
             block, ((c1 - c0) * GRID_PX, (r1 - r0) * GRID_PX), interpolation=cv2.INTER_LINEAR
         )
         oy, ox = y0 - r0 * GRID_PX, x0 - c0 * GRID_PX
-        xy = full[oy : oy + (y1 - y0), ox : ox + (x1 - x0)] + self._corr[y0:y1, x0:x1]
+        xy = np.ascontiguousarray(full[oy : oy + (y1 - y0), ox : ox + (x1 - x0)])
+        self._add_corr(xy, x0, y0, x1, y1)
         return xy, (x0, y0, x1, y1)
+
+    def _add_corr(self, xy: np.ndarray, x0: int, y0: int, x1: int, y1: int) -> None:
+        """``xy += corr`` over the box, touching only the border strips where it is not 0."""
+        ir0, ir1, ic0, ic1 = self._corr_inner
+        corr = self._corr
+        # rows above / below the zero block: the whole box width
+        for r_a, r_b in ((y0, min(y1, ir0)), (max(y0, ir1), y1)):
+            if r_b > r_a:
+                xy[r_a - y0 : r_b - y0] += corr[r_a:r_b, x0:x1]
+        # rows beside it: the columns left / right of the block
+        r_a, r_b = max(y0, ir0), min(y1, ir1)
+        if r_b > r_a:
+            for c_a, c_b in ((x0, min(x1, ic0)), (max(x0, ic1), x1)):
+                if c_b > c_a:
+                    xy[r_a - y0 : r_b - y0, c_a - x0 : c_b - x0] += corr[r_a:r_b, c_a:c_b]
 
     def vertex_shift(self, vertices_out: np.ndarray, angles_au: np.ndarray) -> np.ndarray:
         """Forward displacement (output px) of mesh vertices (given in output px), exact."""

@@ -267,21 +267,22 @@ def _scatter_spans(
     Each (x, y) pair is written as one complex64 (a single scatter instead of two strided ones),
     the spans' first positions are computed in float64 and the steps added in float32, as before.
     """
+    if not xy.flags.c_contiguous:
+        raise ValueError("the map must be C-contiguous (it is written through a flat view)")
     a = aff[span_tri]
     xs = (start + x0).astype(np.float64)
     ys = (row + y0).astype(np.float64)
-    first_pos = np.empty(span_tri.size, dtype=np.complex64)
-    first_pos.real = a[:, 0, 0] * xs + a[:, 0, 1] * ys + a[:, 0, 2]
-    first_pos.imag = a[:, 1, 0] * xs + a[:, 1, 1] * ys + a[:, 1, 2]
-    step = np.empty(span_tri.size, dtype=np.complex64)
-    step.real = a[:, 0, 0]
-    step.imag = a[:, 1, 0]
+    first_pos = np.empty((span_tri.size, 2), dtype=np.float32)
+    first_pos[:, 0] = a[:, 0, 0] * xs + a[:, 0, 1] * ys + a[:, 0, 2]
+    first_pos[:, 1] = a[:, 1, 0] * xs + a[:, 1, 1] * ys + a[:, 1, 2]
+    step = a[:, :, 0].astype(np.float32)  # (R, 2): d(source)/dx
     length = stop - start
-    n_pix = int(length.sum())
-    span = np.repeat(np.arange(span_tri.size, dtype=np.intp), length)
     first = np.cumsum(length) - length
-    off = np.arange(n_pix, dtype=np.intp) - first[span]
-    flat = (row * xy.shape[1] + start)[span] + off
-    values = first_pos[span]
-    values += step[span] * off.astype(np.float32)
-    xy.reshape(-1).view(np.complex64)[flat] = values
+    lin = np.arange(int(length.sum()), dtype=np.intp)
+    flat = np.repeat(row * xy.shape[1] + start - first, length)
+    flat += lin
+    off = lin.astype(np.float32)  # position within the span (exact: far below 2**24)
+    off -= np.repeat(first.astype(np.float32), length)
+    values = np.repeat(first_pos, length, axis=0)
+    values += np.repeat(step, length, axis=0) * off[:, None]
+    xy.reshape(-1).view(np.complex64)[flat] = values.view(np.complex64)[:, 0]
