@@ -76,7 +76,8 @@ class HeadWarper:
         inner_c = np.setdiff1d(np.arange(self.size), nz_c)
         self._corr_inner = (
             (int(inner_r[0]), int(inner_r[-1]) + 1, int(inner_c[0]), int(inner_c[-1]) + 1)
-            if inner_r.size and inner_c.size
+            if inner_r.size
+            and inner_c.size
             and not np.any(self._corr[inner_r[0] : inner_r[-1] + 1, inner_c[0] : inner_c[-1] + 1])
             else (0, 0, 0, 0)
         )
