@@ -7,7 +7,9 @@ encoding; then
 encodes the same frames to MP4 (H.264 + AAC) and WebM separately. The machine is shared, so each
 measurement is repeated and the best and median runs are printed.
 
-Run: ``.venv/bin/python bench/bench_render.py [--size 512] [--frames 250] [--repeats 5]``
+Run: ``.venv/bin/python bench/bench_render.py [--size 512] [--frames 250] [--repeats 5]
+[--framing portrait photo]``: the render is measured per framing (``portrait``, the default, first),
+the parts and the encoders on the first.
 """
 
 from __future__ import annotations
@@ -84,32 +86,40 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--frames", type=int, default=250)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--still", action="store_true", help="no head, brow or gaze motion")
+    ap.add_argument(
+        "--framing", nargs="+", default=["portrait", "photo"], help="framings to measure"
+    )
     args = ap.parse_args(argv)
 
     face = face_mod.load_face()
     deform = face_mod.deformer(face)
     head = None if args.still else face_mod.head_rig(face)
-    renderer = Renderer(face, size=args.size, head=head)
     values = track(args.frames)
     if not args.still:
         values = add_motion(values)
-    for v in values[:20]:  # warm-up
-        renderer.frame(deform(v), v)
-
-    runs = []
-    for _ in range(args.repeats):
-        t0 = time.perf_counter()
-        for v in values:
+    for framing in args.framing:
+        renderer = Renderer(face, size=args.size, head=head, framing=framing)
+        for v in values[:20]:  # warm-up
             renderer.frame(deform(v), v)
-        runs.append(args.frames / (time.perf_counter() - t0))
-    best, med = max(runs), statistics.median(runs)
-    print(
-        f"render (deform + warp + mouth{'' if args.still else ' + head turn'}) "
-        f"{args.size}x{args.size}, {face.name!r} face "
-        f"({len(face.vertices)} vertices, {len(face.triangles)} triangles): "
-        f"best {best:.0f} frames/s, median {med:.0f} frames/s "
-        f"(goal {GOAL_FPS:.0f}: {'met' if best >= GOAL_FPS else 'NOT met'})"
-    )
+        runs, cpu_runs = [], []
+        for _ in range(args.repeats):
+            t0, c0 = time.perf_counter(), time.process_time()
+            for v in values:
+                renderer.frame(deform(v), v)
+            runs.append(args.frames / (time.perf_counter() - t0))
+            cpu_runs.append(args.frames / max(time.process_time() - c0, 1e-9))
+        best, med = max(runs), statistics.median(runs)
+        # CPU time of this process: less disturbed by other load than wall time (but cv2's
+        # threads count in it too, so on an idle machine wall time can be the faster)
+        print(
+            f"render (deform + warp + mouth{'' if args.still else ' + head turn'}) "
+            f"{args.size}x{args.size}, {framing} framing, {face.name!r} face "
+            f"({len(face.vertices)} vertices, {len(face.triangles)} triangles): "
+            f"best {best:.0f} frames/s, median {med:.0f} frames/s, "
+            f"by CPU time best {max(cpu_runs):.0f} frames/s "
+            f"(goal {GOAL_FPS:.0f}: {'met' if best >= GOAL_FPS else 'NOT met'})"
+        )
+    renderer = Renderer(face, size=args.size, head=head, framing=args.framing[0])
     # parts, best of the repeats, on the full-F_a frame
     v = F_A
     verts = deform(v)
