@@ -584,7 +584,10 @@ def frames(
     """FAP track -> RGB frames, uint8 ``(size, size, 3)``, one per track frame."""
     _check_size(size)
     deformer = face.deformer(face_model)
-    head = face.head_rig(face_model) if track.mask[47:50].any() else None
+    # the lip-reader's close-up keeps the head still: the crop would cut through the turning
+    # head and its edges would smear, and a steady mouth is what a lip-reader wants
+    turning = track.mask[47:50].any() and framing != "mouth"
+    head = face.head_rig(face_model) if turning else None
     renderer = render.Renderer(
         face_model, size=size, crop=framing_crop(face_model, framing), head=head
     )
