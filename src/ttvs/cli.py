@@ -607,13 +607,8 @@ def cmd_speak(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_say(args: argparse.Namespace) -> int:
-    # everything that can be refused is refused before synthesis
-    pipeline.check_video_output(args.output, fps=args.fps, size=args.size)
-    _check_outputs(*_side_paths(args))
-    face_model = pipeline.load_face(args.face)
-    _check_face_photo(args, face_model)
-    anim = _animation(args)
+def _write_video(args: argparse.Namespace, anim, face_model) -> None:
+    """The video of ``say`` and ``render``: their size, framing and view options."""
     pipeline.write_video(
         anim,
         face_model,
@@ -623,6 +618,16 @@ def cmd_say(args: argparse.Namespace) -> int:
         framing=args.framing,
         view=args.view,
     )
+
+
+def cmd_say(args: argparse.Namespace) -> int:
+    # everything that can be refused is refused before synthesis
+    pipeline.check_video_output(args.output, fps=args.fps, size=args.size)
+    _check_outputs(*_side_paths(args))
+    face_model = pipeline.load_face(args.face)
+    _check_face_photo(args, face_model)
+    anim = _animation(args)
+    _write_video(args, anim, face_model)
     # after the video: a failed run leaves no side files
     _write_side_outputs(args, anim, sound_file=args.output)
     return 0
@@ -650,15 +655,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     pipeline.check_video_output(args.output, fps=anim.track.fps, size=args.size)
     sides = {dest: getattr(args, dest, None) for dest in pipeline.output_formats()}
     pipeline.check_outputs(anim, **sides)  # e.g. --azure needs phones: a .fap input has none
-    pipeline.write_video(
-        anim,
-        face_model,
-        args.output,
-        size=args.size,
-        progress=True,
-        framing=args.framing,
-        view=args.view,
-    )
+    _write_video(args, anim, face_model)
     _write_side_outputs(args, anim, sound_file=args.audio)
     return 0
 
