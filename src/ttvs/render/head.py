@@ -3,9 +3,11 @@
 The head weights and depths of the rig's photo grid (:class:`~ttvs.kernel.headpose.HeadRig`) are
 interpolated once onto a coarse grid of output pixels (every ``GRID_PX``). A frame then inverts
 the forward displacement on that grid by fixed-point iteration (``p = q - F(p)``, converging fast
-because the field is smooth and small) and upsamples the source positions bilinearly to every
-pixel; the renderer draws the FAP-deformed triangles into the same map and samples the photo once
-with ``cv2.remap``. Backward mapping gives every output pixel a source: no hole can open.
+because the field is smooth and small) and upsamples the displacement bilinearly to every pixel
+of the part that moves, straight into ``cv2.remap``'s fixed-point map
+(:func:`ttvs.render.kernels.fill_smooth`); the renderer draws the FAP-deformed triangles into the
+same map and samples the photo once with ``cv2.remap``. Backward mapping gives every output pixel
+a source: no hole can open.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from ttvs.kernel.headpose import HEAD_COLUMNS, HeadRig, displacement
+from ttvs.kernel.headpose import HEAD_COLUMNS, RAD_PER_AU, HeadRig, displacement
 
 GRID_PX = 16
 ITERATIONS = 2
@@ -63,95 +65,104 @@ class HeadWarper:
         self._axes = np.asarray(rig.axes, dtype=np.float64)
         self._wv = np.asarray(rig.weights, dtype=np.float64)
         self._dv = np.asarray(rig.depth_px, dtype=np.float64) * scale
-        by, bx = np.mgrid[0 : self.size, 0 : self.size].astype(np.float32)
-        base = np.stack([bx, by], axis=-1)
-        # Bilinear upsampling of absolute source positions is exact for the linear part of the
-        # map except in the half-cell strips along the border, where cv2.resize clamps: there the
-        # correction base - resize(base) is added back (it does not depend on the frame).
-        self._corr = base - self._upsample(self._q.astype(np.float32))
-        # it is exactly zero inside [r0, r1) x [c0, c1): only the strips outside are added
-        nz_r = np.flatnonzero(np.abs(self._corr).max(axis=(1, 2)) > 0)
-        nz_c = np.flatnonzero(np.abs(self._corr).max(axis=(0, 2)) > 0)
-        inner_r = np.setdiff1d(np.arange(self.size), nz_r)
-        inner_c = np.setdiff1d(np.arange(self.size), nz_c)
-        self._corr_inner = (
-            (int(inner_r[0]), int(inner_r[-1]) + 1, int(inner_c[0]), int(inner_c[-1]) + 1)
-            if inner_r.size
-            and inner_c.size
-            and not np.any(self._corr[inner_r[0] : inner_r[-1] + 1, inner_c[0] : inner_c[-1] + 1])
-            else (0, 0, 0, 0)
+        self._scale = float(scale)
+        # per frame column (row): the coarse cell to its left (above) and the weight of the next
+        # grid point; cv2.resize's bilinear rule (clamped to the edge points beyond them)
+        g = (np.arange(self.size) + 0.5) / GRID_PX - 0.5
+        i = np.floor(g)
+        wgt = g - i
+        if n == 1:  # a single grid point: the field is constant (upsampled from a 2 x 2 copy)
+            i[:], wgt[:] = 0, 0.0
+        else:
+            wgt[i < 0], i[i < 0] = 0.0, 0
+            last = i >= n - 1
+            i[last], wgt[last] = n - 2, 1.0
+        self._cell = np.ascontiguousarray(i, dtype=np.int32)
+        self._cell_w = np.ascontiguousarray(wgt, dtype=np.float32)
+        # per-frame buffers: the coarse displacement, the moving box, the fixed-point map
+        self._disp = np.empty((n, n, 2), dtype=np.float32)
+        self._box = np.empty(4, dtype=np.int64)
+        self._maps = (
+            np.empty(self.size * self.size * 2, dtype=np.int16),
+            np.empty(self.size * self.size, dtype=np.uint16),
         )
 
-    def _upsample(self, coarse: np.ndarray) -> np.ndarray:
-        full = cv2.resize(
-            coarse, (self._n * GRID_PX, self._n * GRID_PX), interpolation=cv2.INTER_LINEAR
-        )
-        return full[: self.size, : self.size]
+    def field(self, angles_au: np.ndarray) -> tuple[np.ndarray, tuple[int, int, int, int] | None]:
+        """The backward displacement at the coarse grid points, and the box of what moves.
 
-    def field(self, angles_au: np.ndarray) -> np.ndarray:
-        """Source position of every coarse grid point, float32 ``(n, n, 2)`` (output px)."""
-        q = self._q
-        p = q.copy()
-        for _ in range(ITERATIONS):
-            # W and D where the source point p lies (grid coordinates of p: (p + 0.5) / G - 0.5)
-            g = ((p + 0.5) / GRID_PX - 0.5).astype(np.float32)
-            w = cv2.remap(
-                self._w, g[..., 0], g[..., 1], cv2.INTER_LINEAR, None, cv2.BORDER_REPLICATE
-            )
-            d = cv2.remap(
-                self._d, g[..., 0], g[..., 1], cv2.INTER_LINEAR, None, cv2.BORDER_REPLICATE
-            )
-            p = q - displacement(p, w, d, self._pivot, self._axes, angles_au)
-        return p.astype(np.float32)
+        Returns
+        -------
+        disp : ndarray, float32, shape (n, n, 2)
+            Source minus grid point (output px), after :data:`ITERATIONS` fixed-point steps
+            (:func:`ttvs.render.kernels.head_field`; a buffer reused by the next call).
+        box : tuple or None
+            ``(x0, y0, x1, y1)`` (output px, exclusive ends) of the part that moves by more than
+            :data:`MIN_SHIFT_PX`, with one coarse cell of margin (the background near the crop
+            border has a weight near 0 and is not resampled); None when nothing does.
+        """
+        from ttvs.render import kernels  # numba: imported on the first turned frame
+
+        angles = np.asarray(angles_au, dtype=np.float64) * RAD_PER_AU
+        kernels.head_field(
+            self._q, self._w, self._d, self._pivot, self._axes, angles, GRID_PX, ITERATIONS,
+            MIN_SHIFT_PX, self._disp, self._box,
+        )  # fmt: skip
+        if self._box[0] < 0:
+            return self._disp, None
+        x0, y0, x1, y1 = (int(v) for v in self._box)
+        return self._disp, (x0, y0, min(x1, self.size), min(y1, self.size))
 
     def source_map(
         self, angles_au: np.ndarray
-    ) -> tuple[np.ndarray, tuple[int, int, int, int]] | None:
+    ) -> tuple[np.ndarray, np.ndarray, tuple[int, int, int, int]] | None:
         """The backward map of the moving part of the frame, and that part's box.
 
         Returns
         -------
-        (xy, (x0, y0, x1, y1)) or None
-            ``xy``: float32 ``(y1 - y0, x1 - x0, 2)`` source positions (output px); None when
-            nothing moves by more than :data:`MIN_SHIFT_PX`.
+        (m1, m2, (x0, y0, x1, y1)) or None
+            The map of the box in ``cv2.remap``'s fixed-point form (int16 ``(h, w, 2)`` and uint16
+            ``(h, w)``, 1/32 px; views of buffers reused by the next call); each pixel's source is
+            the pixel plus the bilinear upsampling of the coarse displacement (what
+            ``cv2.resize`` of the grid gives). None when nothing moves by more than
+            :data:`MIN_SHIFT_PX`.
         """
-        src = self.field(angles_au)
-        # Only the part of the frame that moves by more than a quarter pixel is resampled (the
-        # background near the crop border has a weight near 0): one coarse cell of margin.
-        moved = np.abs(src - self._q).max(axis=-1) > MIN_SHIFT_PX
-        if not moved.any():
-            return None
-        rows, cols = np.flatnonzero(moved.any(axis=1)), np.flatnonzero(moved.any(axis=0))
-        y0, y1 = max(0, (rows[0] - 1) * GRID_PX), min(self.size, (rows[-1] + 2) * GRID_PX)
-        x0, x1 = max(0, (cols[0] - 1) * GRID_PX), min(self.size, (cols[-1] + 2) * GRID_PX)
-        # upsample only the coarse cells around the box (one cell of margin each side, where
-        # there is one): inside the margin bilinear resizing of the block equals resizing the
-        # whole grid, and at the frame's edge both clamp alike
-        r0, c0 = max(0, y0 // GRID_PX - 1), max(0, x0 // GRID_PX - 1)
-        r1, c1 = min(self._n, -(-y1 // GRID_PX) + 1), min(self._n, -(-x1 // GRID_PX) + 1)
-        block = np.ascontiguousarray(src[r0:r1, c0:c1])
-        full = cv2.resize(
-            block, ((c1 - c0) * GRID_PX, (r1 - r0) * GRID_PX), interpolation=cv2.INTER_LINEAR
-        )
-        oy, ox = y0 - r0 * GRID_PX, x0 - c0 * GRID_PX
-        xy = np.ascontiguousarray(full[oy : oy + (y1 - y0), ox : ox + (x1 - x0)])
-        self._add_corr(xy, x0, y0, x1, y1)
-        return xy, (x0, y0, x1, y1)
+        from ttvs.render import kernels
 
-    def _add_corr(self, xy: np.ndarray, x0: int, y0: int, x1: int, y1: int) -> None:
-        """``xy += corr`` over the box, touching only the border strips where it is not 0."""
-        ir0, ir1, ic0, ic1 = self._corr_inner
-        corr = self._corr
-        # rows above / below the zero block: the whole box width
-        for r_a, r_b in ((y0, min(y1, ir0)), (max(y0, ir1), y1)):
-            if r_b > r_a:
-                xy[r_a - y0 : r_b - y0] += corr[r_a:r_b, x0:x1]
-        # rows beside it: the columns left / right of the block
-        r_a, r_b = max(y0, ir0), min(y1, ir1)
-        if r_b > r_a:
-            for c_a, c_b in ((x0, min(x1, ic0)), (max(x0, ic1), x1)):
-                if c_b > c_a:
-                    xy[r_a - y0 : r_b - y0, c_a - x0 : c_b - x0] += corr[r_a:r_b, c_a:c_b]
+        disp, box = self.field(angles_au)
+        if box is None:
+            return None
+        x0, y0, x1, y1 = box
+        if disp.shape[0] == 1:  # a single grid point: a constant field, upsampled from 2 x 2
+            disp = np.repeat(np.repeat(disp, 2, axis=0), 2, axis=1)
+        h, w = y1 - y0, x1 - x0
+        m1 = self._maps[0][: h * w * 2].reshape(h, w, 2)
+        m2 = self._maps[1][: h * w].reshape(h, w)
+        kernels.fill_smooth(
+            kernels.packed(m1), m2, disp, self._cell, self._cell_w, self._cell, self._cell_w, x0, y0
+        )
+        return m1, m2, box
+
+    def turn_vertices(
+        self,
+        vertices_photo: np.ndarray,
+        offset: np.ndarray,
+        angles_au: np.ndarray,
+        v_out: np.ndarray,
+        v_fin: np.ndarray,
+    ) -> None:
+        """Deformed vertices (photo px) -> output px before (``v_out``) and after the turn.
+
+        ``v_out = (vertices_photo - offset + 0.5) scale - 0.5`` (the renderer's ``to_output``),
+        ``v_fin = v_out +`` :meth:`vertex_shift` ``(v_out)``, in one compiled pass; both are
+        float64 ``(V, 2)`` buffers filled in place.
+        """
+        from ttvs.render import kernels
+
+        kernels.turn_vertices(
+            vertices_photo, np.asarray(offset, dtype=np.float64), self._scale, self._wv, self._dv,
+            self._pivot, self._axes, np.asarray(angles_au, dtype=np.float64) * RAD_PER_AU,
+            v_out, v_fin,
+        )  # fmt: skip
 
     def vertex_shift(self, vertices_out: np.ndarray, angles_au: np.ndarray) -> np.ndarray:
         """Forward displacement (output px) of mesh vertices (given in output px), exact."""
@@ -167,8 +178,7 @@ class HeadWarper:
         got = self.source_map(angles)
         if got is None:
             return image
-        xy, (x0, y0, x1, y1) = got
-        m1, m2 = cv2.convertMaps(xy, None, cv2.CV_16SC2)
+        m1, m2, (x0, y0, x1, y1) = got
         out = image.copy()
         cv2.remap(
             image, m1, m2, cv2.INTER_LINEAR, dst=out[y0:y1, x0:x1], borderMode=cv2.BORDER_REPLICATE

@@ -107,6 +107,12 @@ class Renderer:
                 neutral = self._upright_frame(lips, mns, mw)
             self.mouth = MouthModel(lips, neutral, mns, mw, face_colors(face))
         self._tris = np.asarray(face.triangles, dtype=np.intp)
+        self._lips = (
+            None
+            if self.mouth is None
+            else np.concatenate([self.mouth.lips.upper, self.mouth.lips.lower])
+        )
+        self._canvas: np.ndarray | None = None  # buffers of turned frames, made on the first
         self.lids = LidLayer(face)
         self._head = (
             None
@@ -212,7 +218,7 @@ class Renderer:
         ndarray, uint8, shape (size, size, 3)
             RGB.
         """
-        vertices = np.asarray(vertices, dtype=np.float64)
+        vertices = np.ascontiguousarray(vertices, dtype=np.float64)
         if vertices.shape != self.neutral_photo.shape:
             raise ValueError(
                 f"vertices have shape {vertices.shape}, the face mesh {self.neutral_photo.shape}"
@@ -247,21 +253,29 @@ class Renderer:
         The mouth interior is drawn in a view of the frame shifted by the head's (whole-pixel)
         displacement at the mouth, where the mouth model's neutral geometry is valid.
         """
+        from ttvs.render import kernels  # numba: imported on the first turned frame
+
         head = self._head
         assert head is not None
         angles = f[HEAD_COLUMNS]
         size, pad = self.size, _PAD_PX
-        canvas = np.empty((size + 2 * pad, size + 2 * pad, 3), dtype=np.uint8)
+        if self._canvas is None:  # frame buffers, reused (the frame returned is a copy)
+            n_v, n_t = len(self.neutral), len(self._tris)
+            self._canvas = np.empty((size + 2 * pad, size + 2 * pad, 3), dtype=np.uint8)
+            self._v_buf = np.empty((2, n_v, 2), dtype=np.float64)
+            self._tri_buf = np.empty(n_t, dtype=np.intp)
+        canvas = self._canvas
         out = canvas[pad : pad + size, pad : pad + size]
-        out[:] = self.image
-        v_out = self.to_output(vertices)
-        v_fin = v_out + head.vertex_shift(v_out, angles)
+        np.copyto(out, self.image)  # (the last frame's mouth may reach past the remapped box)
+        v_out, v_fin = self._v_buf
+        head.turn_vertices(np.ascontiguousarray(vertices), self._offset, angles, v_out, v_fin)
+        tris = self._tri_buf[
+            : kernels.moving_triangles(vertices, self.neutral_photo, self._tris, self._tri_buf)
+        ]
         got = head.source_map(angles)
         if got is not None:
-            xy, (x0, y0, x1, y1) = got
-            tris = self.moving_triangles(vertices)
-            self._warper.fill_source(v_fin, tris, xy, x0, y0)
-            m1, m2 = cv2.convertMaps(xy, None, cv2.CV_16SC2)
+            m1, m2, (x0, y0, x1, y1) = got
+            self._warper.fill_source(v_fin, tris, m1, m2, x0, y0)
             cv2.remap(
                 self.image,
                 m1,
@@ -270,10 +284,12 @@ class Renderer:
                 dst=out[y0:y1, x0:x1],
                 borderMode=cv2.BORDER_REPLICATE,
             )
+        elif tris.size:  # the head barely moves: the deformed triangles alone, where they are
+            self._warper.warp(v_fin, out, tris)
         if self.mouth is not None:
-            lips = np.concatenate([self.mouth.lips.upper, self.mouth.lips.lower])
-            dx, dy = np.clip(np.round((v_fin[lips] - v_out[lips]).mean(axis=0)), -pad, pad)
-            dx, dy = int(dx), int(dy)
+            lips = self._lips
+            shift = (v_fin[lips] - v_out[lips]).mean(axis=0)
+            dx, dy = (int(min(max(round(float(c)), -pad), pad)) for c in shift)
             view = canvas[pad + dy : pad + dy + size, pad + dx : pad + dx + size]
             shifted = v_fin - (dx, dy)
             if self._upright is None:

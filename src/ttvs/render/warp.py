@@ -1,10 +1,12 @@
 """Piecewise-affine warp of the triangles that move, at output resolution.
 
 The photo and the neutral mesh are cropped and scaled to the output size once; every frame then
-rasterizes only the moved triangles (a vectorized scanline rasterizer in numpy), builds the
-backward map of those pixels (each pixel takes the affine map of the triangle that covers it,
-deformed -> neutral) over the bounding box of the moved region, and samples the neutral image there
-with one ``cv2.remap``. Everything else is a copy of the neutral image.
+rasterizes only the moved triangles, builds the backward map of those pixels (each pixel takes the
+affine map of the triangle that covers it, deformed -> neutral) over the bounding box of the moved
+region, and samples the neutral image there with one ``cv2.remap``. Everything else is a copy of
+the neutral image. :func:`rasterize` is the vectorized (numpy) form of the rule; the frame's map is
+written by the compiled loop :func:`ttvs.render.kernels.fill_triangles`, which follows the same
+rule with the same arithmetic.
 
 Rasterization rule: the pixel with integer centre ``(c, r)`` belongs to a triangle when
 ``y0 <= r < y2`` and ``xl <= c < xr`` on that row, where the edge abscissae are computed from the
@@ -157,6 +159,12 @@ class TriangleWarper:
         Neutral vertex positions in this image's pixels.
     triangles : ndarray, int, shape (T, 3)
         The mesh's triangles.
+
+    Notes
+    -----
+    The backward map is written by compiled loops (:mod:`ttvs.render.kernels`) straight into the
+    fixed-point form ``cv2.remap`` samples fastest, in buffers allocated once; the map is the
+    same as the vectorized :func:`rasterize` + :func:`affine_to_source` would give.
     """
 
     def __init__(self, image: np.ndarray, vertices: np.ndarray, triangles: np.ndarray) -> None:
@@ -164,8 +172,19 @@ class TriangleWarper:
         self.height, self.width = image.shape[:2]
         self.neutral = np.asarray(vertices, dtype=np.float64)
         self.triangles = np.asarray(triangles, dtype=np.intp)
-        gy, gx = np.mgrid[0 : self.height, 0 : self.width].astype(np.float32)
-        self._grid = np.stack([gx, gy], axis=-1)  # (H, W, 2): the identity map
+        # map buffers for any box of the frame (a box's map is a C-contiguous prefix of them)
+        self._buf1 = np.empty(self.height * self.width * 2, dtype=np.int16)
+        self._buf2 = np.empty(self.height * self.width, dtype=np.uint16)
+
+    def maps(self, w: int, h: int) -> tuple[np.ndarray, np.ndarray]:
+        """Scratch fixed-point maps for a ``w x h`` box: int16 ``(h, w, 2)`` and uint16 ``(h, w)``.
+
+        They are views of buffers the warper reuses: valid until its next call.
+        """
+        return (
+            self._buf1[: h * w * 2].reshape(h, w, 2),
+            self._buf2[: h * w].reshape(h, w),
+        )
 
     def moving_triangles(self, vertices: np.ndarray, tol_px: float = 1e-6) -> np.ndarray:
         """Indices of the triangles with at least one vertex away from its neutral position."""
@@ -173,30 +192,52 @@ class TriangleWarper:
         return np.flatnonzero(moved[self.triangles].any(axis=1))
 
     def fill_source(
-        self, vertices: np.ndarray, tris: np.ndarray, xy: np.ndarray, x0: int, y0: int
+        self,
+        vertices: np.ndarray,
+        tris: np.ndarray,
+        m1: np.ndarray,
+        m2: np.ndarray,
+        x0: int,
+        y0: int,
     ) -> None:
-        """Write the source (neutral) position of every pixel of triangles ``tris`` into ``xy``.
+        """Write the source (neutral) position of every pixel of triangles ``tris`` into a map.
 
         Parameters
         ----------
         vertices : ndarray, float64, shape (V, 2)
             Vertex positions in output pixels (where the triangles are drawn).
         tris : ndarray of int
-            The triangles to draw.
-        xy : ndarray, float32, shape (h, w, 2), C-contiguous
-            A backward map of the output region whose top-left pixel is ``(x0, y0)``; the pixels
-            inside the triangles get their triangle's affine map, the others are left as they are.
+            The triangles to draw (in this order: a later one overwrites an earlier one).
+        m1 : ndarray, int16, shape (h, w, 2), C-contiguous
+        m2 : ndarray, uint16, shape (h, w), C-contiguous
+            The fixed-point backward map (``cv2.convertMaps``' ``CV_16SC2`` form) of the output box
+            whose top-left pixel is ``(x0, y0)``; the pixels inside the triangles get their
+            triangle's affine map, the others are left as they are.
         """
-        h, w = xy.shape[:2]
         if tris.size == 0:
             return
-        sel = self.triangles[tris]
-        # only the rows and columns of the region are rasterized (the rest is not written)
-        span_tri, row, start, stop = rasterize(vertices - (x0, y0), sel, w, h)
-        if span_tri.size == 0:
-            return
-        aff = affine_to_source(vertices[sel], self.neutral[sel])
-        _scatter_spans(xy, aff, span_tri, row, start, stop, x0, y0)
+        vertices = np.ascontiguousarray(vertices, dtype=np.float64)
+        tris = np.ascontiguousarray(tris, dtype=np.intp)
+        from ttvs.render import kernels  # numba: imported on the first frame that needs it
+
+        kernels.fill_triangles(
+            kernels.packed(m1), m2, vertices, self.neutral, self.triangles, tris, int(x0), int(y0)
+        )
+
+    def box(self, vertices: np.ndarray, tris: np.ndarray) -> tuple[int, int, int, int] | None:
+        """The pixel box ``(x0, y0, x1, y1)`` (exclusive ends) that holds every pixel of ``tris``.
+
+        A pixel's centre ``(c, r)`` is in a triangle only if ``ceil(min x) <= c < ceil(max x)``
+        (and alike in y), so the box of the corners, rounded up, holds all of them. None if empty.
+        """
+        p = vertices[self.triangles[tris]].reshape(-1, 2)
+        lo = np.ceil(p.min(axis=0))
+        hi = np.ceil(p.max(axis=0))
+        x0, x1 = (int(min(max(c, 0), self.width)) for c in (lo[0], hi[0]))
+        y0, y1 = (int(min(max(c, 0), self.height)) for c in (lo[1], hi[1]))
+        if x1 <= x0 or y1 <= y0:
+            return None
+        return x0, y0, x1, y1
 
     def warp(
         self, vertices: np.ndarray, out: np.ndarray, tris: np.ndarray | None = None
@@ -208,7 +249,9 @@ class TriangleWarper:
         vertices : ndarray, float64, shape (V, 2)
             Deformed vertex positions in output pixels.
         out : ndarray, uint8, shape (H, W, 3)
-            Receives the warped pixels; pixels outside the moved triangles are left as they are.
+            Receives the warped pixels; pixels outside the moved triangles are left as they are
+            if ``out`` holds the neutral image there (the box is redrawn, those pixels from
+            themselves).
         tris : ndarray of int, optional
             The triangles to warp (default: :meth:`moving_triangles`).
 
@@ -221,68 +264,23 @@ class TriangleWarper:
             tris = self.moving_triangles(vertices)
         if tris.size == 0:
             return None
-        sel = self.triangles[tris]
-        span_tri, row, start, stop = rasterize(vertices, sel, self.width, self.height)
-        if span_tri.size == 0:
+        box = self.box(vertices, tris)
+        if box is None:
             return None
-        x0, x1 = int(start.min()), int(stop.max())
-        y0, y1 = int(row.min()), int(row.max()) + 1
-        aff = affine_to_source(vertices[sel], self.neutral[sel])  # (n, 2, 3)
-        xy = self._grid[y0:y1, x0:x1].copy()  # pixels outside the triangles map to themselves
-        _scatter_spans(xy, aff, span_tri, row - y0, start - x0, stop - x0, x0, y0)
+        from ttvs.render import kernels
+
+        x0, y0, x1, y1 = box
+        m1, m2 = self.maps(x1 - x0, y1 - y0)
+        kernels.fill_identity(
+            kernels.packed(m1), m2, x0, y0
+        )  # pixels outside the triangles map to themselves
+        self.fill_source(vertices, tris, m1, m2, x0, y0)
         cv2.remap(
             self.image,
-            xy,
-            None,
+            m1,
+            m2,
             cv2.INTER_LINEAR,
             dst=out[y0:y1, x0:x1],
             borderMode=cv2.BORDER_REPLICATE,
         )
-        return x0, y0, x1, y1
-
-
-def _scatter_spans(
-    xy: np.ndarray,
-    aff: np.ndarray,
-    span_tri: np.ndarray,
-    row: np.ndarray,
-    start: np.ndarray,
-    stop: np.ndarray,
-    x0: int,
-    y0: int,
-) -> None:
-    """Write each span's affine source positions into the map ``xy`` (the hot loop of a frame).
-
-    Parameters
-    ----------
-    xy : ndarray, float32, shape (h, w, 2), C-contiguous
-        The map; span pixel ``(row, c)`` (map coordinates) gets ``aff @ (c + x0, row + y0, 1)``.
-    aff : ndarray, float64, shape (n, 2, 3)
-        The triangles' maps in frame pixels (:func:`affine_to_source`).
-    span_tri, row, start, stop : ndarray, intp, shape (R,)
-        Spans in map coordinates (:func:`rasterize` of the vertices shifted by ``(x0, y0)``).
-
-    Notes
-    -----
-    Each (x, y) pair is written as one complex64 (a single scatter instead of two strided ones),
-    the spans' first positions are computed in float64 and the steps added in float32, as before.
-    """
-    if not xy.flags.c_contiguous:
-        raise ValueError("the map must be C-contiguous (it is written through a flat view)")
-    a = aff[span_tri]
-    xs = (start + x0).astype(np.float64)
-    ys = (row + y0).astype(np.float64)
-    first_pos = np.empty((span_tri.size, 2), dtype=np.float32)
-    first_pos[:, 0] = a[:, 0, 0] * xs + a[:, 0, 1] * ys + a[:, 0, 2]
-    first_pos[:, 1] = a[:, 1, 0] * xs + a[:, 1, 1] * ys + a[:, 1, 2]
-    step = a[:, :, 0].astype(np.float32)  # (R, 2): d(source)/dx
-    length = stop - start
-    first = np.cumsum(length) - length
-    lin = np.arange(int(length.sum()), dtype=np.intp)
-    flat = np.repeat(row * xy.shape[1] + start - first, length)
-    flat += lin
-    off = lin.astype(np.float32)  # position within the span (exact: far below 2**24)
-    off -= np.repeat(first.astype(np.float32), length)
-    values = np.repeat(first_pos, length, axis=0)
-    values += np.repeat(step, length, axis=0) * off[:, None]
-    xy.reshape(-1).view(np.complex64)[flat] = values.view(np.complex64)[:, 0]
+        return box
