@@ -21,6 +21,7 @@ GRID_PX = 16
 ITERATIONS = 2
 #: Smaller shifts (output px) are not resampled.
 MIN_SHIFT_PX = 0.25
+_NONE = np.zeros(0, dtype=np.intp)
 
 
 class HeadWarper:
@@ -113,9 +114,17 @@ class HeadWarper:
         return self._disp, (x0, y0, min(x1, self.size), min(y1, self.size))
 
     def source_map(
-        self, angles_au: np.ndarray
+        self, angles_au: np.ndarray, draw: tuple | None = None
     ) -> tuple[np.ndarray, np.ndarray, tuple[int, int, int, int]] | None:
         """The backward map of the moving part of the frame, and that part's box.
+
+        Parameters
+        ----------
+        angles_au : ndarray, shape (3,)
+            FAPs 48-50.
+        draw : tuple, optional
+            ``(vertices, neutral, triangles, tris)``: triangles to draw over the smooth map (see
+            :func:`ttvs.render.kernels.fill_triangles`), in the same pass.
 
         Returns
         -------
@@ -137,9 +146,17 @@ class HeadWarper:
         h, w = y1 - y0, x1 - x0
         m1 = self._maps[0][: h * w * 2].reshape(h, w, 2)
         m2 = self._maps[1][: h * w].reshape(h, w)
-        kernels.fill_smooth(
-            kernels.packed(m1), m2, disp, self._cell, self._cell_w, self._cell, self._cell_w, x0, y0
-        )
+        if draw is None:
+            kernels.fill_smooth(
+                kernels.packed(m1), m2, disp, self._cell, self._cell_w, self._cell, self._cell_w,
+                x0, y0,
+            )  # fmt: skip
+        else:
+            vertices, neutral, triangles, tris = draw
+            kernels.fill_map(
+                kernels.packed(m1), m2, disp, self._cell, self._cell_w, self._cell, self._cell_w,
+                vertices, neutral, triangles, tris, x0, y0,
+            )  # fmt: skip
         return m1, m2, box
 
     def turn_vertices(
@@ -149,19 +166,21 @@ class HeadWarper:
         angles_au: np.ndarray,
         v_out: np.ndarray,
         v_fin: np.ndarray,
-    ) -> None:
+        mean_of: np.ndarray = _NONE,
+    ) -> tuple[float, float]:
         """Deformed vertices (photo px) -> output px before (``v_out``) and after the turn.
 
         ``v_out = (vertices_photo - offset + 0.5) scale - 0.5`` (the renderer's ``to_output``),
         ``v_fin = v_out +`` :meth:`vertex_shift` ``(v_out)``, in one compiled pass; both are
-        float64 ``(V, 2)`` buffers filled in place.
+        float64 ``(V, 2)`` buffers filled in place. Returns the mean turn (output px) of the
+        vertices ``mean_of``.
         """
         from ttvs.render import kernels
 
-        kernels.turn_vertices(
+        return kernels.turn_vertices(
             vertices_photo, np.asarray(offset, dtype=np.float64), self._scale, self._wv, self._dv,
             self._pivot, self._axes, np.asarray(angles_au, dtype=np.float64) * RAD_PER_AU,
-            v_out, v_fin,
+            v_out, v_fin, mean_of,
         )  # fmt: skip
 
     def vertex_shift(self, vertices_out: np.ndarray, angles_au: np.ndarray) -> np.ndarray:

@@ -23,6 +23,7 @@ import numpy as np
 __all__ = [
     "fill_triangles",
     "fill_identity",
+    "fill_map",
     "fill_smooth",
     "head_field",
     "moving_triangles",
@@ -44,14 +45,112 @@ def packed(m1: np.ndarray) -> np.ndarray:
 
 
 @numba.njit(inline="always")
-def _put(a1, a2, c, x, y):
-    """Store float32 source position ``(x, y)`` of pixel ``c`` of a map row in fixed point."""
+def _put(f1, f2, i, x, y):
+    """Store float32 source position ``(x, y)`` of map pixel ``i`` (flat index) in fixed point."""
     ix = np.int32((x * np.float32(32.0) + _MAGIC) - _MAGIC)
     iy = np.int32((y * np.float32(32.0) + _MAGIC) - _MAGIC)
-    a1[c] = np.uint32(
+    f1[i] = np.uint32(
         (np.uint32((ix >> 5) & 0xFFFF) << _X_SHIFT) | (np.uint32((iy >> 5) & 0xFFFF) << _Y_SHIFT)
     )
-    a2[c] = np.uint16(((iy & 31) << 5) | (ix & 31))
+    f2[i] = np.uint16(((iy & 31) << 5) | (ix & 31))
+
+
+#: columns of a triangle's setup row (:func:`_setup`)
+_A00, _A01, _A02, _A10, _A11, _A12 = 0, 1, 2, 3, 4, 5
+_AX, _AY, _MX, _MY, _K_LONG, _K_UP, _K_LOW, _R0, _R1, _R2 = 6, 7, 8, 9, 10, 11, 12, 13, 14, 15
+
+
+@numba.njit(**_JIT)
+def _setup(vertices, neutral, triangles, tris, y0, y1):
+    """Per triangle: its affine map deformed -> neutral, its corners by y, its rows in ``[y0, y1)``.
+
+    The same float64 formulas as :func:`ttvs.render.warp.affine_to_source` (term by term) and
+    :func:`ttvs.render.warp.rasterize` (corners ordered by ``(y, vertex index)``, rows
+    ``ceil(y_top) <= r < ceil(y_bottom)``), so the pixel sets and the maps are the same.
+    """
+    out = np.empty((tris.shape[0], 16), dtype=np.float64)
+    for k in range(tris.shape[0]):
+        t = tris[k]
+        i0, i1, i2 = triangles[t, 0], triangles[t, 1], triangles[t, 2]
+        d0x, d0y = vertices[i0, 0], vertices[i0, 1]
+        e1x, e1y = vertices[i1, 0] - d0x, vertices[i1, 1] - d0y
+        e2x, e2y = vertices[i2, 0] - d0x, vertices[i2, 1] - d0y
+        det = e1x * e2y - e1y * e2x
+        ok = abs(det) > 1e-12
+        inv_det = 1.0 / det if ok else 0.0
+        n00, n01 = e2y * inv_det, -e2x * inv_det
+        n10, n11 = -e1y * inv_det, e1x * inv_det
+        s0x, s0y = neutral[i0, 0], neutral[i0, 1]
+        f1x, f1y = neutral[i1, 0] - s0x, neutral[i1, 1] - s0y
+        f2x, f2y = neutral[i2, 0] - s0x, neutral[i2, 1] - s0y
+        a00 = f1x * n00 + f2x * n10 if ok else 1.0
+        a01 = f1x * n01 + f2x * n11
+        a10 = f1y * n00 + f2y * n10
+        a11 = f1y * n01 + f2y * n11 if ok else 1.0
+        out[k, _A00], out[k, _A01] = a00, a01
+        out[k, _A02] = s0x - (a00 * d0x + a01 * d0y)
+        out[k, _A10], out[k, _A11] = a10, a11
+        out[k, _A12] = s0y - (a10 * d0x + a11 * d0y)
+        o0, o1, o2 = i0, i1, i2
+        if (vertices[o1, 1] < vertices[o0, 1]) or (vertices[o1, 1] == vertices[o0, 1] and o1 < o0):
+            o0, o1 = o1, o0
+        if (vertices[o2, 1] < vertices[o1, 1]) or (vertices[o2, 1] == vertices[o1, 1] and o2 < o1):
+            o1, o2 = o2, o1
+            if (vertices[o1, 1] < vertices[o0, 1]) or (
+                vertices[o1, 1] == vertices[o0, 1] and o1 < o0
+            ):
+                o0, o1 = o1, o0
+        ax, ay = vertices[o0, 0], vertices[o0, 1]
+        mx, my = vertices[o1, 0], vertices[o1, 1]
+        bx, by = vertices[o2, 0], vertices[o2, 1]
+        out[k, _AX], out[k, _AY], out[k, _MX], out[k, _MY] = ax, ay, mx, my
+        out[k, _K_LONG] = (bx - ax) / (by - ay)
+        out[k, _K_UP] = (mx - ax) / (my - ay)
+        out[k, _K_LOW] = (bx - mx) / (by - my)
+        out[k, _R0] = min(max(np.ceil(ay), y0), y1)
+        out[k, _R1] = min(max(np.ceil(my), y0), y1)
+        out[k, _R2] = min(max(np.ceil(by), y0), y1)
+    return out
+
+
+@numba.njit(**_JIT)
+def _spans(f1, f2, w, setup, t, rb0, rb1, x0, y0):
+    """Draw frame rows ``[rb0, rb1)`` of set-up triangle ``t`` (:func:`_setup`) into the map.
+
+    ``f1``, ``f2`` are the map's flat views and ``w`` its width: no array views are made per row
+    (each one costs a reference count update, more than a short span's pixels).
+    """
+    r_start = max(int(setup[t, _R0]), rb0)
+    r_stop = min(int(setup[t, _R2]), rb1)
+    if r_stop <= r_start:
+        return
+    r1 = int(setup[t, _R1])
+    a00, a01, a02 = setup[t, _A00], setup[t, _A01], setup[t, _A02]
+    a10, a11, a12 = setup[t, _A10], setup[t, _A11], setup[t, _A12]
+    ax, ay, mx, my = setup[t, _AX], setup[t, _AY], setup[t, _MX], setup[t, _MY]
+    k_long, k_up, k_low = setup[t, _K_LONG], setup[t, _K_UP], setup[t, _K_LOW]
+    step_x = np.float32(a00)
+    step_y = np.float32(a10)
+    for r in range(r_start, r_stop):
+        yc = float(r)
+        xa = ax + (yc - ay) * k_long
+        if r < r1:
+            xb = ax + (yc - ay) * k_up
+        else:
+            xb = mx + (yc - my) * k_low
+        xl = min(xa, xb)
+        xr = max(xa, xb)
+        c0 = int(min(max(np.ceil(xl), x0), x0 + w))
+        c1 = int(min(max(np.ceil(xr), x0), x0 + w))
+        if c1 <= c0:
+            continue
+        xs = float(c0)
+        fx = np.float32(a00 * xs + a01 * yc + a02)
+        fy = np.float32(a10 * xs + a11 * yc + a12)
+        base = np.uint64((r - y0) * w + c0 - x0)  # unsigned: no negative-index wraparound
+        for k in range(c1 - c0):
+            off = np.float32(np.int32(k))
+            _put(f1, f2, base + np.uint64(k), fx + step_x * off, fy + step_y * off)
 
 
 @numba.njit(**_JIT)
@@ -77,76 +176,14 @@ def fill_triangles(m1, m2, vertices, neutral, triangles, tris, x0, y0):
     Notes
     -----
     The same rule and the same float64 formulas as :func:`ttvs.render.warp.rasterize` (pixel
-    ``(c, r)`` is inside when ``y_top <= r < y_bottom`` and ``xl <= c < xr``, corners ordered by
-    ``(y, vertex index)``) and :func:`ttvs.render.warp.affine_to_source`, so the pixel sets and
-    the maps are the same as the vectorized functions give.
+    ``(c, r)`` is inside when ``y_top <= r < y_bottom`` and ``xl <= c < xr``) and
+    :func:`ttvs.render.warp.affine_to_source`: the pixel sets and the maps are the same.
     """
     h, w = m2.shape
-    for k in range(tris.shape[0]):
-        t = tris[k]
-        i0, i1, i2 = triangles[t, 0], triangles[t, 1], triangles[t, 2]
-        # the affine map deformed -> neutral (affine_to_source, term by term)
-        d0x, d0y = vertices[i0, 0], vertices[i0, 1]
-        e1x, e1y = vertices[i1, 0] - d0x, vertices[i1, 1] - d0y
-        e2x, e2y = vertices[i2, 0] - d0x, vertices[i2, 1] - d0y
-        det = e1x * e2y - e1y * e2x
-        ok = abs(det) > 1e-12
-        inv_det = 1.0 / det if ok else 0.0
-        n00, n01 = e2y * inv_det, -e2x * inv_det
-        n10, n11 = -e1y * inv_det, e1x * inv_det
-        s0x, s0y = neutral[i0, 0], neutral[i0, 1]
-        f1x, f1y = neutral[i1, 0] - s0x, neutral[i1, 1] - s0y
-        f2x, f2y = neutral[i2, 0] - s0x, neutral[i2, 1] - s0y
-        a00 = f1x * n00 + f2x * n10 if ok else 1.0
-        a01 = f1x * n01 + f2x * n11
-        a10 = f1y * n00 + f2y * n10
-        a11 = f1y * n01 + f2y * n11 if ok else 1.0
-        a02 = s0x - (a00 * d0x + a01 * d0y)
-        a12 = s0y - (a10 * d0x + a11 * d0y)
-        # corners ordered by (y, vertex index), as np.lexsort does in rasterize
-        o0, o1, o2 = i0, i1, i2
-        if (vertices[o1, 1] < vertices[o0, 1]) or (vertices[o1, 1] == vertices[o0, 1] and o1 < o0):
-            o0, o1 = o1, o0
-        if (vertices[o2, 1] < vertices[o1, 1]) or (vertices[o2, 1] == vertices[o1, 1] and o2 < o1):
-            o1, o2 = o2, o1
-            if (vertices[o1, 1] < vertices[o0, 1]) or (
-                vertices[o1, 1] == vertices[o0, 1] and o1 < o0
-            ):
-                o0, o1 = o1, o0
-        ax, ay = vertices[o0, 0], vertices[o0, 1]
-        mx, my = vertices[o1, 0], vertices[o1, 1]
-        bx, by = vertices[o2, 0], vertices[o2, 1]
-        r0 = int(min(max(np.ceil(ay), y0), y0 + h))
-        r1 = int(min(max(np.ceil(my), y0), y0 + h))
-        r2 = int(min(max(np.ceil(by), y0), y0 + h))
-        if r2 <= r0:
-            continue
-        step_x = np.float32(a00)
-        step_y = np.float32(a10)
-        k_long = (bx - ax) / (by - ay)
-        k_up = (mx - ax) / (my - ay)
-        k_low = (bx - mx) / (by - my)
-        for r in range(r0, r2):
-            yc = float(r)
-            xa = ax + (yc - ay) * k_long
-            if r < r1:
-                xb = ax + (yc - ay) * k_up
-            else:
-                xb = mx + (yc - my) * k_low
-            xl = min(xa, xb)
-            xr = max(xa, xb)
-            c0 = int(min(max(np.ceil(xl), x0), x0 + w))
-            c1 = int(min(max(np.ceil(xr), x0), x0 + w))
-            if c1 <= c0:
-                continue
-            xs = float(c0)
-            fx = np.float32(a00 * xs + a01 * yc + a02)
-            fy = np.float32(a10 * xs + a11 * yc + a12)
-            a1 = m1[r - y0]
-            a2 = m2[r - y0]
-            for c in range(c0, c1):
-                off = np.float32(c - c0)
-                _put(a1, a2, c - x0, fx + step_x * off, fy + step_y * off)
+    setup = _setup(vertices, neutral, triangles, tris, y0, y0 + h)
+    f1, f2 = m1.reshape(-1), m2.reshape(-1)
+    for k in range(setup.shape[0]):
+        _spans(f1, f2, w, setup, k, y0, y0 + h, x0, y0)
 
 
 @numba.njit(**_JIT)
@@ -229,13 +266,17 @@ def head_field(q, wg, dg, pivot, axes, angles, grid_px, iterations, min_shift, d
 @numba.njit(**_JIT)
 def fill_identity(m1, m2, x0, y0):
     """Every pixel of the box maps onto itself (frame pixel ``(x0 + c, y0 + r)``)."""
-    h, w = m2.shape
-    for r in range(h):
+    _identity(m1.reshape(-1), m2.reshape(-1), m2.shape[1], x0, y0, 0, m2.shape[0])
+
+
+@numba.njit(**_JIT)
+def _identity(f1, f2, w, x0, y0, r_begin, r_end):
+    for r in range(r_begin, r_end):
         hi = np.uint32(np.uint32(y0 + r) << _Y_SHIFT)
-        a1 = m1[r]
+        base = np.uint64(r * w)
         for c in range(w):
-            a1[c] = hi | (np.uint32(x0 + c) << _X_SHIFT)
-    m2[:] = 0
+            f1[base + np.uint64(c)] = hi | (np.uint32(x0 + c) << _X_SHIFT)
+            f2[base + np.uint64(c)] = 0
 
 
 @numba.njit(**_JIT)
@@ -261,7 +302,13 @@ def fill_smooth(m1, m2, disp, col_i, col_w, row_i, row_w, x0, y0):
     Separable: the coarse rows are first interpolated to the box's columns (n x w values), then
     each pixel row blends two of those rows, a contiguous loop the compiler vectorizes.
     """
-    h, w = m2.shape
+    hx, hy = _columns(disp, col_i, col_w, x0, m2.shape[1])
+    _rows(m1.reshape(-1), m2.reshape(-1), m2.shape[1], hx, hy, row_i, row_w, x0, y0, 0, m2.shape[0])
+
+
+@numba.njit(**_JIT)
+def _columns(disp, col_i, col_w, x0, w):
+    """The coarse rows of ``disp`` interpolated to the frame columns ``[x0, x0 + w)``."""
     n = disp.shape[0]
     hx = np.empty((n, w), dtype=np.float32)
     hy = np.empty((n, w), dtype=np.float32)
@@ -271,24 +318,34 @@ def fill_smooth(m1, m2, disp, col_i, col_w, row_i, row_w, x0, y0):
             a = col_w[x0 + c]
             hx[k, c] = disp[k, j, 0] + a * (disp[k, j + 1, 0] - disp[k, j, 0])
             hy[k, c] = disp[k, j, 1] + a * (disp[k, j + 1, 1] - disp[k, j, 1])
-    xs = np.empty(w, dtype=np.float32)
-    for c in range(w):
-        xs[c] = np.float32(x0 + c)
-    for r in range(h):
-        i = row_i[y0 + r]
-        b = row_w[y0 + r]
-        yr = np.float32(y0 + r)
-        p0x, p1x, p0y, p1y = hx[i], hx[i + 1], hy[i], hy[i + 1]
-        a1 = m1[r]
-        a2 = m2[r]
-        for c in range(w):
-            x = xs[c] + (p0x[c] + b * (p1x[c] - p0x[c]))
-            y = yr + (p0y[c] + b * (p1y[c] - p0y[c]))
-            _put(a1, a2, c, x, y)
+    return hx, hy
 
 
 @numba.njit(**_JIT)
-def turn_vertices(v_photo, offset, scale, weights, depth, pivot, axes, angles, v_out, v_fin):
+def _rows(f1, f2, w, hx, hy, row_i, row_w, x0, y0, r_begin, r_end):
+    """Map rows ``[r_begin, r_end)`` of the box at ``(x0, y0)``: two coarse rows blended."""
+    xs = np.empty(w, dtype=np.float32)
+    for c in range(w):
+        xs[c] = np.float32(x0 + c)
+    hxf, hyf = hx.reshape(-1), hy.reshape(-1)
+    for r in range(r_begin, r_end):
+        i = row_i[y0 + r]
+        b = row_w[y0 + r]
+        yr = np.float32(y0 + r)
+        base = np.uint64(r * w)
+        o0 = np.uint64(i * w)
+        o1 = np.uint64((i + 1) * w)
+        for c in range(w):
+            u = np.uint64(c)
+            x = xs[u] + (hxf[o0 + u] + b * (hxf[o1 + u] - hxf[o0 + u]))
+            y = yr + (hyf[o0 + u] + b * (hyf[o1 + u] - hyf[o0 + u]))
+            _put(f1, f2, base + u, x, y)
+
+
+@numba.njit(**_JIT)
+def turn_vertices(
+    v_photo, offset, scale, weights, depth, pivot, axes, angles, v_out, v_fin, mean_of
+):
     """Deformed vertices in output pixels, before and after the head turn.
 
     Parameters
@@ -308,6 +365,12 @@ def turn_vertices(v_photo, offset, scale, weights, depth, pivot, axes, angles, v
     v_out, v_fin : ndarray, float64, shape (V, 2)
         Receive the vertices without and with the turn (:func:`ttvs.kernel.headpose.displacement`
         written out).
+    mean_of : ndarray, intp, shape (m,)
+        Vertices whose mean turn ``v_fin - v_out`` is returned (0, 0 if empty).
+
+    Returns
+    -------
+    (float, float)
     """
     pitch, yaw, roll = angles[0], angles[1], angles[2]
     cr, sr = np.cos(-roll), np.sin(-roll)
@@ -321,6 +384,12 @@ def turn_vertices(v_photo, offset, scale, weights, depth, pivot, axes, angles, v
         rx, ry = x - pivot[0], y - pivot[1]
         v_fin[k, 0] = x + (cr * rx - sr * ry - rx + sh_x * depth[k]) * weights[k]
         v_fin[k, 1] = y + (sr * rx + cr * ry - ry + sh_y * depth[k]) * weights[k]
+    mx, my = 0.0, 0.0
+    for k in mean_of:
+        mx += v_fin[k, 0] - v_out[k, 0]
+        my += v_fin[k, 1] - v_out[k, 1]
+    m = max(mean_of.shape[0], 1)
+    return mx / m, my / m
 
 
 @numba.njit(**_JIT)
@@ -339,3 +408,28 @@ def moving_triangles(vertices, neutral, triangles, out):
             out[count] = t
             count += 1
     return count
+
+
+@numba.njit(**_JIT)
+def fill_map(m1, m2, disp, col_i, col_w, row_i, row_w, vertices, neutral, triangles, tris, x0, y0):
+    """The whole backward map of a box: smooth field (or identity) with the triangles over it.
+
+    :func:`fill_smooth` (``disp`` of shape ``(n, n, 2)``, ``n >= 2``; the other arguments as
+    there) or, when ``disp`` has no rows, :func:`fill_identity`, then :func:`fill_triangles`
+    (``vertices`` to ``tris``), in one call.
+    """
+    h, w = m2.shape
+    smooth = disp.shape[0] >= 2
+    setup = _setup(vertices, neutral, triangles, tris, y0, y0 + h)
+    if smooth:
+        hx, hy = _columns(disp, col_i, col_w, x0, w)
+    else:
+        hx = np.empty((0, 0), dtype=np.float32)
+        hy = hx
+    f1, f2 = m1.reshape(-1), m2.reshape(-1)
+    if smooth:
+        _rows(f1, f2, w, hx, hy, row_i, row_w, x0, y0, 0, h)
+    else:
+        _identity(f1, f2, w, x0, y0, 0, h)
+    for k in range(setup.shape[0]):
+        _spans(f1, f2, w, setup, k, y0, y0 + h, x0, y0)

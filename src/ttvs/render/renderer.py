@@ -22,6 +22,7 @@ __all__ = ["Renderer", "default_crop"]
 #: Margin (output px) around the frame buffer of a turned head: the mouth is drawn in a view
 #: shifted by the head's displacement at the mouth, which stays well inside it.
 _PAD_PX = 64
+_NO_VERTICES = np.zeros(0, dtype=np.intp)
 
 
 def default_crop(face: Face) -> tuple[int, int, int]:
@@ -112,7 +113,8 @@ class Renderer:
             if self.mouth is None
             else np.concatenate([self.mouth.lips.upper, self.mouth.lips.lower])
         )
-        self._canvas: np.ndarray | None = None  # buffers of turned frames, made on the first
+        self._v_buf: np.ndarray | None = None  # buffers of turned frames, made on the first
+        self._tri_buf = np.zeros(0, dtype=np.intp)
         self.lids = LidLayer(face)
         self._head = (
             None
@@ -259,23 +261,28 @@ class Renderer:
         assert head is not None
         angles = f[HEAD_COLUMNS]
         size, pad = self.size, _PAD_PX
-        if self._canvas is None:  # frame buffers, reused (the frame returned is a copy)
-            n_v, n_t = len(self.neutral), len(self._tris)
-            self._canvas = np.empty((size + 2 * pad, size + 2 * pad, 3), dtype=np.uint8)
-            self._v_buf = np.empty((2, n_v, 2), dtype=np.float64)
-            self._tri_buf = np.empty(n_t, dtype=np.intp)
-        canvas = self._canvas
-        out = canvas[pad : pad + size, pad : pad + size]
-        np.copyto(out, self.image)  # (the last frame's mouth may reach past the remapped box)
+        if self._v_buf is None:  # buffers reused by every turned frame
+            self._v_buf = np.empty((2, len(self.neutral), 2), dtype=np.float64)
+            self._tri_buf = np.empty(len(self._tris), dtype=np.intp)
+        # The frame lives in a flat buffer with `pad` rows (and pixels) of margin before and
+        # after it: the frame itself is a C-contiguous view, and the mouth's shifted view of it
+        # (below) is a strided view of the same memory.
+        row = size * 3
+        margin = pad * row + pad * 3
+        buf = np.empty(2 * margin + size * row, dtype=np.uint8)
+        out = buf[margin : margin + size * row].reshape(size, size, 3)
         v_out, v_fin = self._v_buf
-        head.turn_vertices(np.ascontiguousarray(vertices), self._offset, angles, v_out, v_fin)
+        lips = self._lips if self._lips is not None else _NO_VERTICES
+        shift = head.turn_vertices(
+            np.ascontiguousarray(vertices), self._offset, angles, v_out, v_fin, lips
+        )
         tris = self._tri_buf[
             : kernels.moving_triangles(vertices, self.neutral_photo, self._tris, self._tri_buf)
         ]
-        got = head.source_map(angles)
+        warper = self._warper
+        got = head.source_map(angles, (v_fin, warper.neutral, warper.triangles, tris))
         if got is not None:
             m1, m2, (x0, y0, x1, y1) = got
-            self._warper.fill_source(v_fin, tris, m1, m2, x0, y0)
             cv2.remap(
                 self.image,
                 m1,
@@ -284,16 +291,58 @@ class Renderer:
                 dst=out[y0:y1, x0:x1],
                 borderMode=cv2.BORDER_REPLICATE,
             )
-        elif tris.size:  # the head barely moves: the deformed triangles alone, where they are
-            self._warper.warp(v_fin, out, tris)
+            # the rest of the frame is the photo
+            out[:y0] = self.image[:y0]
+            out[y1:] = self.image[y1:]
+            out[y0:y1, :x0] = self.image[y0:y1, :x0]
+            out[y0:y1, x1:] = self.image[y0:y1, x1:]
+        else:  # the head barely moves: the deformed triangles alone, where they are
+            out[:] = self.image
+            if tris.size:
+                warper.warp(v_fin, out, tris)
         if self.mouth is not None:
-            lips = self._lips
-            shift = (v_fin[lips] - v_out[lips]).mean(axis=0)
-            dx, dy = (int(min(max(round(float(c)), -pad), pad)) for c in shift)
-            view = canvas[pad + dy : pad + dy + size, pad + dx : pad + dx + size]
-            shifted = v_fin - (dx, dy)
-            if self._upright is None:
-                self.mouth.draw(view, shifted, f)
-            else:
-                self._draw_mouth_upright(view, shifted, f)
-        return np.ascontiguousarray(out)
+            dx, dy = (int(min(max(round(c), -pad), pad)) for c in shift)
+            self._draw_mouth_shifted(buf, margin, out, v_fin - (dx, dy), dx, dy, f)
+        return out
+
+    def _draw_mouth_shifted(
+        self,
+        buf: np.ndarray,
+        margin: int,
+        out: np.ndarray,
+        shifted: np.ndarray,
+        dx: int,
+        dy: int,
+        f: np.ndarray,
+    ) -> None:
+        """Draw the interior in a view of ``out`` whose pixel ``(x, y)`` is ``out[y + dy, x + dx]``.
+
+        The view is a strided view of ``buf`` (``out`` with its margins); its pixel rows run on
+        into the next frame row past the left and right edges, so it is used only when the
+        mouth's region (the lips' box with a mouth width around it) stays inside the frame.
+        Otherwise (a mouth at the frame's edge) the frame is copied into a padded canvas.
+        """
+        assert self.mouth is not None
+        size, pad = self.size, _PAD_PX
+        draw = self.mouth.draw if self._upright is None else self._draw_mouth_upright
+        if self._mouth_inside(shifted, dx, dy):
+            start = margin + (dy * size + dx) * 3
+            view = np.lib.stride_tricks.as_strided(
+                buf[start:], shape=(size, size, 3), strides=(size * 3, 3, 1), writeable=True
+            )
+            draw(view, shifted, f)
+            return
+        canvas = np.empty((size + 2 * pad, size + 2 * pad, 3), dtype=np.uint8)
+        canvas[pad : pad + size, pad : pad + size] = out
+        draw(canvas[pad + dy : pad + dy + size, pad + dx : pad + dx + size], shifted, f)
+        out[:] = canvas[pad : pad + size, pad : pad + size]
+
+    def _mouth_inside(self, shifted: np.ndarray, dx: int, dy: int) -> bool:
+        """Whether the lips' box, a mouth width (MW0) around it, lies inside the frame once shifted
+        by ``(dx, dy)``: the interior draws only there."""
+        assert self.mouth is not None and self._lips is not None
+        lips = shifted[self._lips]
+        reach = float(self.mouth.mw) + 4.0
+        lo = lips.min(axis=0) - reach + (dx, dy)
+        hi = lips.max(axis=0) + reach + (dx, dy)
+        return bool(lo.min() >= 0 and hi.max() <= self.size - 1)

@@ -21,6 +21,11 @@ import numpy as np
 
 __all__ = ["rasterize", "affine_to_source", "TriangleWarper"]
 
+# the empty field given to kernels.fill_map for "no smooth field": each pixel maps to itself
+_NO_FIELD = np.zeros((0, 0, 2), dtype=np.float32)
+_NO_CELL = np.zeros(0, dtype=np.int32)
+_NO_WEIGHT = np.zeros(0, dtype=np.float32)
+
 
 def _sort_by_y(tri_xy: np.ndarray, tri_idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Order each triangle's corners by (y, vertex index): the canonical edge orientation."""
@@ -271,10 +276,13 @@ class TriangleWarper:
 
         x0, y0, x1, y1 = box
         m1, m2 = self.maps(x1 - x0, y1 - y0)
-        kernels.fill_identity(
-            kernels.packed(m1), m2, x0, y0
-        )  # pixels outside the triangles map to themselves
-        self.fill_source(vertices, tris, m1, m2, x0, y0)
+        vertices = np.ascontiguousarray(vertices, dtype=np.float64)
+        tris = np.ascontiguousarray(tris, dtype=np.intp)
+        # pixels outside the triangles map to themselves (an empty field: the identity)
+        kernels.fill_map(
+            kernels.packed(m1), m2, _NO_FIELD, _NO_CELL, _NO_WEIGHT, _NO_CELL, _NO_WEIGHT,
+            vertices, self.neutral, self.triangles, tris, x0, y0,
+        )  # fmt: skip
         cv2.remap(
             self.image,
             m1,
