@@ -5,7 +5,9 @@ table-4 ``F_a``, a rounded and a spread shape and blinks, with the motion stage'
 (FAPs 48-50, a few degrees), brows and gaze (``--still``: without them), at 512 x 512, without
 encoding; then
 encodes the same frames to MP4 (H.264 + AAC) and WebM separately. The machine is shared, so each
-measurement is repeated and the best and median runs are printed.
+measurement is repeated and the best and median runs are printed, in wall time with OpenCV's
+default threads and in CPU time (this process) with one thread, which other load disturbs less;
+the stages of a frame are timed in CPU time with one thread.
 
 Run: ``.venv/bin/python bench/bench_render.py [--size 512] [--frames 250] [--repeats 5]
 [--framing portrait photo]``: the render is measured per framing (``portrait``, the default, first),
@@ -21,10 +23,12 @@ import tempfile
 import time
 from pathlib import Path
 
+import cv2
 import numpy as np
 
 from ttvs import face as face_mod
 from ttvs.export import write_video
+from ttvs.kernel.headpose import HEAD_COLUMNS
 from ttvs.render import Renderer
 from ttvs.types import N_FAPS, VISEME_COLUMNS
 from ttvs.viseme import load_visemes
@@ -97,48 +101,70 @@ def main(argv: list[str] | None = None) -> int:
     values = track(args.frames)
     if not args.still:
         values = add_motion(values)
+    threads = cv2.getNumThreads()
     for framing in args.framing:
         renderer = Renderer(face, size=args.size, head=head, framing=framing)
-        for v in values[:20]:  # warm-up
+        for v in values[:20]:  # warm-up (and the compiled loops' first call)
             renderer.frame(deform(v), v)
-        runs, cpu_runs = [], []
-        for _ in range(args.repeats):
-            t0, c0 = time.perf_counter(), time.process_time()
-            for v in values:
-                renderer.frame(deform(v), v)
-            runs.append(args.frames / (time.perf_counter() - t0))
-            cpu_runs.append(args.frames / max(time.process_time() - c0, 1e-9))
+        # OpenCV's default threads (the remap may use both cores), then one thread: the CPU time
+        # of the single-threaded run is what a frame costs whatever else the machine does
+        runs, cpu_runs, cpu_1 = [], [], []
+        for n_threads, cpu in ((threads, cpu_runs), (1, cpu_1)):
+            cv2.setNumThreads(n_threads)
+            for _ in range(args.repeats):
+                t0, c0 = time.perf_counter(), time.process_time()
+                for v in values:
+                    renderer.frame(deform(v), v)
+                if n_threads == threads:
+                    runs.append(args.frames / (time.perf_counter() - t0))
+                cpu.append(args.frames / max(time.process_time() - c0, 1e-9))
+        cv2.setNumThreads(threads)
         best, med = max(runs), statistics.median(runs)
-        # CPU time of this process: less disturbed by other load than wall time (but cv2's
-        # threads count in it too, so on an idle machine wall time can be the faster)
         print(
             f"render (deform + warp + mouth{'' if args.still else ' + head turn'}) "
             f"{args.size}x{args.size}, {framing} framing, {face.name!r} face "
             f"({len(face.vertices)} vertices, {len(face.triangles)} triangles): "
-            f"best {best:.0f} frames/s, median {med:.0f} frames/s, "
-            f"by CPU time best {max(cpu_runs):.0f} frames/s "
-            f"(goal {GOAL_FPS:.0f}: {'met' if best >= GOAL_FPS else 'NOT met'})"
+            f"best {best:.0f} frames/s, median {med:.0f} frames/s "
+            f"(goal {GOAL_FPS:.0f}: {'met' if best >= GOAL_FPS else 'NOT met'}); "
+            f"by CPU time: {threads} OpenCV threads best {max(cpu_runs):.0f}, "
+            f"1 thread best {max(cpu_1):.0f} median {statistics.median(cpu_1):.0f} frames/s"
         )
     renderer = Renderer(face, size=args.size, head=head, framing=args.framing[0])
-    # parts, best of the repeats, on the full-F_a frame
-    v = F_A
+    # the stages of one frame at full F_a, CPU time, one thread, best of the repeats
+    cv2.setNumThreads(1)
+    v = F_A if args.still else add_motion(F_A[None])[0]
     verts = deform(v)
+    renderer.frame(verts, v)
     v_out = renderer.to_output(verts)
     tris = renderer.moving_triangles(verts)
     out = renderer.neutral_frame()
-    parts = {
-        "deform": lambda: deform(v),
-        "warp": lambda: renderer._warper.warp(v_out, out, tris),
-        "mouth": lambda: renderer.mouth.draw(out, v_out, v) if renderer.mouth else None,
-    }
-    if head is not None:
-        turned = add_motion(v[None])[0]
-        parts["head turn"] = lambda: renderer._head.warp(out, turned)
+    parts: dict[str, object] = {"deform": lambda: deform(v)}
+    if head is None:
+        parts["warp (map + remap)"] = lambda: renderer._warper.warp(v_out, out, tris)
+        parts["mouth"] = lambda: renderer.mouth.draw(out, v_out, v) if renderer.mouth else None
+    else:
+        hw, warper = renderer._head, renderer._warper
+        angles = v[HEAD_COLUMNS]
+        v_fin = v_out + hw.vertex_shift(v_out, angles)
+        draw = (v_fin, warper.neutral, warper.triangles, tris)
+        m1, m2, (x0, y0, x1, y1) = hw.source_map(angles, draw)
+        parts["head field"] = lambda: hw.field(angles)
+        parts["field + triangles map"] = lambda: hw.source_map(angles, draw)
+        parts["remap"] = lambda: cv2.remap(
+            renderer.image, m1, m2, cv2.INTER_LINEAR, dst=out[y0:y1, x0:x1],
+            borderMode=cv2.BORDER_REPLICATE,
+        )  # fmt: skip
+        parts["mouth"] = lambda: renderer.mouth.draw(out, v_fin, v) if renderer.mouth else None
+    parts["whole frame"] = lambda: renderer.frame(verts, v)
     line = []
     for name, fn in parts.items():
-        best_us = min(_time(fn, 200) for _ in range(args.repeats))
+        best_us = min(_cpu_us(fn, 50) for _ in range(args.repeats * 4))
         line.append(f"{name} {best_us:.0f} us")
-    print(f"  per frame at F_a ({tris.size} moving triangles): " + ", ".join(line))
+    print(
+        f"  per frame at F_a{'' if head is None else ' with a head turn'} "
+        f"({tris.size} moving triangles; CPU time, 1 thread): " + ", ".join(line)
+    )
+    cv2.setNumThreads(threads)
 
     frames = [renderer.frame(deform(v), v) for v in values]
     sr = 24000
@@ -156,11 +182,11 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def _time(fn, n: int) -> float:
-    t0 = time.perf_counter()
+def _cpu_us(fn, n: int) -> float:
+    c0 = time.process_time()
     for _ in range(n):
         fn()
-    return (time.perf_counter() - t0) / n * 1e6
+    return (time.process_time() - c0) / n * 1e6
 
 
 if __name__ == "__main__":
