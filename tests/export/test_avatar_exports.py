@@ -15,10 +15,12 @@ from fastapi.testclient import TestClient
 from ttvs import export, pipeline
 from ttvs.cli import get_parser, main
 from ttvs.errors import OutputError, UsageError
-from ttvs.export.arkit import arkit_table, arkit_values
+from ttvs.export import ExportInput
+from ttvs.export.arkit import arkit_table, arkit_values, write_arkit
 from ttvs.export.azure import viseme_events
 from ttvs.export.ovr import ovr_table, ovr_weights
 from ttvs.export.rhubarb import mouth_cues
+from ttvs.types import FapTrack
 from ttvs.web import create_app
 
 #: A paragraph with every closure kind: b/p/m, f, l, rounded u/o/ü, wide a, pauses.
@@ -128,6 +130,55 @@ def test_arkit_csv_parses_as_live_link_face(anim, tmp_path):
     heads = np.array([[float(x) for x in r[54:57]] for r in body])
     # radians: the motion stage's few degrees of head motion
     assert 0.005 < np.abs(heads).max() < 0.2
+
+
+def _rotations_from_csv(path) -> dict[str, np.ndarray]:
+    rows = list(csv.DictReader(open(path, encoding="utf-8")))
+    names = arkit_table()[1]
+    return {n: np.array([float(r[n]) for r in rows]) for n in names}
+
+
+def test_arkit_rotation_signs_and_radians(tmp_path):
+    """Live Link Face's signs (arkit.toml [rotation_weights]): HeadPitch + = nod down, HeadYaw +
+    = a turn to the face's own right, HeadRoll + = the top of the head to the face's own left;
+    eyes as the head; |value| = the FAP angle in radians (1 AU = 1e-5 rad)."""
+    v = np.zeros((6, 68))
+    v[1, 47] = 3000  # FAP 48 head_pitch: nod down 0.03 rad
+    v[2, 48] = 5000  # FAP 49 head_yaw: to the face's own left 0.05 rad
+    v[3, 49] = 2000  # FAP 50 head_roll: top of the head to the face's own right 0.02 rad
+    v[4, 22:24] = 10000  # FAPs 23/24: both eyes to the face's own left 0.1 rad
+    v[5, 24:26] = 8000  # FAPs 25/26: both eyes down 0.08 rad
+    track = FapTrack(25.0, v, np.ones(68, bool))
+    out = tmp_path / "rot.csv"
+    write_arkit(out, ExportInput(track, pipeline.Timeline((), (), 0.2, "file")))
+    r = _rotations_from_csv(out)
+    want = {n: np.zeros(6) for n in r}
+    want["HeadPitch"][1] = 0.03  # down: positive, as ARKit's right-handed pitch
+    want["HeadYaw"][2] = -0.05  # to the face's left: negative (LLF's left-handed yaw)
+    want["HeadRoll"][3] = -0.02  # to the face's right: negative
+    want["LeftEyeYaw"][4] = want["RightEyeYaw"][4] = -0.1
+    want["LeftEyePitch"][5] = want["RightEyePitch"][5] = 0.08
+    for n in r:
+        assert r[n] == pytest.approx(want[n], abs=1e-6), n
+
+
+def test_arkit_head_follows_the_nods(anim, tmp_path):
+    """On the motion stage's own nods (head down, FAP 48 rising): HeadPitch rises, in radians."""
+    out = tmp_path / "face.csv"
+    pipeline.write_outputs(anim, arkit=out)
+    r = _rotations_from_csv(out)
+    fap = anim.track.values
+    for name, col, sign in (("HeadPitch", 47, 1), ("HeadYaw", 48, -1), ("HeadRoll", 49, -1)):
+        assert r[name] == pytest.approx(sign * fap[:, col] * 1e-5, abs=1e-6), name
+    for name, col, sign in (("LeftEyeYaw", 22, -1), ("RightEyePitch", 25, 1)):
+        assert r[name] == pytest.approx(sign * fap[:, col] * 1e-5, abs=1e-6), name
+    nods = [g for g in anim.gestures if g.kind == "nod"]
+    assert len(nods) >= 5
+    fps = anim.track.fps
+    for g in nods:
+        a, b = _frame(g.start_s, fps, len(fap)), _frame(g.end_s, fps, len(fap))
+        peak = a + int(np.argmax(fap[a : b + 1, 47]))
+        assert r["HeadPitch"][peak] - r["HeadPitch"][a] > np.radians(0.5), g.start_s
 
 
 # --- OVR -------------------------------------------------------------------------------------
