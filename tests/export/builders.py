@@ -18,6 +18,19 @@ from ttvs.types import (
 
 DURATION_S = 0.9
 
+#: Held-out sentences for the avatar exports (no mapping was tuned on them): zero initials
+#: (a o e ai ao ou an en ang, weng, yue, yuan, er), the apical vowel after zh/sh/z/c, b/p/m, f
+#: and l in many contexts, rounded u/o/ü, sentence pauses.
+HELD_OUT_SENTENCES = (
+    "我爱北京天安门，天安门上太阳升。",
+    "欧阳阿姨饿了，二话不说就去买包子。",
+    "分发飞机票的服务员很温和。",
+    "鹅鹅鹅，曲项向天歌。",
+    "昂首挺胸，熬夜看书。",
+    "哦，原来如此，恩情难忘。",
+    "翁老师约我明天去游泳。",
+)
+
 
 def make_timeline() -> Timeline:
     """你好 (ni3 hao3) between two pauses, 0.9 s."""

@@ -23,6 +23,8 @@ from ttvs.export.rhubarb import mouth_cues
 from ttvs.types import FapTrack
 from ttvs.web import create_app
 
+from .builders import HELD_OUT_SENTENCES
+
 #: A paragraph with every closure kind: b/p/m, f, l, rounded u/o/ü, wide a, pauses.
 PARAGRAPH = (
     "爸爸妈妈不怕风雨，每天早上跑步。 福建的朋友喜欢喝绿茶，"
@@ -299,6 +301,91 @@ def test_neural_voice_sentence(tmp_path):
     assert r >= 0.9
     events = viseme_events(anim.speech.timeline)
     assert 21 in {v for v, _ in events} and 18 in {v for v, _ in events}
+
+
+# --- at rest, and held-out sentences ---------------------------------------------------------
+
+
+def _check_every_format(anim, tmp_path) -> dict[str, int]:
+    """The issue's checks on one animation, every format; returns how many of each were seen."""
+    n, fps = anim.track.n_frames, anim.track.fps
+    shapes, *_ = arkit_table()
+    ak, _ = arkit_values(anim.track)
+    col = {s: ak[:, shapes.index(s)] for s in shapes}
+    names, _ = ovr_table()
+    w = ovr_weights(anim.visual_keyframes, n, fps)
+    dur = anim.speech.timeline.duration_s
+    cues = mouth_cues(anim.visual_keyframes, dur)
+    seen = {}
+
+    def top(t_s):
+        return names[int(np.argmax(w[_frame(t_s, fps, n)]))]
+
+    assert np.corrcoef(col["JawOpen"], anim.track.values[:, 2])[0, 1] >= 0.9
+    assert ((ak >= 0) & (ak <= 1)).all()
+    assert np.abs(w.sum(axis=1) - 1.0).max() <= 1e-6 and w.min() >= 0.0
+    checks = {
+        "I_bpm": lambda f, t: (
+            (min(col["MouthPressLeft"][f], col["MouthPressRight"][f]) >= 0.5
+             or col["MouthClose"][f] >= col["JawOpen"][f] - 0.02)
+            and top(t) == "PP" and _cue_at(cues, t) == "A"
+        ),
+        "I_f": lambda f, t: (
+            col["MouthRollLower"][f] >= 0.5 and top(t) == "FF" and _cue_at(cues, t) == "G"
+        ),
+        "I_l": lambda f, t: _cue_at(cues, t) == "H",
+        "F_u": lambda f, t: (
+            max(col["MouthFunnel"][f], col["MouthPucker"][f]) >= 0.5
+            and top(t) in ("ou", "oh") and _cue_at(cues, t) == "F"
+        ),
+        "F_a": lambda f, t: col["JawOpen"][f] >= 0.3 and _cue_at(cues, t) == "D",
+        "REST": lambda f, t: (
+            col["JawOpen"][f] <= 0.05 and top(t) == "sil" and _cue_at(cues, t) == "X"
+        ),
+    }  # fmt: skip
+    checks["F_o"] = checks["F_u"]
+    checks["F_v"] = lambda f, t: _cue_at(cues, t) == "F"
+    for k in _shown(anim, tuple(checks)):
+        assert checks[k.viseme](_frame(k.t_s, fps, n), k.t_s), (k.viseme, k.t_s)
+        seen[k.viseme] = seen.get(k.viseme, 0) + 1
+    assert cues[0][2] == "X" and cues[-1][2] == "X"
+    # the files, in their own terms
+    out = {f: tmp_path / f"o.{f}.{x}" for f, x in
+           (("arkit", "csv"), ("ovr", "csv"), ("rhubarb", "json"), ("azure", "json"))}  # fmt: skip
+    pipeline.write_outputs(anim, **out)
+    rows = list(csv.reader(out["arkit"].open(encoding="utf-8")))
+    assert len(rows) == n + 1 and all(len(r) == ARKIT_COLUMNS and r[1] == "61" for r in rows[1:])
+    rows = list(csv.reader(out["ovr"].open(encoding="utf-8")))
+    assert rows[0] == ["frame", "t_s", *names] and len(rows) == n + 1
+    doc = json.loads(out["rhubarb"].read_text(encoding="utf-8"))
+    assert [(c["start"], c["end"], c["value"]) for c in doc["mouthCues"]] == cues
+    events = json.loads(out["azure"].read_text(encoding="utf-8"))
+    assert events[0] == {"VisemeId": 0, "AudioOffset": 0} and events[-1]["VisemeId"] == 0
+    return seen
+
+
+def test_paragraph_every_format_and_rest(anim, tmp_path):
+    seen = _check_every_format(anim, tmp_path)
+    assert seen["REST"] >= 6 and seen["I_bpm"] >= 10 and seen["I_f"] >= 3
+
+
+@pytest.mark.parametrize("engine", ["silent", "fastspeech2"])
+@pytest.mark.parametrize("text", HELD_OUT_SENTENCES)
+def test_held_out_sentences_every_format(text, engine, tmp_path):
+    anim = pipeline.animate(pipeline.speak(text, engine=engine))
+    seen = _check_every_format(anim, tmp_path)
+    assert seen["REST"] >= 2
+
+
+def test_held_out_sentences_cover_the_checks(tmp_path):
+    """Together the held-out set exercises every check (so none passes vacuously)."""
+    total: dict[str, int] = {}
+    for text in HELD_OUT_SENTENCES:
+        anim = pipeline.animate(pipeline.speak(text, engine="silent"))
+        for k, v in _check_every_format(anim, tmp_path).items():
+            total[k] = total.get(k, 0) + v
+    assert {"I_bpm", "I_f", "I_l", "F_u", "F_o", "F_v", "F_a", "REST"} <= set(total), total
+    assert total["I_bpm"] >= 8 and total["I_f"] >= 4, total
 
 
 # --- the registry ----------------------------------------------------------------------------

@@ -14,17 +14,8 @@ from ttvs.export.azure import azure_table, phone_visemes, viseme_events
 from ttvs.kernel.pinyin import FINALS, INITIALS, split
 from ttvs.types import Timeline
 
-#: Sentences no other export test uses: zero initials (a o e ai ao ou an en ang, weng, yue, yuan,
-#: er), the apical vowel after zh/sh/z/c, b/p/m and f in many contexts.
-HELD_OUT = (
-    "我爱北京天安门，天安门上太阳升。",
-    "欧阳阿姨饿了，二话不说就去买包子。",
-    "分发飞机票的服务员很温和。",
-    "鹅鹅鹅，曲项向天歌。",
-    "昂首挺胸，熬夜看书。",
-    "哦，原来如此，恩情难忘。",
-    "翁老师约我明天去游泳。",
-)
+from .builders import HELD_OUT_SENTENCES as HELD_OUT
+
 ZERO_INITIAL_19 = ("a", "ai", "an", "ang", "ao", "e", "ei", "en", "o", "ou")
 
 
