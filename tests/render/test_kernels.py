@@ -14,8 +14,8 @@ from ttvs.render.head import GRID_PX, ITERATIONS
 from ttvs.render.warp import affine_to_source, rasterize
 
 
-def _reference_map(v, neutral, tris_mesh, tris, x0, y0, w, h, base_xy):
-    """The map the numpy path made: rasterize + affine_to_source + scatter, then convertMaps."""
+def _reference_map(v, neutral, tris_mesh, tris, x0, y0, w, h, base_xy, fixed=True):
+    """The map the numpy path made: rasterize + affine_to_source + scatter (then convertMaps)."""
     xy = base_xy.copy()
     sel = tris_mesh[tris]
     span_tri, row, start, stop = rasterize(v - (x0, y0), sel, w, h)
@@ -29,7 +29,7 @@ def _reference_map(v, neutral, tris_mesh, tris, x0, y0, w, h, base_xy):
         off = np.arange(b - a, dtype=np.float32)
         xy[r, a:b, 0] = first[0] + np.float32(a_t[0, 0]) * off
         xy[r, a:b, 1] = first[1] + np.float32(a_t[1, 0]) * off
-    return cv2.convertMaps(xy, None, cv2.CV_16SC2)
+    return cv2.convertMaps(xy, None, cv2.CV_16SC2) if fixed else xy
 
 
 @pytest.fixture(scope="module")
@@ -69,6 +69,16 @@ def test_compiled_triangle_map_is_the_numpy_one_bit_for_bit(mesh, box):
     )  # fmt: skip
     np.testing.assert_array_equal(f1, m1)
     np.testing.assert_array_equal(f2, m2)
+    # and the float map of the still frame, unrounded
+    xy = np.empty((h, w, 2), np.float32)
+    kernels.fill_map(
+        xy, None, np.zeros((0, 0, 2), np.float32), *empty, *empty,
+        moved, neutral, tris_mesh, tris, x0, y0,
+    )  # fmt: skip
+    want = _reference_map(
+        moved, neutral, tris_mesh, tris, x0, y0, w, h, np.dstack([gx, gy]), fixed=False
+    )
+    np.testing.assert_array_equal(xy, want)
 
 
 def test_smooth_map_is_the_resized_field_within_a_32nd_of_a_pixel():

@@ -46,13 +46,22 @@ def packed(m1: np.ndarray) -> np.ndarray:
 
 @numba.njit(inline="always")
 def _put(f1, f2, i, x, y):
-    """Store float32 source position ``(x, y)`` of map pixel ``i`` (flat index) in fixed point."""
-    ix = np.int32((x * np.float32(32.0) + _MAGIC) - _MAGIC)
-    iy = np.int32((y * np.float32(32.0) + _MAGIC) - _MAGIC)
-    f1[i] = np.uint32(
-        (np.uint32((ix >> 5) & 0xFFFF) << _X_SHIFT) | (np.uint32((iy >> 5) & 0xFFFF) << _Y_SHIFT)
-    )
-    f2[i] = np.uint16(((iy & 31) << 5) | (ix & 31))
+    """Store float32 source position ``(x, y)`` of map pixel ``i`` (flat index).
+
+    Fixed point into ``f1`` (uint32) and ``f2`` (uint16), or, when ``f2`` is None, as the float
+    pair ``f1[2 i], f1[2 i + 1]`` of a float32 map (the compiler drops the other branch).
+    """
+    if f2 is None:
+        f1[i * np.uint64(2)] = x
+        f1[i * np.uint64(2) + np.uint64(1)] = y
+    else:
+        ix = np.int32((x * np.float32(32.0) + _MAGIC) - _MAGIC)
+        iy = np.int32((y * np.float32(32.0) + _MAGIC) - _MAGIC)
+        f1[i] = np.uint32(
+            (np.uint32((ix >> 5) & 0xFFFF) << _X_SHIFT)
+            | (np.uint32((iy >> 5) & 0xFFFF) << _Y_SHIFT)
+        )
+        f2[i] = np.uint16(((iy & 31) << 5) | (ix & 31))
 
 
 #: columns of a triangle's setup row (:func:`_setup`)
@@ -272,11 +281,16 @@ def fill_identity(m1, m2, x0, y0):
 @numba.njit(**_JIT)
 def _identity(f1, f2, w, x0, y0, r_begin, r_end):
     for r in range(r_begin, r_end):
-        hi = np.uint32(np.uint32(y0 + r) << _Y_SHIFT)
         base = np.uint64(r * w)
-        for c in range(w):
-            f1[base + np.uint64(c)] = hi | (np.uint32(x0 + c) << _X_SHIFT)
-            f2[base + np.uint64(c)] = 0
+        if f2 is None:
+            yr = np.float32(y0 + r)
+            for c in range(w):
+                _put(f1, f2, base + np.uint64(c), np.float32(x0 + c), yr)
+        else:
+            hi = np.uint32(np.uint32(y0 + r) << _Y_SHIFT)
+            for c in range(w):
+                f1[base + np.uint64(c)] = hi | (np.uint32(x0 + c) << _X_SHIFT)
+                f2[base + np.uint64(c)] = 0
 
 
 @numba.njit(**_JIT)
@@ -416,18 +430,16 @@ def fill_map(m1, m2, disp, col_i, col_w, row_i, row_w, vertices, neutral, triang
 
     :func:`fill_smooth` (``disp`` of shape ``(n, n, 2)``, ``n >= 2``; the other arguments as
     there) or, when ``disp`` has no rows, :func:`fill_identity`, then :func:`fill_triangles`
-    (``vertices`` to ``tris``), in one call.
+    (``vertices`` to ``tris``), in one call. With ``m2`` None, ``m1`` is a float32 map
+    ``(h, w, 2)`` (``cv2.remap``'s ``CV_32FC2``) and receives the same positions unrounded.
     """
-    h, w = m2.shape
+    h, w = m1.shape[0], m1.shape[1]
     smooth = disp.shape[0] >= 2
     setup = _setup(vertices, neutral, triangles, tris, y0, y0 + h)
+    f1 = m1.reshape(-1)
+    f2 = None if m2 is None else m2.reshape(-1)
     if smooth:
         hx, hy = _columns(disp, col_i, col_w, x0, w)
-    else:
-        hx = np.empty((0, 0), dtype=np.float32)
-        hy = hx
-    f1, f2 = m1.reshape(-1), m2.reshape(-1)
-    if smooth:
         _rows(f1, f2, w, hx, hy, row_i, row_w, x0, y0, 0, h)
     else:
         _identity(f1, f2, w, x0, y0, 0, h)

@@ -180,6 +180,7 @@ class TriangleWarper:
         # map buffers for any box of the frame (a box's map is a C-contiguous prefix of them)
         self._buf1 = np.empty(self.height * self.width * 2, dtype=np.int16)
         self._buf2 = np.empty(self.height * self.width, dtype=np.uint16)
+        self._xy = np.empty(self.height * self.width * 2, dtype=np.float32)
 
     def maps(self, w: int, h: int) -> tuple[np.ndarray, np.ndarray]:
         """Scratch fixed-point maps for a ``w x h`` box: int16 ``(h, w, 2)`` and uint16 ``(h, w)``.
@@ -275,18 +276,21 @@ class TriangleWarper:
         from ttvs.render import kernels
 
         x0, y0, x1, y1 = box
-        m1, m2 = self.maps(x1 - x0, y1 - y0)
+        h, w = y1 - y0, x1 - x0
+        xy = self._xy[: h * w * 2].reshape(h, w, 2)
         vertices = np.ascontiguousarray(vertices, dtype=np.float64)
         tris = np.ascontiguousarray(tris, dtype=np.intp)
-        # pixels outside the triangles map to themselves (an empty field: the identity)
+        # pixels outside the triangles map to themselves (an empty field: the identity); a
+        # float map (the still frame as it always was: OpenCV samples float maps exactly, fixed
+        # point to 1/32 px, which moves a pixel by a level here and there)
         kernels.fill_map(
-            kernels.packed(m1), m2, _NO_FIELD, _NO_CELL, _NO_WEIGHT, _NO_CELL, _NO_WEIGHT,
+            xy, None, _NO_FIELD, _NO_CELL, _NO_WEIGHT, _NO_CELL, _NO_WEIGHT,
             vertices, self.neutral, self.triangles, tris, x0, y0,
         )  # fmt: skip
         cv2.remap(
             self.image,
-            m1,
-            m2,
+            xy,
+            None,
             cv2.INTER_LINEAR,
             dst=out[y0:y1, x0:x1],
             borderMode=cv2.BORDER_REPLICATE,
