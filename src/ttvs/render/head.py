@@ -141,6 +141,15 @@ class HeadWarper:
         if box is None:
             return None
         x0, y0, x1, y1 = box
+        if draw is not None and draw[3].size:
+            # the whole of every drawn triangle: one clipped at the box's edge would end in a
+            # seam there (the chin's triangles reach below the turning part at small angles, and
+            # their vertices move by their own, exact shift, more than the field's there)
+            p = draw[0][draw[2][draw[3]]].reshape(-1, 2)
+            lo, hi = np.ceil(p.min(axis=0)), np.ceil(p.max(axis=0))
+            x0, y0 = (int(min(max(a, 0), b)) for a, b in zip(lo, (x0, y0), strict=True))
+            x1, y1 = (int(max(min(a, self.size), b)) for a, b in zip(hi, (x1, y1), strict=True))
+            box = (x0, y0, x1, y1)
         if disp.shape[0] == 1:  # a single grid point: a constant field, upsampled from 2 x 2
             disp = np.repeat(np.repeat(disp, 2, axis=0), 2, axis=1)
         h, w = y1 - y0, x1 - x0
