@@ -157,6 +157,24 @@ def _phrase_reading(word: str) -> tuple[str | None, ...] | None:
 
 
 @cache
+def _cedict_phrases() -> dict[str, list[list[str]]]:
+    """CC-CEDICT's words with their pinyin, as PyPI ``pypinyin-dict`` packages them (read
+    directly: its ``load()``, which would rewrite pypinyin's own tables, is never called)."""
+    from pypinyin_dict.phrase_pinyin_data import cc_cedict
+
+    return cc_cedict.phrases_dict
+
+
+@lru_cache(maxsize=65536)
+def _cedict_reading(word: str) -> tuple[str | None, ...] | None:
+    """CC-CEDICT's reading of a multi-character word, tone-3 style, or None if it has none."""
+    entry = _cedict_phrases().get(word)
+    if entry is None or len(entry) != len(word):
+        return None
+    return tuple(tone3(alts[0]) for alts in entry)
+
+
+@cache
 def own_phrases() -> dict[str, tuple[str, ...]]:
     """ttvs's phrase table ``data/text/phrases.txt``: word -> readings (validated)."""
     name = "ttvs/data/text/phrases.txt"
@@ -289,12 +307,14 @@ def _own_reading(text: str, i: int, span: list[tuple[int, int, bool]]) -> str | 
 def _phrase_hint(
     text: str, i: int, word: str, off: int, span: list[tuple[int, int, bool]]
 ) -> str | None:
-    """The phrase-dictionary reading of ``text[i]``: its jieba word's, else the one all covering
-    phrases that cut no dictionary word agree on."""
+    """The phrase-dictionary reading of ``text[i]``: its jieba word's (pypinyin's phrase
+    dictionary, else CC-CEDICT's), else the one all covering pypinyin phrases that cut no
+    dictionary word agree on."""
     if len(word) > 1:
-        r = _phrase_reading(word)
-        if r is not None:
-            return r[off]
+        for lookup in (_phrase_reading, _cedict_reading):
+            r = lookup(word)
+            if r is not None and r[off] is not None:
+                return r[off]
     found = set()
     for w, o in _covering(text, i, _phrases(), _MAX_PHRASE):
         if _cuts_word(span, i - o, i - o + len(w)):
