@@ -80,12 +80,58 @@ def test_replayed_choice_is_the_real_one(cpp_evidence) -> None:
 @pytest.mark.slow
 def test_cross_validated_estimate_reaches_the_bar(cpp_evidence) -> None:
     """Own phrases and rules count on a fold only if they help on the other folds: measured
-    2026-12-15, 10-fold 98.06 %, leave-one-out 98.06 % (dev 98.65 %)."""
+    2026-12-15 with CC-CEDICT word readings, 10-fold 98.12 %, 5-fold 98.08 %, leave-one-out
+    98.12 % (dev 98.64 %; before CC-CEDICT: 98.06, 98.02, 98.06 %)."""
     from ttvs.text import evaluate
 
     _, ev = cpp_evidence
     g = evaluate.gains(ev)
     assert all(sum(v.values()) >= 0 for v in g[0].values())  # no own phrase does net harm
     assert all(sum(v.values()) >= 0 for v in g[1].values())  # nor a rule
-    assert evaluate.kfold(ev, 10, g=g) >= 0.98
-    assert evaluate.leave_one_out(ev, g) >= 0.98
+    assert evaluate.kfold(ev, 10, g=g) >= 0.981
+    assert evaluate.kfold(ev, 5, g=g) >= 0.980
+    assert evaluate.leave_one_out(ev, g) >= 0.981
+
+
+def _evidence(gold: str, own=(), rules=(), probs=None):
+    from ttvs.text.evaluate import Evidence
+
+    probs = probs or {"chuan2": 0.99, "zhuan4": 0.01}  # the model is sure of the wrong one
+    return Evidence(gold, tuple(own), tuple(rules), None, None, probs)
+
+
+@pytest.mark.parametrize("k", [None, 2, 5, 10])
+def test_cross_validation_cannot_leak(k) -> None:
+    """An own phrase or rule that fixes one sentence only earns nothing on it (it was written
+    from that sentence); one that fixes two sentences counts on both. ``k`` None: leave-one-out."""
+    from ttvs.text import evaluate
+
+    def estimate(ev):
+        if k is None:
+            return evaluate.leave_one_out(ev)
+        return evaluate.kfold(ev, k)
+
+    easy = [_evidence("hang2", probs={"hang2": 0.9, "xing2": 0.1}) for _ in range(98)]
+    phrase = _evidence("zhuan4", own=[("自传", 1)])  # 自传 zi4 zhuan4 is an own phrase
+    rule = _evidence("zhuan4", rules=[(0, "zhuan4")])
+    for special in ([phrase], [rule], [phrase, rule]):
+        ev = easy + special
+        assert all(evaluate.decide(e) == e.gold for e in ev)  # on the dev set itself: all right
+        assert estimate(ev) == 98 / len(ev), special  # unseen: each single fix is wrong
+    for special in ([phrase, phrase], [rule, rule]):
+        assert estimate(easy + special) == 1.0  # each of the two earns its place on the other
+
+
+def test_cedict_fills_the_gaps_of_pypinyins_phrases() -> None:
+    """A polyphone whose jieba word pypinyin's phrase dictionary lacks takes the word's
+    CC-CEDICT reading (泊头市 Bótóu, 翘曲 qiàoqū) instead of the model's guess (pō, qǔ), and
+    pypinyin's own tables are left as they were (pypinyin-dict's load() is never called)."""
+    from pypinyin.phrases_dict import phrases_dict
+
+    from ttvs.text import g2p
+
+    assert "泊头市" not in phrases_dict and "翘曲" not in phrases_dict
+    assert per_char_pinyin("他是泊头市人。")[2] == "bo2"
+    assert per_char_pinyin("这块木板受潮后翘曲了。")[8] == "qu1"
+    assert g2p._cedict_reading("泊头市") == ("bo2", "tou2", "shi4")
+    assert "泊头市" not in phrases_dict  # not loaded into pypinyin

@@ -7,7 +7,8 @@ How a character's reading is chosen (measured on the CPP dev split, see ``bench/
    words the neural model reads wrongly with high confidence. Then the context rules of
    ``data/text/polyphone_rules.txt`` (``《...传》`` is zhuàn, ``很长`` is cháng, ...).
 2. A polyphonic character (several readings in CC-CEDICT) gets the reading of its word from
-   pypinyin's phrase dictionary -- the jieba word containing it, or else the one reading that all
+   pypinyin's phrase dictionary -- the jieba word containing it (CC-CEDICT's reading of the word,
+   from PyPI ``pypinyin-dict``, where pypinyin lacks it), or else the one reading that all
    dictionary phrases covering it agree on -- unless the g2pM BiLSTM (:mod:`ttvs.text.bilstm`)
    prefers another reading with probability above :data:`MODEL_OVERRULES`. Without a phrase,
    the character's default from ``polyphone_rules.txt`` if it has one, else the BiLSTM decides.
