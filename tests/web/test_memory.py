@@ -74,7 +74,9 @@ def test_a_result_keeps_its_payload_as_bytes():
 
 
 def test_the_result_cache_is_bounded_in_bytes(make_client):
-    budget = 600_000
+    # room for one result of the longest text below (好久不见。x12: 607 KB since results carry the
+    # side view's articulator track, 25 KB of it) and not for two
+    budget = 650_000
     client = make_client(memory_bytes=budget)
     svc = client.app.state.service
     words = ["你好。", "谢谢你。", "再见了。", "早上好。", "晚上好。", "我们走吧。", "好久不见。"]

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from ttvs import pipeline
-from ttvs.types import VISEME_FAPS
+from ttvs.types import ARTICULATOR_COLUMNS, VISEME_FAPS, ArticulatorTrack
 from ttvs.web.cache import deep_nbytes
 
 #: Eyelid FAPs (19-22) sent to the page beside the 28 viseme FAPs.
@@ -37,6 +37,7 @@ class Result:
     doc: bytes
     track: bytes
     display: bytes
+    articulators: bytes = b"null"
     has_audio: bool = False
     nbytes: int = 0  #: memory held (the cache's byte budget counts it)
 
@@ -45,10 +46,11 @@ class Result:
         return float(self.anim.speech.timeline.duration_s)
 
     def payload(self) -> bytes:
-        """The ``/speak`` answer: ``doc`` with ``track`` and ``display`` added."""
+        """The ``/speak`` answer: ``doc`` with ``track``, ``display`` and ``articulators``."""
         return b"".join(
-            (self.doc[:-1], b',"track":', self.track, b',"display":', self.display, b"}")
-        )
+            (self.doc[:-1], b',"track":', self.track, b',"display":', self.display,
+             b',"articulators":', self.articulators, b"}")
+        )  # fmt: skip
 
     def stream_line(self, index: int, text: str, offset_s: float, audio_b64: str | None) -> bytes:
         """One NDJSON line of ``/speak/stream`` for this result as chunk ``index``."""
@@ -76,6 +78,8 @@ class Result:
                 self.display,
                 b',"track":',
                 self.track,
+                b',"articulators":',
+                self.articulators,
                 b",",
                 tail[1:],
                 b"\n",
@@ -116,6 +120,7 @@ def build_result(rid: str, body: dict, anim: pipeline.Animation, base_url: str) 
         doc=dumps(doc),
         track=dumps(encode_track(anim.track)),
         display=dumps(display_dict(anim)),
+        articulators=dumps(encode_articulators(anim.articulators)),
         has_audio=has_audio,
     )
     res.nbytes = deep_nbytes(res)
@@ -140,6 +145,29 @@ def encode_track(track: Any, faps: tuple[int, ...] | None = None) -> dict:
         "fps": float(track.fps),
         "n_frames": int(vals.shape[0]),
         "faps": [int(f) for f in faps],
+        "encoding": "float32-le-base64",
+        "shape": [int(vals.shape[0]), int(vals.shape[1])],
+        "data": base64.b64encode(vals.tobytes()).decode("ascii"),
+    }
+
+
+def encode_articulators(arts: ArticulatorTrack | None) -> dict | None:
+    """The side view's articulator track as the page needs it: base64 float32, row-major.
+
+    All of :data:`~ttvs.types.ARTICULATOR_COLUMNS` (the drawing needs the place, back and root
+    columns the CSV leaves out), 48 bytes a frame: a third of the FAP matrix.
+
+    >>> d = encode_articulators(ArticulatorTrack(25.0, np.zeros((3, 12), np.float32)))
+    >>> d["shape"], d["columns"][0], len(base64.b64decode(d["data"]))
+    ([3, 12], 'jaw_open_mm', 144)
+    """
+    if arts is None:
+        return None
+    vals = np.ascontiguousarray(arts.values, dtype="<f4")
+    return {
+        "fps": float(arts.fps),
+        "n_frames": int(vals.shape[0]),
+        "columns": list(ARTICULATOR_COLUMNS),
         "encoding": "float32-le-base64",
         "shape": [int(vals.shape[0]), int(vals.shape[1])],
         "data": base64.b64encode(vals.tobytes()).decode("ascii"),

@@ -860,6 +860,280 @@ function drawCursors(t) {
 }
 
 /* ---------------------------------------------------------------------------------------- */
+/* Side view: the learner's midsagittal drawing (issue 13)                                    */
+/*
+ * The same model and drawing as the server's ttvs/render/side.py (geometry() and
+ * SideView.frame), evaluated here from the articulator track the /speak answer carries
+ * ("articulators": 12 columns per frame, ttvs.types.ARTICULATOR_COLUMNS). Millimetres in a head
+ * frame whose origin is the upper incisors' edge, x toward the back of the head, y up; the face
+ * looks left. The frame shown at time t is the linear interpolation of the two track frames
+ * around t, as for the FAPs (sampleTrack), so the side and front views show the same instant and
+ * the slow-motion control slows both. A browser test (tests/web/test_browser_side.py) checks this
+ * geometry against Python's, point by point, and the drawing against the Python render.
+ */
+
+const SIDE = {
+  view: [-34.0, -50.0, 100.0],  // VIEW_MM: x0, y0, side
+  rgb: {
+    bg: [250, 250, 247], skin: [240, 214, 192], skin_edge: [150, 110, 90], air: [255, 255, 255],
+    nasal: [226, 238, 250], bone: [214, 200, 186], tongue: [214, 92, 110],
+    tongue_edge: [140, 40, 60], teeth: [255, 253, 240], teeth_edge: [120, 120, 110],
+    lip: [222, 150, 140], velum: [226, 150, 150], arrow: [40, 110, 210], label: [40, 40, 40],
+  },
+  condyle: [78.0, 22.0],
+  tipPlaces: [[3.0, 4.5], [8.0, 11.0], [13.0, 15.0]],
+  bladeRef: [22.0, 19.5],
+  hardBack: [32.0, 20.5],
+  palate: [[1.0, 1.0], [3.0, 4.5], [5.5, 9.0], [8.0, 11.5], [11.0, 14.0], [15.0, 16.5],
+           [22.0, 19.5], [30.0, 21.0], [38.0, 20.8], [44.0, 19.5]],
+  upperIncisor: [[0.0, 0.0], [-2.2, 4.0], [-3.2, 10.0], [-3.0, 14.0], [1.5, 15.0], [4.5, 11.0],
+                 [2.8, 4.5], [1.0, 1.0]],
+  lowerIncisor: [[0.8, -0.8], [-1.2, -5.0], [-1.6, -12.0], [1.0, -15.0], [4.8, -12.0],
+                 [4.5, -5.0], [2.4, -1.5]],
+  mandible: [[-6.0, -13.0], [-9.0, -22.0], [-8.0, -30.0], [2.0, -36.0], [20.0, -38.0],
+             [40.0, -40.0]],
+  floor: [[5.0, -13.0], [14.0, -24.0], [30.0, -30.0], [46.0, -34.0]],
+  pharynxX: 62.0,
+  columns: ["jaw_open_mm", "lip_aperture_mm", "lip_protrusion_mm", "lip_teeth_gap_mm",
+            "tongue_tip_gap_mm", "tongue_blade_gap_mm", "tongue_dorsum_gap_mm", "tongue_tip_curl",
+            "velum_open", "tongue_tip_place", "tongue_dorsum_back", "tongue_root_back"],
+};
+
+const v2 = {
+  add: (a, b) => [a[0] + b[0], a[1] + b[1]],
+  sub: (a, b) => [a[0] - b[0], a[1] - b[1]],
+  mul: (a, k) => [a[0] * k, a[1] * k],
+  mix: (a, b, w) => [(1 - w) * a[0] + w * b[0], (1 - w) * a[1] + w * b[1]],
+};
+const clip = (x, lo, hi) => Math.min(hi, Math.max(lo, x));
+
+/* Rotate points about the condyle by `ang` rad (side.py _rot). */
+function sideRot(pts, ang) {
+  const c = Math.cos(ang), s = Math.sin(ang), C = SIDE.condyle;
+  return pts.map(([x, y]) => {
+    const dx = x - C[0], dy = y - C[1];
+    return [C[0] + (c * dx - s * dy), C[1] + (s * dx + c * dy)];
+  });
+}
+
+/* Catmull-Rom curve through pts, n samples per segment (side.py _spline). */
+function sideSpline(pts, n = 8, closed = false) {
+  let p;
+  if (closed) p = [pts[pts.length - 1], ...pts, pts[0], pts[1]];
+  else {
+    const L = pts.length;
+    p = [v2.sub(v2.mul(pts[0], 2), pts[1]), ...pts,
+         v2.sub(v2.mul(pts[L - 1], 2), pts[L - 2])];
+  }
+  const out = [];
+  for (let k = 0; k + 3 < p.length; k++) {
+    const p0 = p[k], p1 = p[k + 1], p2 = p[k + 2], p3 = p[k + 3];
+    for (let i = 0; i < n; i++) {
+      const t = i / n, t2 = t * t, t3 = t2 * t;
+      const xy = [0, 1].map((d) => 0.5 * (2 * p1[d] + (-p0[d] + p2[d]) * t
+        + (2 * p0[d] - 5 * p1[d] + 4 * p2[d] - p3[d]) * t2
+        + (-p0[d] + 3 * p1[d] - 3 * p2[d] + p3[d]) * t3));
+      out.push(xy);
+    }
+  }
+  if (!closed) out.push(p[p.length - 2]);
+  return out;
+}
+
+function sideToward(a, b, dist) {
+  const d = v2.sub(b, a), n = Math.max(Math.hypot(d[0], d[1]), 1e-9);
+  return v2.add(a, v2.mul(d, dist / n));
+}
+
+/* The drawing's polygons (mm) for one articulator row (side.py geometry). */
+function sideGeometry(v) {
+  const col = (name) => Number(v[SIDE.columns.indexOf(name)]);
+  const li0 = SIDE.lowerIncisor[0];
+  const r = Math.hypot(li0[0] - SIDE.condyle[0], li0[1] - SIDE.condyle[1]);
+  const ang = col("jaw_open_mm") / r;
+  const lowInc = sideRot(SIDE.lowerIncisor, ang);
+  const mand = sideRot(SIDE.mandible, ang);
+  const floor = sideRot(SIDE.floor, ang);
+  const prot = col("lip_protrusion_mm");
+  const vel = clip(col("velum_open"), 0, 1);
+  const vtip = v2.mix([59.5, 25.0], [52.0, 5.0], vel);
+  const vmidLo = v2.mix([52.0, 19.5], [49.0, 12.5], vel);
+  const vmidHi = v2.mix([53.0, 26.0], [52.0, 18.0], vel);
+  const velum = sideSpline([[44.0, 19.5], vmidLo, vtip, vmidHi, [44.0, 24.0]], 6);
+  const place = clip(col("tongue_tip_place"), 0, 2);
+  const k = Math.min(Math.floor(place), 1);
+  const refTip = v2.add(SIDE.tipPlaces[k],
+    v2.mul(v2.sub(SIDE.tipPlaces[k + 1], SIDE.tipPlaces[k]), place - k));
+  const behindLower = v2.add(lowInc[5], [1.5, -1.0]);
+  const tipGap = col("tongue_tip_gap_mm");
+  const tip = sideToward(refTip, behindLower,
+    Math.min(tipGap, Math.hypot(behindLower[0] - refTip[0], behindLower[1] - refTip[1])));
+  let blade = sideToward(SIDE.bladeRef, [26.0, -10.0], col("tongue_blade_gap_mm"));
+  const back = clip(col("tongue_dorsum_back"), 0, 1);
+  const refD = v2.mix(SIDE.hardBack, vmidLo, back);
+  const dorsum = sideToward(refD, [36.0, -12.0], col("tongue_dorsum_gap_mm"));
+  const root = [48.0 + 9.0 * clip(col("tongue_root_back"), 0, 1), -16.0];
+  const curl = clip(col("tongue_tip_curl"), 0, 1);
+  const flatCurl = (a, b) => v2.add(tip, v2.add(v2.mul(a, 1 - curl), v2.mul(b, curl)));
+  const tipBase = flatCurl([5.0, -1.0], [3.5, -6.0]);
+  const underTip = flatCurl([0.5, -3.5], [-1.5, -3.5]);
+  const under2 = flatCurl([4.0, -9.0], [2.0, -10.0]);
+  blade = [Math.max(blade[0], tipBase[0] + 3.0), blade[1]];
+  const upper = [tip, tipBase, blade, dorsum, root, [50.0, -30.0]];
+  const lower = [floor[2], floor[1], under2, underTip];
+  const tongue = [...sideSpline(upper, 8), ...sideSpline(lower, 6)];
+  const lt = col("lip_teeth_gap_mm");
+  const ll = [-0.55 * lt - prot, -0.85 * lt];
+  if (lt > 0.5) ll[1] = Math.max(ll[1], lowInc[0][1] - 1.5);
+  const ul = [Math.min(ll[0] + prot, -3.5) - prot, ll[1] + col("lip_aperture_mm")];
+  const upperLip = sideSpline([[-13.0, 17.0], [-14.5 - prot, 9.0], v2.add(ul, [-3.0, 1.5]), ul,
+    v2.add(ul, [3.0, 1.0]), [-1.8, 8.0], [-2.2, 12.0]], 6);
+  const lowerLip = sideSpline([v2.add(ll, [3.5, -0.5]), ll, v2.add(ll, [-3.5, -2.0]),
+    v2.add(ll, [-4.0 + 0.5 * prot, -7.5]), v2.add(mand[0], [0.0, -1.0]),
+    v2.add(lowInc[2], [-1.0, 0.0]), v2.add(lowInc[1], [-0.8, 0.0])], 6);
+  return {
+    velum, tongue, upper_lip: upperLip, lower_lip: lowerLip, lower_incisor: lowInc,
+    mandible: mand, floor, under: [under2, underTip], tip: [tip], blade: [blade],
+    dorsum: [dorsum],
+  };
+}
+
+/* One frame of the side view into ctx (size px square; side.py SideView.frame). */
+function drawSide(ctx, v, size = CANVAS_SIZE, labels = false) {
+  const g = sideGeometry(v), R = SIDE.rgb, sc = size / SIDE.view[2];
+  const ox = -SIDE.view[0], oy = SIDE.view[1] + SIDE.view[2];
+  // OpenCV's pixel centres are at integers, the canvas's at +0.5; 1/16 px like cv2's shift=4
+  const px = (p) => [Math.round((p[0] + ox) * sc * 16) / 16 + 0.5,
+                     Math.round((oy - p[1]) * sc * 16) / 16 + 0.5];
+  const css = (c) => `rgb(${c[0]},${c[1]},${c[2]})`;
+  // cv2's LINE_AA strokes cover ~0.75 px more than their thickness (measured against side.py:
+  // the mean difference of the pictures falls from 2.1 to 1.3 levels)
+  const width = (thick) => Math.max(1, Math.round((thick * size) / 400)) + 0.75;
+  const path = (pts, closed) => {
+    ctx.beginPath();
+    pts.forEach((p, i) => { const q = px(p); i ? ctx.lineTo(q[0], q[1]) : ctx.moveTo(q[0], q[1]); });
+    if (closed) ctx.closePath();
+  };
+  const fill = (pts, rgb, edge = null, thick = 1) => {
+    path(pts, true);
+    ctx.fillStyle = css(rgb);
+    ctx.fill("evenodd");  // cv2.fillPoly's rule
+    if (edge) { ctx.strokeStyle = css(edge); ctx.lineWidth = width(thick); ctx.stroke(); }
+  };
+  const line = (pts, rgb, thick = 1, closed = false) => {
+    path(pts, closed);
+    ctx.strokeStyle = css(rgb); ctx.lineWidth = width(thick); ctx.stroke();
+  };
+  ctx.save();
+  ctx.setTransform(1, 0, 0, 1, 0, 0);
+  ctx.lineJoin = "round"; ctx.lineCap = "round";
+  ctx.fillStyle = css(R.bg);
+  ctx.fillRect(0, 0, size, size);
+  const mand = g.mandible;
+  const head = [
+    ...sideSpline([[-8.0, 60.0], [-13.0, 44.0], [-22.0, 36.0], [-31.0, 27.0], [-26.0, 20.0],
+                   [-13.0, 17.0]], 6),
+    [-4.0, 12.0], [-4.0, -8.0],
+    ...sideSpline([...mand, [44.0, -52.0], [40.0, -75.0]], 6),
+    [100.0, -75.0], [100.0, 60.0],
+  ];
+  fill(head, R.skin, R.skin_edge, 1.5);
+  const nasal = sideSpline([[-14.0, 24.0], [-6.0, 33.0], [15.0, 40.0], [42.0, 38.0], [58.0, 33.0],
+    [62.0, 25.0], [50.0, 25.0], [40.0, 24.5], [20.0, 24.0], [0.0, 22.0]], 6, true);
+  fill(nasal, R.nasal, R.skin_edge, 1.0);
+  const lo = g.lower_incisor, ul = g.upper_lip[18], ll = g.lower_lip[6];
+  const tract = [ul, [-2.0, 2.0], ...SIDE.palate, ...g.velum.slice(0, Math.floor(g.velum.length / 2)),
+    [SIDE.pharynxX, 25.0], [SIDE.pharynxX, -72.0], [44.0, -72.0], ...g.floor.slice().reverse(),
+    lo[4], lo[5], lo[0], lo[1], ll];
+  fill(tract, R.air);
+  line([[SIDE.pharynxX, 27.0], [SIDE.pharynxX, -72.0]], R.skin_edge, 2);
+  const pal = SIDE.palate.slice(2);
+  fill([...pal, ...pal.slice().reverse().map((p) => [p[0], p[1] + 3.5])], R.bone, R.skin_edge, 1.0);
+  fill(g.velum, R.velum, R.skin_edge, 1.0);
+  fill([lo[5], lo[4], ...g.floor, [50.0, -30.0], ...g.under], R.skin);
+  fill(g.tongue, R.tongue, R.tongue_edge, 1.5);
+  fill(SIDE.upperIncisor, R.teeth, R.teeth_edge, 1.0);
+  fill(lo, R.teeth, R.teeth_edge, 1.0);
+  fill(g.upper_lip, R.lip, R.skin_edge, 1.0);
+  fill(g.lower_lip, R.lip, R.skin_edge, 1.0);
+  if (Number(v[SIDE.columns.indexOf("velum_open")]) > 0.5) {  // air through the nose
+    const p = sideSpline([[56.0, -10.0], [57.0, 10.0], [56.0, 30.0], [40.0, 33.0], [10.0, 32.0],
+      [-12.0, 27.0], [-24.0, 22.0]], 6);
+    line(p, R.arrow, 2.0);
+    const e = p[p.length - 1];
+    fill([e, v2.add(e, [4.0, 4.0]), v2.add(e, [5.0, -2.0])], R.arrow);
+  }
+  if (labels) {
+    ctx.fillStyle = css(R.label);
+    ctx.font = `${Math.max(9, Math.round(size / 40))}px system-ui, sans-serif`;
+    for (const [text, at] of [["nasal cavity", [2.0, 31.0]], ["hard palate", [14.0, 27.5]],
+      ["alveolar ridge", [-30.0, 4.0]], ["velum", [40.0, 9.0]], ["tongue", [18.0, -18.0]],
+      ["pharynx", [64.0, -5.0]], ["lips", [-36.0, -12.0]], ["jaw", [-4.0, -44.0]]]) {
+      const q = px(at);
+      ctx.fillText(text, q[0], q[1]);
+    }
+  }
+  ctx.restore();
+}
+
+function decodeArticulators(a) {
+  if (!a) return null;
+  const bin = atob(a.data);
+  const bytes = new Uint8Array(bin.length);
+  for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
+  return { fps: a.fps, n: a.shape[0], k: a.shape[1], columns: a.columns,
+           data: new Float32Array(bytes.buffer) };
+}
+
+/* Articulator row at global time t: linear interpolation between the two frames around it. */
+function sampleArticulators(t) {
+  const out = new Float64Array(SIDE.columns.length);
+  if (!state.chunks.length) return null;
+  const ch = chunkAt(t), a = ch.arts;
+  if (!a || a.n === 0) return null;
+  const x = Math.max(0, Math.min(a.n - 1, (t - ch.offset) * a.fps));
+  const k0 = Math.floor(x), k1 = Math.min(a.n - 1, k0 + 1), w = x - k0;
+  for (let j = 0; j < a.k; j++) out[j] = a.data[k0 * a.k + j] * (1 - w) + a.data[k1 * a.k + j] * w;
+  return out;
+}
+
+function viewMode() { return ($("view") && $("view").value) || "front"; }
+
+/* Show the chosen views (front / side / both) and lay them out. */
+function applyView() {
+  const m = viewMode();
+  $("face").hidden = m === "side";
+  $("side").hidden = m === "front";
+  $("stage").classList.toggle("view-both", m === "both");
+}
+
+/* The side canvas at global time t (nothing to do when it is hidden). */
+function drawSideAt(t) {
+  if (viewMode() === "front") return;
+  const v = sampleArticulators(t);
+  if (!v) return;
+  drawSide($("side").getContext("2d"), v, CANVAS_SIZE, $("side-labels").checked);
+  state.sideValues = v;
+  state.sideCount = (state.sideCount || 0) + 1;
+}
+
+/* The views at global time t: the face (unless only the side is shown) and the side. */
+function drawViews(t) {
+  if (viewMode() !== "side") {
+    sampleTrack(t);
+    deform();
+    draw();
+  }
+  drawSideAt(t);
+}
+
+state.side = { geometry: sideGeometry, draw: drawSide, sample: sampleArticulators };
+/* Draw the side view at one articulator row (12 values): for tests and tools. */
+state.renderSide = (vals, labels = false) => {
+  drawSide($("side").getContext("2d"), vals, CANVAS_SIZE, labels);
+};
+
+/* ---------------------------------------------------------------------------------------- */
 /* Clock and playback                                                                          */
 
 const audio = $("audio");
@@ -936,9 +1210,7 @@ function tick() {
       $("clock-note").textContent = "waiting for the next sentence…";
     }
   }
-  sampleTrack(t);
-  deform();
-  draw();
+  drawViews(t);
   highlight(t);
   drawCursors(t);
   state.t = t;
@@ -959,9 +1231,7 @@ function play(from = 0) {
 function seek(t) {
   state.playing = false;
   audio.pause();
-  sampleTrack(t);
-  deform();
-  draw();
+  drawViews(t);
   highlight(t);
   drawCursors(t);
   state.t = t;
@@ -1067,6 +1337,7 @@ async function showResult(r) {
   state.result = r;
   await waitAudio(r.audio_url);
   addChunk({ offset: 0, duration: r.duration_s, track: decodeTrack(r.track),
+             arts: decodeArticulators(r.articulators),
              audioUrl: r.audio_url, urls: r, display: r.display });
   state.streamDone = true;
   return r;
@@ -1091,6 +1362,7 @@ async function speakStream(body) {
     if (c.error) throw new Error(`sentence ${c.index + 1}: ${c.error}`);
     if (c.done) { state.streamDone = true; return; }
     const ch = { offset: c.offset_s, duration: c.duration_s, track: decodeTrack(c.track),
+                 arts: decodeArticulators(c.articulators),
                  audioUrl: c.audio_wav_base64 ? wavBlobUrl(c.audio_wav_base64) : null,
                  blob: !!c.audio_wav_base64, urls: c.timeline, display: c.display };
     if (!state.result) state.result = c.timeline;
@@ -1188,6 +1460,13 @@ async function init() {
     anchor(state.t || 0);
   });
   $("mute").addEventListener("change", () => { audio.muted = $("mute").checked; });
+  for (const id of ["view", "side-labels"]) {
+    $(id).addEventListener("change", () => {
+      applyView();
+      if (!state.playing && state.chunks.length) drawViews(state.t || 0);
+    });
+  }
+  applyView();
   $("plot").addEventListener("click", (e) => {
     const r = e.target.getBoundingClientRect();
     if (state.chunks.length) seek(((e.clientX - r.left) / r.width) * duration());
