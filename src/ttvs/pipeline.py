@@ -298,7 +298,7 @@ def articulator_track(
     them to targets and gets back :func:`ttvs.fap.frame_weights` of its keyframes, so the lips
     close on exactly the FAP track's closed frames.
     """
-    plan = articulation.plan(timed, timeline)
+    plan = articulation.plan(timed, timeline, params.alpha)
     kw = dict(kind=params.interp, beta0=params.beta0, beta0_if=params.beta0_if,
               beta0_fi=params.beta0_fi)  # fmt: skip
 
@@ -796,7 +796,7 @@ def write_text_sheet(
 def _write_side_sheet(path, anim, face_model, *, size, columns, framing, view) -> None:
     tl = anim.speech.timeline
     kfs = anim.keyframes
-    plan = articulation.plan(kfs, tl)
+    plan = articulation.plan(kfs, tl, anim.params.alpha)
     rows = [j for j, n in enumerate(plan.lingual_source) if kfs[n].part != "rest"]
     if not rows:
         raise InputError("the text has no visible mouth shapes")

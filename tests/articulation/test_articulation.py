@@ -206,3 +206,72 @@ def test_csv_columns_and_units(tmp_path):
     )
     assert len(lines) == anim.track.n_frames + 1
     assert ARTICULATOR_COLUMNS[:9] == tuple(lines[0].split(",")[2:])
+
+
+def _plan(pinyin, alpha):
+    anim = _anim(pinyin, alpha=alpha)
+    from ttvs.articulation import plan
+
+    return plan(anim.visual_keyframes, anim.speech.timeline, alpha), anim
+
+
+def test_formula_5_pulls_the_articulator_targets_like_the_faps():
+    """F'(n) = F(n) + alpha (F(n-1) - F(n)) on the original targets; the tip by alpha / 2."""
+    from ttvs.articulation import shape
+
+    p0, _ = _plan("ta1 ti1", 0.0)
+    p3, _ = _plan("ta1 ti1", 0.3)
+    names = [p for p in p3.lip_parts]
+    fin = [n for n, part in enumerate(names) if part == "final"]
+    a_k, i_k = fin[0], fin[1]  # ta's a, ti's i (the t of ti between them)
+    t_k = i_k - 1
+    assert names[t_k] == "initial"
+    jaw = ARTICULATOR_COLUMNS.index("jaw_open_mm")
+    tip = ARTICULATOR_COLUMNS.index("tongue_tip_gap_mm")
+    blade = ARTICULATOR_COLUMNS.index("tongue_blade_gap_mm")
+    np.testing.assert_allclose(p0.lip_values[i_k], shape("i"))  # alpha 0: the targets
+    i, d = shape("i"), shape("d")
+    assert p3.lip_values[i_k, jaw] == pytest.approx(i[jaw] + 0.3 * (d[jaw] - i[jaw]))
+    assert p3.lingual_values[p3.lingual_source.index(i_k), blade] == pytest.approx(
+        i[blade] + 0.3 * (d[blade] - i[blade])
+    )
+    i_row = p3.lingual_source.index(i_k)
+    assert p3.lingual_values[i_row, tip] == pytest.approx(i[tip] + 0.15 * (d[tip] - i[tip]))
+    # the t keeps its contact (and its velum) whatever the a before it
+    assert p3.lip_values[t_k, tip] == 0.0 and p3.lingual_values[
+        p3.lingual_source.index(t_k), tip
+    ] == 0.0
+    a = shape("a")
+    assert p3.lip_values[a_k, jaw] == pytest.approx(a[jaw] + 0.3 * (d[jaw] - a[jaw]))
+
+
+def test_alpha_reaches_the_articulators():
+    """The second a of ta ta is pulled toward the t before it (jaw 3 mm): less open with alpha."""
+    peaks = []
+    for al in (0.0, 0.2, 0.45):
+        anim = _anim("ta1 ta1", alpha=al)
+        peaks.append(_col(anim, "jaw_open_mm")[_span_frames(anim, 1, "final")].max())
+    # (the frame nearest the a's keyframe is up to 5 ms from it at 100 fps: measured 0.008 mm)
+    assert peaks[0] == pytest.approx(14.0, abs=0.05)
+    assert peaks[1] == pytest.approx(14.0 - 0.2 * 11.0, abs=0.05)
+    assert peaks[2] == pytest.approx(14.0 - 0.45 * 11.0, abs=0.05)
+
+
+@pytest.mark.parametrize("alpha", [0.0, 0.49])
+@pytest.mark.parametrize(
+    ("pinyin", "column"),
+    [("da1", "tongue_tip_gap_mm"), ("ga1", "tongue_dorsum_gap_mm"), ("ba1", "lip_aperture_mm"),
+     ("fa1", "lip_teeth_gap_mm"), ("ji1", "tongue_blade_gap_mm"), ("zhi1", "tongue_tip_gap_mm")],
+)  # fmt: skip
+def test_contacts_survive_any_alpha(pinyin, column, alpha):
+    anim = _anim(f"a1 {pinyin} a1", alpha=alpha)
+    assert _col(anim, column)[_span_frames(anim, 1, "initial")].min() <= 1.0
+
+
+def test_the_side_sheet_shows_coarticulated_targets():
+    from ttvs.articulation import plan
+
+    anim = _anim("ta1 ti1")
+    p = plan(anim.keyframes, anim.speech.timeline, anim.params.alpha)
+    raw = plan(anim.keyframes, anim.speech.timeline, 0.0)
+    assert not np.allclose(p.lingual_values, raw.lingual_values)

@@ -35,6 +35,10 @@ class _Rules:
     aliases: dict[str, str]
     coda_at: float
     nasal_vowel_velum: float
+    #: per column, the factor of alpha formula 5 pulls it by (the tongue tip's is smaller)
+    alpha_scale: np.ndarray
+    #: shape name -> bool mask of the columns formula 5 leaves at the shape's own target
+    keep: dict[str, np.ndarray]
 
 
 @cache
@@ -56,6 +60,18 @@ def _rules() -> _Rules:
             for name in seq:
                 if name.lstrip("+") not in shapes:
                     raise DataFileError(_FILE, f"unknown shape {name!r}", f"finals.{k}")
+        co = d["coarticulation"]
+        scale = np.ones(_K)
+        scale[[ARTICULATOR_COLUMNS.index(c) for c in co["tip_columns"]]] = float(
+            co["tip_alpha_scale"]
+        )
+        keep = {}
+        for k, cols in d["keep"].items():
+            if k not in shapes:
+                raise DataFileError(_FILE, f"unknown shape {k!r}", f"keep.{k}")
+            mask = np.zeros(_K, dtype=bool)
+            mask[[ARTICULATOR_COLUMNS.index(c) for c in cols]] = True
+            keep[k] = mask
         return _Rules(
             shapes,
             dict(d["initials"]),
@@ -63,6 +79,8 @@ def _rules() -> _Rules:
             dict(d["aliases"]),
             float(d["timing"]["coda_at"]),
             float(d["timing"]["nasal_vowel_velum"]),
+            scale,
+            keep,
         )
     except (KeyError, TypeError, ValueError) as exc:
         raise DataFileError(_FILE, f"malformed: {exc}") from None
@@ -112,7 +130,7 @@ class ArticulatorPlan:
     lingual_coda: tuple[str, ...] = ()
 
 
-def plan(keyframes: Sequence[Keyframe], timeline: Timeline) -> ArticulatorPlan:
+def plan(keyframes: Sequence[Keyframe], timeline: Timeline, alpha: float = 0.0) -> ArticulatorPlan:
     """Articulator targets at the FAP track's keyframes (:func:`ttvs.pipeline.track_keyframes`).
 
     Parameters
@@ -122,32 +140,38 @@ def plan(keyframes: Sequence[Keyframe], timeline: Timeline) -> ArticulatorPlan:
         two keyframes of the same target).
     timeline : Timeline
         The syllables the keyframes index.
+    alpha : float
+        Formula 5's pull (the FAP track's ``AnimationParams.alpha``), applied as to the FAPs
+        (:func:`coarticulate`); 0 gives the shapes' own targets.
 
     Returns
     -------
     ArticulatorPlan
     """
     r = _rules()
-    rest = r.shapes["rest"]
     vals: list[np.ndarray] = []
+    names: list[str] = []
     codas: list[tuple[int, str]] = []  # (index of the final's last keyframe, coda target)
     kfs = list(keyframes)
     # which shape of its final each final keyframe is: a new viseme id starts the next shape
     shape_no: dict[int, int] = {}
     for n, k in enumerate(kfs):
         if k.part == "rest" or k.syllable is None:
-            vals.append(rest)
+            names.append("rest")
+            vals.append(r.shapes["rest"])
             continue
         syl = timeline.syllables[k.syllable]
         if k.part == "initial":
-            vals.append(r.shapes[r.initials.get(syl.initial, "rest")])
+            names.append(r.initials.get(syl.initial, "rest"))
+            vals.append(r.shapes[names[-1]])
             continue
         body, coda = _final_shapes(syl.initial, syl.final)
         prev = kfs[n - 1] if n else None
         same = prev is not None and prev.syllable == k.syllable and prev.part == "final"
         j = shape_no.get(k.syllable, -1) + (0 if same and prev.viseme == k.viseme else 1)
         shape_no[k.syllable] = j
-        target = r.shapes[body[min(j, len(body) - 1)]].copy()
+        names.append(body[min(j, len(body) - 1)])
+        target = r.shapes[names[-1]].copy()
         if coda is not None and r.shapes[coda][_VELUM] > 0.5:  # nasalized vowel before -n / -ng
             target[_VELUM] = max(target[_VELUM], r.nasal_vowel_velum)
         vals.append(target)
@@ -158,21 +182,85 @@ def plan(keyframes: Sequence[Keyframe], timeline: Timeline) -> ArticulatorPlan:
     times = np.array([k.t_s for k in kfs], dtype=np.float64)
     parts = tuple(k.part for k in kfs)
     lip_values = np.array(vals, dtype=np.float64).reshape(len(kfs), _K)
+    # a hold (fap.visual_timing): an initial's keyframe repeated, the same (coarticulated) target
+    hold = [n > 0 and k.part == "initial" and kfs[n - 1].part == "initial"
+            and kfs[n - 1].syllable == k.syllable and kfs[n - 1].viseme == k.viseme
+            for n, k in enumerate(kfs)]  # fmt: skip
     # the lingual keyframes: the same, with each coda inserted after its final's last keyframe
     lt, lp, lv = list(times), list(parts), list(lip_values)
-    src, names = list(range(len(kfs))), [""] * len(kfs)
+    src, coda_names, ln, lh = list(range(len(kfs))), [""] * len(kfs), list(names), list(hold)
     for n, coda in reversed(codas):
         if n + 1 >= len(kfs):
             continue  # nothing after the final: no room for a coda movement
         t = times[n] + r.coda_at * (times[n + 1] - times[n])
         v = lip_values[n].copy()
         v[LINGUAL_COLUMNS] = r.shapes[coda][LINGUAL_COLUMNS]
-        for seq, item in ((lt, t), (lp, "final"), (lv, v), (src, n), (names, coda)):
+        for seq, item in ((lt, t), (lp, "final"), (lv, v), (src, n), (coda_names, coda),
+                          (ln, coda), (lh, False)):  # fmt: skip
             seq.insert(n + 1, item)
+    lingual_values = np.array(lv, dtype=np.float64).reshape(len(lt), _K)
     return ArticulatorPlan(
-        times, parts, lip_values, np.array(lt), tuple(lp), np.array(lv).reshape(len(lt), _K),
-        tuple(src), tuple(names),
+        times, parts, coarticulate(lip_values, names, parts, hold, alpha), np.array(lt),
+        tuple(lp), coarticulate(lingual_values, ln, tuple(lp), lh, alpha), tuple(src),
+        tuple(coda_names),
     )  # fmt: skip
+
+
+def coarticulate(
+    values: np.ndarray,
+    names: Sequence[str],
+    parts: Sequence[str],
+    hold: Sequence[bool],
+    alpha: float,
+) -> np.ndarray:
+    """Formula 5 on articulator keyframes, with the FAP track's decisions (spec section 6).
+
+    ``F'(n) = F(n) + a * (F(n-1) - F(n))`` on the ORIGINAL previous values, ``a`` = alpha (the
+    tongue tip's columns: alpha times ``tip_alpha_scale``); not pulled: the first keyframe, rests,
+    the keyframe after a rest, each shape's ``[keep]`` columns (its contact, channel, curl,
+    velum), and a hold's second keyframe, which repeats the first's pulled target (as
+    :func:`ttvs.fap.visual_timing` repeats the coarticulated FAPs).
+
+    Parameters
+    ----------
+    values : ndarray, shape (K, len(ARTICULATOR_COLUMNS))
+    names : sequence of str, length K
+        The shape of each row (``articulation.toml`` ``[shapes]``).
+    parts : sequence of str, length K
+        ``initial``, ``final`` or ``rest``.
+    hold : sequence of bool, length K
+        The row repeats the previous row's target (a hold's end).
+    alpha : float
+
+    Returns
+    -------
+    ndarray, shape (K, len(ARTICULATOR_COLUMNS))
+        A new array (``values`` is not changed).
+
+    >>> v = np.array([shape("a"), shape("i")])
+    >>> jaw = coarticulate(v, ["a", "i"], ["final", "final"], [False, False], 0.3)[1, 0]
+    >>> round(float(jaw), 2)  # i's jaw pulled 30 % of the way toward a's
+    7.0
+    """
+    orig = np.asarray(values, dtype=np.float64)
+    if alpha == 0.0 or len(orig) < 2:
+        return orig.copy()
+    r = _rules()
+    rest = np.array([p == "rest" for p in parts], dtype=bool)
+    pulled = np.ones(len(orig), dtype=bool)
+    pulled[0] = False
+    pulled &= ~rest
+    pulled[1:] &= ~rest[:-1]
+    new = orig.copy()
+    new[1:] += (alpha * r.alpha_scale) * (orig[:-1] - orig[1:])
+    new[~pulled] = orig[~pulled]
+    for n, name in enumerate(names):
+        mask = r.keep.get(name)
+        if mask is not None:
+            new[n, mask] = orig[n, mask]
+    for n in np.flatnonzero(np.asarray(hold, dtype=bool)):
+        new[n] = new[n - 1]
+    return new
 
 
 def _apply(values: np.ndarray, index: np.ndarray, weight: np.ndarray) -> np.ndarray:
