@@ -238,9 +238,10 @@ def test_formula_5_pulls_the_articulator_targets_like_the_faps():
     i_row = p3.lingual_source.index(i_k)
     assert p3.lingual_values[i_row, tip] == pytest.approx(i[tip] + 0.15 * (d[tip] - i[tip]))
     # the t keeps its contact (and its velum) whatever the a before it
-    assert p3.lip_values[t_k, tip] == 0.0 and p3.lingual_values[
-        p3.lingual_source.index(t_k), tip
-    ] == 0.0
+    assert (
+        p3.lip_values[t_k, tip] == 0.0
+        and p3.lingual_values[p3.lingual_source.index(t_k), tip] == 0.0
+    )
     a = shape("a")
     assert p3.lip_values[a_k, jaw] == pytest.approx(a[jaw] + 0.3 * (d[jaw] - a[jaw]))
 

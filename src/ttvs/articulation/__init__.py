@@ -9,9 +9,9 @@ to articulator targets and coarticulates them by formula 5 with the track's alph
 (:func:`coarticulate`: the same exemptions, each shape's contact / channel / curl / velum kept,
 the tongue tip pulled by half of alpha: it is the fastest articulator), the pipeline hands back
 the FAP interpolator's per-frame ``(index, weight)`` pairs (:func:`ttvs.fap.frame_weights`), and
-:func:`track` applies them. The jaw and lips use the FAP keyframes alone, so the side view's lips close on exactly the
-front view's closed frames; the tongue and velum add one keyframe per offglide or nasal coda (the
--n / -ng contrast the front view cannot show).
+:func:`track` applies them. The jaw and lips use the FAP keyframes alone, so the side view's lips
+close on exactly the front view's closed frames; the tongue and velum add one keyframe per
+offglide or nasal coda (the -n / -ng contrast the front view cannot show).
 """
 
 from ttvs.articulation.model import ArticulatorPlan, coarticulate, plan, shape, shape_names, track
