@@ -1,7 +1,8 @@
 """The side view's articulators: contacts per place at the phone's span, velum, codas, lips.
 
 Measured on the pipeline's own tracks (silent engine, default improved mode, 100 fps so a 60 ms
-phone spans several frames; the lips check also runs at 25 and 30 fps).
+phone spans several frames; the lips check also runs at 25 and 30 fps). The gaps are measured on
+the side view's drawn contours (:func:`ttvs.kernel.sagittal.gaps`, as the CSV writes them).
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ import pytest
 
 from ttvs import fap, pipeline, viseme
 from ttvs.articulation.model import _rules
+from ttvs.kernel import sagittal
 from ttvs.types import ARTICULATOR_COLUMNS
 
 FPS = 100.0
@@ -32,6 +34,11 @@ def _span_frames(anim: pipeline.Animation, syllable: int, kind: str) -> np.ndarr
 
 
 def _col(anim, name):
+    """A column of the track; the gaps MEASURED on the drawn contours (what the CSV writes)."""
+    if name in sagittal.GAP_COLUMNS:
+        if getattr(anim, "_gaps", None) is None:
+            object.__setattr__(anim, "_gaps", sagittal.gaps(anim.articulators.values))
+        return anim._gaps[:, sagittal.GAP_COLUMNS.index(name)]
     return anim.articulators.column(name)
 
 

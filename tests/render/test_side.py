@@ -14,11 +14,15 @@ def test_frame_shape_and_dtype():
 
 
 def test_tip_touches_the_ridge_for_d_and_not_for_a():
+    """Measured on the drawn contours: d's tip on the alveolar ridge, a's far below it."""
+    from ttvs.kernel.sagittal import ROOF, gaps
+
     tip_d = geometry(shape("d"))["tip"][0]
-    tip_a = geometry(shape("a"))["tip"][0]
-    ridge = np.array([8.0, 11.0])
-    assert np.hypot(*(tip_d - ridge)) < 0.5
-    assert np.hypot(*(tip_a - ridge)) > 8.0
+    ridge = ROOF[np.argmin(np.hypot(*(ROOF - [7.4, 11.6]).T))]  # the ridge's point of the roof
+    assert np.hypot(*(tip_d - ridge)) < 1e-9
+    tip = 1  # gaps() columns: lip-teeth, tip, blade, dorsum
+    assert gaps(shape("d"))[0, tip] == 0.0
+    assert gaps(shape("a"))[0, tip] > 8.0
 
 
 def test_velum_lowers_and_the_arrow_is_drawn_for_nasals():
@@ -31,8 +35,13 @@ def test_velum_lowers_and_the_arrow_is_drawn_for_nasals():
 
 
 def test_lips_closed_draws_no_gap():
+    from ttvs.kernel.sagittal import distance
+
     g = geometry(shape("b"))
-    assert abs(g["upper_lip"][18][1] - g["lower_lip"][6][1]) < 1e-9
+    assert np.hypot(*(g["u_low"][0] - g["l_top"][0])) < 1e-9  # the lips' edges meet
+    assert distance(g["upper_lip"], g["lower_lip"], closed=True) == 0.0
+    open_ = geometry(shape("a"))
+    assert distance(open_["upper_lip"], open_["lower_lip"], closed=True) > 10.0
 
 
 def test_both_view_is_front_and_side_of_the_same_instant():

@@ -1,9 +1,9 @@
 """The page's side view (issue 13 item 3): the toggle, the drawing, the same geometry and picture
 as ``ttvs.render.side``, and slow motion showing the same frames slower.
 
-Both sides draw the same model: app.js ``sideGeometry`` is side.py ``geometry`` evaluated in
+Both sides draw the same model: app.js ``sideGeometry`` is ``ttvs.kernel.sagittal.geometry`` in
 float64 from the same float32 articulator rows (the /speak answer's ``articulators``), so the
-contours agree to rounding (measured: < 1e-9 mm; the test allows 1e-6 mm). The pictures differ
+contours agree to rounding (measured: 2e-14 mm; the test allows 1e-6 mm). The pictures differ
 only where the two rasterizers anti-alias differently: OpenCV's LINE_AA polygons and 1-2 px
 strokes versus Chromium's Skia coverage (measured at 512 px on lips-closed b/p/m frames: see
 ``_PIXEL`` below). What the learner must see, the lips closed, is checked exactly: no pixel of
@@ -101,8 +101,8 @@ def test_page_geometry_is_the_python_geometry(server, page):  # noqa: F811
     worst = 0.0
     for r, g in zip(rows, js, strict=True):
         py = geometry(r)
-        for key in ("tongue", "velum", "upper_lip", "lower_lip", "lower_incisor", "mandible",
-                    "floor", "under", "tip", "blade", "dorsum"):  # fmt: skip
+        assert set(g) == set(py)
+        for key in py:
             a, b = np.asarray(py[key]), np.asarray(g[key])
             assert a.shape == b.shape, key
             worst = max(worst, float(np.abs(a - b).max()))
@@ -149,8 +149,8 @@ def test_lips_closed_frames_match_the_python_render(server, page):  # noqa: F811
         # the lips: the air colour (white) appears nowhere between them on either side
         for img in (js, py):
             g = geometry(arts[k])
-            y_px = (50 - g["upper_lip"][18][1]) * 512 / 100
-            x_px = (g["upper_lip"][18][0] + 34) * 512 / 100
+            y_px = (50 - g["u_low"][0][1]) * 512 / 100
+            x_px = (g["u_low"][0][0] + 34) * 512 / 100
             box = img[int(y_px) - 3 : int(y_px) + 4, int(x_px) - 2 : int(x_px) + 12]
             assert not np.any(np.all(box >= 254, axis=-1)), "a gap between closed lips"
         z = 3
@@ -167,7 +167,7 @@ def test_lips_closed_frames_match_the_python_render(server, page):  # noqa: F811
 
 
 #: Tolerances of the picture comparison (see the module docstring). Measured on the three closed
-#: frames: mean largest-channel difference 1.3 levels (2.1 for m: the nose arrow's head), 1.2-2.0 %
+#: frames: mean largest-channel difference 1.4 levels (2.2 for m: the nose arrow's head), 1.3-2.0 %
 #: of pixels over 32 levels (all on anti-aliased edges, 1 px wide). A wrong velum (b drawn for m)
 #: measures 5.9 levels and 4.5 %; a 1 mm lip gap only 0.15 levels and 0.15 %, which is why the
 #: closed lips are checked on their own (no air-coloured pixel between them).

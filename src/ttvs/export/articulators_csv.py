@@ -2,7 +2,10 @@
 
 Header ``frame,t_s,jaw_open_mm,lip_aperture_mm,lip_protrusion_mm,lip_teeth_gap_mm,
 tongue_tip_gap_mm,tongue_blade_gap_mm,tongue_dorsum_gap_mm,tongue_tip_curl,velum_open``;
-``t_s = frame / fps`` to 1e-6 s, millimetres to 0.01 mm, curl and velum (0-1) to 0.001.
+``t_s = frame / fps`` to 1e-6 s, millimetres to 0.01 mm, curl and velum (0-1) to 0.001. The gap
+columns (lip-teeth, tongue tip, blade, dorsum) are measured on the side view's drawn contours
+(:func:`ttvs.kernel.sagittal.gaps`: the smallest distance between them, 0 = contact), not the
+model's targets: the numbers say what the drawing shows.
 
 >>> import tempfile, pathlib
 >>> import numpy as np
@@ -20,6 +23,7 @@ import os
 import numpy as np
 
 from ttvs import timebase
+from ttvs.kernel import sagittal
 from ttvs.types import ARTICULATOR_COLUMNS, N_ARTICULATOR_CSV, ArticulatorTrack
 
 from .atomic import atomic_output
@@ -27,10 +31,11 @@ from .atomic import atomic_output
 #: The CSV's columns after ``frame,t_s``.
 CSV_COLUMNS: tuple[str, ...] = ARTICULATOR_COLUMNS[:N_ARTICULATOR_CSV]
 _CHUNK_FRAMES = 8192
+_GAPS = [ARTICULATOR_COLUMNS.index(c) for c in sagittal.GAP_COLUMNS]
 
 
 def write_articulators_csv(path: str | os.PathLike[str], track: ArticulatorTrack) -> None:
-    """Write ``track``'s first :data:`CSV_COLUMNS` as CSV (atomically).
+    """Write ``track``'s first :data:`CSV_COLUMNS` as CSV (atomically), gaps measured.
 
     Parameters
     ----------
@@ -38,7 +43,9 @@ def write_articulators_csv(path: str | os.PathLike[str], track: ArticulatorTrack
     track : ArticulatorTrack
         ``values`` shape ``(n_frames, len(ARTICULATOR_COLUMNS))``.
     """
-    values = np.asarray(track.values, dtype=np.float64)[:, :N_ARTICULATOR_CSV]
+    values = np.array(track.values, dtype=np.float64)[:, :N_ARTICULATOR_CSV]
+    if len(values):
+        values[:, _GAPS] = sagittal.gaps(track.values)
     n = values.shape[0]
     times = timebase.frame_times(n, track.fps)
     row_fmt = "%d,%.6f" + ",%.2f" * 7 + ",%.3f,%.3f"

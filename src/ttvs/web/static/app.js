@@ -862,41 +862,34 @@ function drawCursors(t) {
 /* ---------------------------------------------------------------------------------------- */
 /* Side view: the learner's midsagittal drawing (issue 13)                                    */
 /*
- * The same model and drawing as the server's ttvs/render/side.py (geometry() and
- * SideView.frame), evaluated here from the articulator track the /speak answer carries
- * ("articulators": 12 columns per frame, ttvs.types.ARTICULATOR_COLUMNS). Millimetres in a head
- * frame whose origin is the upper incisors' edge, x toward the back of the head, y up; the face
- * looks left. The frame shown at time t is the linear interpolation of the two track frames
- * around t, as for the FAPs (sampleTrack), so the side and front views show the same instant and
- * the slow-motion control slows both. A browser test (tests/web/test_browser_side.py) checks this
- * geometry against Python's, point by point, and the drawing against the Python render.
+ * The same model and drawing as the server's ttvs/kernel/sagittal.py (geometry) and
+ * ttvs/render/side.py (SideView.frame), evaluated here from the articulator track the /speak
+ * answer carries ("articulators": 12 columns per frame, ttvs.types.ARTICULATOR_COLUMNS).
+ * Millimetres in a head frame whose origin is the upper incisor's edge, x toward the back of the
+ * head, y up; the face looks left. The frame shown at time t is the linear interpolation of the
+ * two track frames around t, as for the FAPs (sampleTrack), so the side and front views show the
+ * same instant and the slow-motion control slows both. A browser test
+ * (tests/web/test_browser_side.py) checks this geometry against Python's point by point, and the
+ * picture against the Python render.
  */
 
 const SIDE = {
   view: [-34.0, -50.0, 100.0],  // VIEW_MM: x0, y0, side
   rgb: {
     bg: [250, 250, 247], skin: [240, 214, 192], skin_edge: [150, 110, 90], air: [255, 255, 255],
-    nasal: [226, 238, 250], bone: [214, 200, 186], tongue: [214, 92, 110],
+    nasal: [226, 238, 250], bone: [222, 208, 190], tongue: [214, 92, 110],
     tongue_edge: [140, 40, 60], teeth: [255, 253, 240], teeth_edge: [120, 120, 110],
-    lip: [222, 150, 140], velum: [226, 150, 150], arrow: [40, 110, 210], label: [40, 40, 40],
+    lip: [218, 138, 130], velum: [226, 150, 150], arrow: [40, 110, 210], label: [40, 40, 40],
   },
   condyle: [78.0, 22.0],
-  tipPlaces: [[3.0, 4.5], [8.0, 11.0], [13.0, 15.0]],
-  bladeRef: [22.0, 19.5],
-  hardBack: [32.0, 20.5],
-  palate: [[1.0, 1.0], [3.0, 4.5], [5.5, 9.0], [8.0, 11.5], [11.0, 14.0], [15.0, 16.5],
-           [22.0, 19.5], [30.0, 21.0], [38.0, 20.8], [44.0, 19.5]],
-  upperIncisor: [[0.0, 0.0], [-2.2, 4.0], [-3.2, 10.0], [-3.0, 14.0], [1.5, 15.0], [4.5, 11.0],
-                 [2.8, 4.5], [1.0, 1.0]],
-  lowerIncisor: [[0.8, -0.8], [-1.2, -5.0], [-1.6, -12.0], [1.0, -15.0], [4.8, -12.0],
-                 [4.5, -5.0], [2.4, -1.5]],
-  mandible: [[-6.0, -13.0], [-9.0, -22.0], [-8.0, -30.0], [2.0, -36.0], [20.0, -38.0],
-             [40.0, -40.0]],
-  floor: [[5.0, -13.0], [14.0, -24.0], [30.0, -30.0], [46.0, -34.0]],
   pharynxX: 62.0,
   columns: ["jaw_open_mm", "lip_aperture_mm", "lip_protrusion_mm", "lip_teeth_gap_mm",
             "tongue_tip_gap_mm", "tongue_blade_gap_mm", "tongue_dorsum_gap_mm", "tongue_tip_curl",
             "velum_open", "tongue_tip_place", "tongue_dorsum_back", "tongue_root_back"],
+  labels: [["nasal cavity", [2.0, 31.5]], ["hard palate", [14.0, 23.2]],
+           ["alveolar ridge", [-9.0, 25.0]], ["velum", [44.0, 29.0]], ["tongue", [24.0, -6.0]],
+           ["pharynx", [50.0, -44.0]], ["lips", [-33.0, -1.0]], ["teeth", [-4.0, -22.0]],
+           ["jaw", [0.0, -46.0]]],
 };
 
 const v2 = {
@@ -907,100 +900,177 @@ const v2 = {
 };
 const clip = (x, lo, hi) => Math.min(hi, Math.max(lo, x));
 
-/* Rotate points about the condyle by `ang` rad (side.py _rot). */
-function sideRot(pts, ang) {
-  const c = Math.cos(ang), s = Math.sin(ang), C = SIDE.condyle;
-  return pts.map(([x, y]) => {
-    const dx = x - C[0], dy = y - C[1];
-    return [C[0] + (c * dx - s * dy), C[1] + (s * dx + c * dy)];
-  });
-}
-
-/* Catmull-Rom curve through pts, n samples per segment (side.py _spline). */
+/* Catmull-Rom curve through pts, n samples per segment (sagittal.spline). */
 function sideSpline(pts, n = 8, closed = false) {
   let p;
-  if (closed) p = [pts[pts.length - 1], ...pts, pts[0], pts[1]];
-  else {
-    const L = pts.length;
-    p = [v2.sub(v2.mul(pts[0], 2), pts[1]), ...pts,
-         v2.sub(v2.mul(pts[L - 1], 2), pts[L - 2])];
-  }
+  const L = pts.length;
+  if (closed) p = [pts[L - 1], ...pts, pts[0], pts[1]];
+  else p = [v2.sub(v2.mul(pts[0], 2), pts[1]), ...pts, v2.sub(v2.mul(pts[L - 1], 2), pts[L - 2])];
   const out = [];
   for (let k = 0; k + 3 < p.length; k++) {
     const p0 = p[k], p1 = p[k + 1], p2 = p[k + 2], p3 = p[k + 3];
     for (let i = 0; i < n; i++) {
       const t = i / n, t2 = t * t, t3 = t2 * t;
-      const xy = [0, 1].map((d) => 0.5 * (2 * p1[d] + (-p0[d] + p2[d]) * t
+      out.push([0, 1].map((d) => 0.5 * (2 * p1[d] + (-p0[d] + p2[d]) * t
         + (2 * p0[d] - 5 * p1[d] + 4 * p2[d] - p3[d]) * t2
-        + (-p0[d] + 3 * p1[d] - 3 * p2[d] + p3[d]) * t3));
-      out.push(xy);
+        + (-p0[d] + 3 * p1[d] - 3 * p2[d] + p3[d]) * t3)));
     }
   }
   if (!closed) out.push(p[p.length - 2]);
   return out;
 }
 
-function sideToward(a, b, dist) {
-  const d = v2.sub(b, a), n = Math.max(Math.hypot(d[0], d[1]), 1e-9);
-  return v2.add(a, v2.mul(d, dist / n));
+/* Unit normals (t_y, -t_x) of a polyline, tangents as numpy.gradient (sagittal._normals). */
+function sideNormals(c) {
+  const n = c.length;
+  return c.map((_, i) => {
+    const a = c[Math.max(0, i - 1)], b = c[Math.min(n - 1, i + 1)];
+    let dx = b[0] - a[0], dy = b[1] - a[1];
+    if (i > 0 && i < n - 1) { dx /= 2; dy /= 2; }
+    const L = Math.max(Math.hypot(dx, dy), 1e-12);
+    return [dy / L, -dx / L];
+  });
 }
 
-/* The drawing's polygons (mm) for one articulator row (side.py geometry). */
+function sideArgmin(c, p) {
+  let best = 0, bd = Infinity;
+  c.forEach((q, i) => { const d = Math.hypot(q[0] - p[0], q[1] - p[1]); if (d < bd) { bd = d; best = i; } });
+  return best;
+}
+
+/* The fixed contours (sagittal's module constants). */
+(() => {
+  SIDE.roof = sideSpline([[0.6, 0.3], [2.0, 2.6], [3.9, 5.8], [5.2, 8.6], [6.4, 10.8], [8.6, 12.3],
+    [11.6, 14.4], [15.5, 17.4], [21.0, 19.6], [28.0, 20.7], [35.0, 20.6], [41.0, 19.8],
+    [44.0, 19.2]], 6);
+  SIDE.roofN = sideNormals(SIDE.roof);
+  SIDE.tipAt = [[2.9, 4.2], [7.4, 11.6], [12.8, 15.3]].map((p) => sideArgmin(SIDE.roof, p));
+  SIDE.bladeAt = sideArgmin(SIDE.roof, [18.5, 18.6]);
+  SIDE.dorsumHardAt = sideArgmin(SIDE.roof, [33.0, 20.7]);
+  SIDE.upperIncisor = sideSpline([[0.0, 0.0], [-0.9, 3.0], [-1.3, 6.5], [-1.1, 10.0], [1.5, 11.6],
+    [4.6, 9.4], [3.9, 5.8], [2.0, 2.6], [0.6, 0.3]], 4, true);
+  SIDE.palateTop = [[4.6, 9.4], [3.0, 13.5], [6.0, 17.0], [14.0, 21.5], [24.0, 24.0],
+    [34.0, 24.5], [44.0, 23.4]];
+  SIDE.bone = [...SIDE.roof.slice(18), ...SIDE.palateTop.slice().reverse()];
+  SIDE.nasal = sideSpline([[-14.0, 24.0], [-6.0, 33.0], [15.0, 40.0], [42.0, 38.0], [58.0, 33.0],
+    [61.0, 27.5], [50.0, 26.5], [40.0, 26.2], [22.0, 25.8], [6.0, 23.0]], 6, true);
+  SIDE.headTop = sideSpline([[-8.0, 60.0], [-13.0, 44.0], [-22.0, 36.0], [-31.0, 27.0],
+    [-27.5, 20.5], [-12.5, 17.0]], 6);
+  SIDE.noseAir = sideSpline([[56.0, -10.0], [57.0, 10.0], [56.0, 30.0], [40.0, 33.0], [10.0, 32.0],
+    [-12.0, 27.0], [-24.0, 22.0]], 6);
+  SIDE.lowerIncisor = [[1.4, -0.6], [0.5, -3.5], [0.1, -7.0], [0.6, -10.5], [3.4, -11.6],
+    [6.0, -10.0], [5.0, -6.0], [3.0, -2.0]];
+  SIDE.mandible = [[-8.8, -13.5], [-11.5, -22.0], [-10.5, -29.5], [-3.0, -35.5], [12.0, -38.5],
+    [32.0, -40.5], [44.0, -44.0]];
+  SIDE.floor = [[6.5, -12.5], [12.0, -21.0], [28.0, -27.5], [43.0, -27.0]];
+  SIDE.epiglottis = [[44.0, -28.0], [48.0, -21.0], [51.0, -14.5], [53.0, -13.5], [52.5, -16.0],
+    [50.0, -24.0], [48.5, -31.0]];
+})();
+
+/* Jaw points at rest rotated about the condyle to open jawMm at the incisors. */
+function sideRotJaw(pts, jawMm) {
+  const C = SIDE.condyle, e = SIDE.lowerIncisor[0];
+  const ang = jawMm / Math.hypot(e[0] - C[0], e[1] - C[1]);
+  const c = Math.cos(ang), s = Math.sin(ang);
+  return pts.map(([x, y]) => {
+    const dx = x - C[0], dy = y - C[1];
+    return [C[0] + (c * dx - s * dy), C[1] + (s * dx + c * dy)];
+  });
+}
+
+/* Gap -> how far below the roof a blade / dorsum control point goes (sagittal._lowered). */
+function sideLowered(gap) {
+  const g = Math.max(0, gap);
+  return g + 1.0 * Math.min(1, g / 0.7);
+}
+
+/* The drawing's contours (mm) for one articulator row (sagittal.geometry). */
 function sideGeometry(v) {
   const col = (name) => Number(v[SIDE.columns.indexOf(name)]);
-  const li0 = SIDE.lowerIncisor[0];
-  const r = Math.hypot(li0[0] - SIDE.condyle[0], li0[1] - SIDE.condyle[1]);
-  const ang = col("jaw_open_mm") / r;
-  const lowInc = sideRot(SIDE.lowerIncisor, ang);
-  const mand = sideRot(SIDE.mandible, ang);
-  const floor = sideRot(SIDE.floor, ang);
+  const jaw = col("jaw_open_mm");
+  const lowCtrl = sideRotJaw(SIDE.lowerIncisor, jaw);
+  const lowInc = sideSpline(lowCtrl, 4, true);
+  const mand = sideRotJaw(SIDE.mandible, jaw);
+  const floor = sideRotJaw(SIDE.floor, jaw);
   const prot = col("lip_protrusion_mm");
   const vel = clip(col("velum_open"), 0, 1);
-  const vtip = v2.mix([59.5, 25.0], [52.0, 5.0], vel);
-  const vmidLo = v2.mix([52.0, 19.5], [49.0, 12.5], vel);
-  const vmidHi = v2.mix([53.0, 26.0], [52.0, 18.0], vel);
-  const velum = sideSpline([[44.0, 19.5], vmidLo, vtip, vmidHi, [44.0, 24.0]], 6);
+  const vLo = v2.mix([52.0, 20.0], [49.5, 12.0], vel);
+  const vTip = v2.mix([60.2, 25.6], [53.0, 4.0], vel);
+  const vHi = v2.mix([54.0, 26.2], [54.5, 13.5], vel);
+  const rootPt = [44.0, 19.2];
+  const velum = sideSpline([rootPt, vLo, vTip, vHi, [44.0, 23.4]], 6);
+  const velumOral = sideSpline([[40.0, 20.2], rootPt, vLo, vTip, vHi], 6).slice(6, 19);
+  const R = SIDE.roof, RN = SIDE.roofN, T = SIDE.tipAt;
   const place = clip(col("tongue_tip_place"), 0, 2);
   const k = Math.min(Math.floor(place), 1);
-  const refTip = v2.add(SIDE.tipPlaces[k],
-    v2.mul(v2.sub(SIDE.tipPlaces[k + 1], SIDE.tipPlaces[k]), place - k));
-  const behindLower = v2.add(lowInc[5], [1.5, -1.0]);
-  const tipGap = col("tongue_tip_gap_mm");
-  const tip = sideToward(refTip, behindLower,
-    Math.min(tipGap, Math.hypot(behindLower[0] - refTip[0], behindLower[1] - refTip[1])));
-  let blade = sideToward(SIDE.bladeRef, [26.0, -10.0], col("tongue_blade_gap_mm"));
+  const iTip = Math.floor(T[k] + (place - k) * (T[k + 1] - T[k]) + 0.5);
+  const tipGap = Math.max(0, col("tongue_tip_gap_mm"));
+  const behindLower = v2.add(lowCtrl[6], [2.0, -0.5]);
+  const near = v2.add(R[iTip], v2.mul(RN[iTip], Math.min(tipGap, 3.0)));
+  const down = clip((tipGap - 3.0) / 6.0, 0, 1);
+  const tip = v2.add(near, v2.mul(v2.sub(behindLower, near), down));
+  let blade = v2.add(R[SIDE.bladeAt], v2.mul(RN[SIDE.bladeAt], sideLowered(col("tongue_blade_gap_mm"))));
   const back = clip(col("tongue_dorsum_back"), 0, 1);
-  const refD = v2.mix(SIDE.hardBack, vmidLo, back);
-  const dorsum = sideToward(refD, [36.0, -12.0], col("tongue_dorsum_gap_mm"));
-  const root = [48.0 + 9.0 * clip(col("tongue_root_back"), 0, 1), -16.0];
+  const upperBack = [...R.slice(SIDE.dorsumHardAt, R.length - 1), ...velumOral.slice(1)];
+  const ubN = sideNormals(upperBack);
+  const j = Math.floor(back * (upperBack.length - 1) * 0.82 + 0.5);
+  const dorsum = v2.add(upperBack[j], v2.mul(ubN[j], sideLowered(col("tongue_dorsum_gap_mm"))));
+  const rootBack = clip(col("tongue_root_back"), 0, 1);
+  const root = [45.0 + 9.0 * rootBack, -5.0];
+  const rootLow = [45.0 + 5.0 * rootBack, -18.0];
   const curl = clip(col("tongue_tip_curl"), 0, 1);
-  const flatCurl = (a, b) => v2.add(tip, v2.add(v2.mul(a, 1 - curl), v2.mul(b, curl)));
-  const tipBase = flatCurl([5.0, -1.0], [3.5, -6.0]);
-  const underTip = flatCurl([0.5, -3.5], [-1.5, -3.5]);
-  const under2 = flatCurl([4.0, -9.0], [2.0, -10.0]);
-  blade = [Math.max(blade[0], tipBase[0] + 3.0), blade[1]];
-  const upper = [tip, tipBase, blade, dorsum, root, [50.0, -30.0]];
-  const lower = [floor[2], floor[1], under2, underTip];
-  const tongue = [...sideSpline(upper, 8), ...sideSpline(lower, 6)];
-  const lt = col("lip_teeth_gap_mm");
-  const ll = [-0.55 * lt - prot, -0.85 * lt];
-  if (lt > 0.5) ll[1] = Math.max(ll[1], lowInc[0][1] - 1.5);
-  const ul = [Math.min(ll[0] + prot, -3.5) - prot, ll[1] + col("lip_aperture_mm")];
-  const upperLip = sideSpline([[-13.0, 17.0], [-14.5 - prot, 9.0], v2.add(ul, [-3.0, 1.5]), ul,
-    v2.add(ul, [3.0, 1.0]), [-1.8, 8.0], [-2.2, 12.0]], 6);
-  const lowerLip = sideSpline([v2.add(ll, [3.5, -0.5]), ll, v2.add(ll, [-3.5, -2.0]),
-    v2.add(ll, [-4.0 + 0.5 * prot, -7.5]), v2.add(mand[0], [0.0, -1.0]),
-    v2.add(lowInc[2], [-1.0, 0.0]), v2.add(lowInc[1], [-0.8, 0.0])], 6);
+  const fc = (a, b) => v2.add(tip, v2.add(v2.mul(a, 1 - curl), v2.mul(b, curl)));
+  const overTip = fc([3.2, 0.9], [2.6, -2.2]);
+  const underTip = fc([0.6, -3.4], [-1.2, -3.0]);
+  let under2 = fc([3.0, -6.5], [0.8, -7.5]);
+  blade = [Math.max(blade[0], overTip[0] + 3.5), blade[1]];
+  const baseFront = v2.add(lowCtrl[5], [1.2, -1.8]);
+  under2 = [Math.max(under2[0], baseFront[0] + 0.5), Math.max(under2[1], baseFront[1] + 2.0)];
+  const ctrl = [tip, overTip, blade, dorsum, root, rootLow, floor[3], floor[2], floor[1],
+                baseFront, under2, underTip];
+  const nSeg = 8;
+  const tongue = sideSpline(ctrl, nSeg, true);
+  const lt = Math.max(0, col("lip_teeth_gap_mm"));
+  const lIn = [-0.8 * lt - 0.6 * prot, -0.6 * lt];
+  const lTop = v2.add(lIn, [-5.5 - 0.6 * prot, -0.8]);
+  const ap = Math.max(0, col("lip_aperture_mm"));
+  const w = Math.exp(-ap / 3.0);
+  const uLow = [w * lTop[0] + (1 - w) * (-10.0 - prot), lTop[1] + ap];
+  const lab = sideRotJaw([[0.2, -4.0], [0.3, -9.5], [-1.5, -12.5]], jaw);
+  const fold = mand[0];
+  const uBorder = v2.add(uLow, [-3.6 - 0.5 * prot, 3.6]);
+  const uFront = v2.add(uLow, [-2.6 - 0.3 * prot, 1.2]);
+  const upperLip = sideSpline([[-12.5, 17.0], [-12.8 - 0.5 * prot, 11.0], uBorder, uFront, uLow,
+    v2.add(uLow, [3.5, 0.8]), [-1.6, Math.max(uLow[1] + 3.0, 4.5)], [-1.7, 10.5], [-3.5, 15.0]],
+    6, true);
+  const upperRed = sideSpline([uBorder, uFront, uLow, v2.add(uLow, [3.5, 0.8]),
+    v2.add(uLow, [0.6, 3.2])], 6, true);
+  const lFront = v2.add(lTop, [-2.4 - 0.3 * prot, -2.2]);
+  const lBelly = v2.add(lTop, [-2.6 - 0.4 * prot, -5.5]);
+  const lowerLip = sideSpline([lTop, lFront, lBelly, v2.add(fold, [0.4, 0.4]),
+    v2.add(lab[2], [-1.0, 0.0]), v2.add(lab[1], [-0.9, 0.0]), v2.add(lab[0], [-0.9, 0.0]), lIn,
+    v2.add(lIn, [-2.0, 0.4])], 6, true);
+  const lowerRed = sideSpline([lTop, lFront, v2.add(lBelly, [0.2, 0.5]), v2.add(lTop, [1.2, -4.0]),
+    v2.add(lIn, [-2.0, 0.4])], 6, true);
+  const m = ctrl.length * nSeg;
   return {
-    velum, tongue, upper_lip: upperLip, lower_lip: lowerLip, lower_incisor: lowInc,
-    mandible: mand, floor, under: [under2, underTip], tip: [tip], blade: [blade],
-    dorsum: [dorsum],
+    velum, velum_oral: velumOral, tongue,
+    tongue_tip: [...tongue.slice(m - 2 * nSeg), ...tongue.slice(0, nSeg + 1)],
+    tongue_blade: tongue.slice(nSeg + nSeg / 2, 2 * nSeg + nSeg / 2 + 1),
+    tongue_dorsum: tongue.slice(2 * nSeg + nSeg / 2, 5 * nSeg + 1),
+    upper_lip: upperLip, lower_lip: lowerLip, upper_red: upperRed, lower_red: lowerRed,
+    epiglottis: sideSpline(SIDE.epiglottis.map((p) => [p[0] + 4.0 * (rootBack - 0.5), p[1]]), 4, true),
+    tongue_surface: [...tongue.slice(10 * nSeg), ...tongue.slice(0, 6 * nSeg + 1)],
+    lower_incisor: lowInc, mandible: mand, floor,
+    tip: [tip], blade: [blade], dorsum: [dorsum], u_low: [uLow], l_top: [lTop],
+    upper_inner: [uLow, v2.add(uLow, [3.5, 0.8]), [-1.6, Math.max(uLow[1] + 3.0, 4.5)]],
+    lower_inner: [v2.add(lab[0], [-0.9, 0.0]), lIn, v2.add(lIn, [-2.0, 0.4]), lTop],
   };
 }
 
 /* One frame of the side view into ctx (size px square; side.py SideView.frame). */
 function drawSide(ctx, v, size = CANVAS_SIZE, labels = false) {
-  const g = sideGeometry(v), R = SIDE.rgb, sc = size / SIDE.view[2];
+  const g = sideGeometry(v), C = SIDE.rgb, sc = size / SIDE.view[2];
   const ox = -SIDE.view[0], oy = SIDE.view[1] + SIDE.view[2];
   // OpenCV's pixel centres are at integers, the canvas's at +0.5; 1/16 px like cv2's shift=4
   const px = (p) => [Math.round((p[0] + ox) * sc * 16) / 16 + 0.5,
@@ -1027,51 +1097,44 @@ function drawSide(ctx, v, size = CANVAS_SIZE, labels = false) {
   ctx.save();
   ctx.setTransform(1, 0, 0, 1, 0, 0);
   ctx.lineJoin = "round"; ctx.lineCap = "round";
-  ctx.fillStyle = css(R.bg);
+  // the layer that never moves (SideView._static)
+  ctx.fillStyle = css(C.bg);
   ctx.fillRect(0, 0, size, size);
-  const mand = g.mandible;
-  const head = [
-    ...sideSpline([[-8.0, 60.0], [-13.0, 44.0], [-22.0, 36.0], [-31.0, 27.0], [-26.0, 20.0],
-                   [-13.0, 17.0]], 6),
-    [-4.0, 12.0], [-4.0, -8.0],
-    ...sideSpline([...mand, [44.0, -52.0], [40.0, -75.0]], 6),
-    [100.0, -75.0], [100.0, 60.0],
-  ];
-  fill(head, R.skin, R.skin_edge, 1.5);
-  const nasal = sideSpline([[-14.0, 24.0], [-6.0, 33.0], [15.0, 40.0], [42.0, 38.0], [58.0, 33.0],
-    [62.0, 25.0], [50.0, 25.0], [40.0, 24.5], [20.0, 24.0], [0.0, 22.0]], 6, true);
-  fill(nasal, R.nasal, R.skin_edge, 1.0);
-  const lo = g.lower_incisor, ul = g.upper_lip[18], ll = g.lower_lip[6];
-  const tract = [ul, [-2.0, 2.0], ...SIDE.palate, ...g.velum.slice(0, Math.floor(g.velum.length / 2)),
-    [SIDE.pharynxX, 25.0], [SIDE.pharynxX, -72.0], [44.0, -72.0], ...g.floor.slice().reverse(),
-    lo[4], lo[5], lo[0], lo[1], ll];
-  fill(tract, R.air);
-  line([[SIDE.pharynxX, 27.0], [SIDE.pharynxX, -72.0]], R.skin_edge, 2);
-  const pal = SIDE.palate.slice(2);
-  fill([...pal, ...pal.slice().reverse().map((p) => [p[0], p[1] + 3.5])], R.bone, R.skin_edge, 1.0);
-  fill(g.velum, R.velum, R.skin_edge, 1.0);
-  fill([lo[5], lo[4], ...g.floor, [50.0, -30.0], ...g.under], R.skin);
-  fill(g.tongue, R.tongue, R.tongue_edge, 1.5);
-  fill(SIDE.upperIncisor, R.teeth, R.teeth_edge, 1.0);
-  fill(lo, R.teeth, R.teeth_edge, 1.0);
-  fill(g.upper_lip, R.lip, R.skin_edge, 1.0);
-  fill(g.lower_lip, R.lip, R.skin_edge, 1.0);
+  fill([...SIDE.headTop, [-4.0, 12.0], [-4.0, 6.0], [100.0, 6.0], [100.0, 60.0]], C.skin);
+  line(SIDE.headTop, C.skin_edge, 1.5);
+  fill(SIDE.nasal, C.nasal, C.skin_edge, 1.0);
+  // the moving parts
+  const mand = g.mandible, lo = g.lower_incisor, fl = g.floor;
+  const jawLine = sideSpline([...mand, [50.0, -52.0], [46.0, -75.0]], 6);
+  fill([[-12.5, 17.0], [-4.0, 12.0], [-4.0, -8.0], ...jawLine, [100.0, -75.0], [100.0, 8.0],
+        [-4.0, 8.0]], C.skin);
+  line(jawLine, C.skin_edge, 1.5);
+  const nLo = lo.length / 8;
+  fill([...g.upper_inner, [-0.9, 3.0], [0.0, 0.0], ...SIDE.roof, [SIDE.pharynxX, 26.0],
+        [SIDE.pharynxX, -52.0], [50.0, -52.0], ...fl.slice().reverse(),
+        ...lo.slice(6 * nLo, 7 * nLo + 1).reverse(), ...lo.slice(0, nLo + 1), ...g.lower_inner],
+       C.air);
+  line([[SIDE.pharynxX, 27.0], [SIDE.pharynxX, -72.0]], C.skin_edge, 2);
+  fill(g.epiglottis, C.skin, C.skin_edge, 1.0);
+  fill(g.tongue, C.tongue);
+  line(g.tongue_surface, C.tongue_edge, 1.5);
+  fill(SIDE.bone, C.bone, C.skin_edge, 1.0);
+  fill(g.velum, C.velum, C.skin_edge, 1.0);
+  fill(SIDE.upperIncisor, C.teeth, C.teeth_edge, 1.0);
+  fill(lo, C.teeth, C.teeth_edge, 1.0);
+  fill(g.upper_lip, C.skin, C.skin_edge, 1.0);
+  fill(g.lower_lip, C.skin, C.skin_edge, 1.0);
+  fill(g.upper_red, C.lip);
+  fill(g.lower_red, C.lip);
   if (Number(v[SIDE.columns.indexOf("velum_open")]) > 0.5) {  // air through the nose
-    const p = sideSpline([[56.0, -10.0], [57.0, 10.0], [56.0, 30.0], [40.0, 33.0], [10.0, 32.0],
-      [-12.0, 27.0], [-24.0, 22.0]], 6);
-    line(p, R.arrow, 2.0);
-    const e = p[p.length - 1];
-    fill([e, v2.add(e, [4.0, 4.0]), v2.add(e, [5.0, -2.0])], R.arrow);
+    line(SIDE.noseAir, C.arrow, 2.0);
+    const e = SIDE.noseAir[SIDE.noseAir.length - 1];
+    fill([e, v2.add(e, [4.0, 4.0]), v2.add(e, [5.0, -2.0])], C.arrow);
   }
   if (labels) {
-    ctx.fillStyle = css(R.label);
+    ctx.fillStyle = css(C.label);
     ctx.font = `${Math.max(9, Math.round(size / 40))}px system-ui, sans-serif`;
-    for (const [text, at] of [["nasal cavity", [2.0, 31.0]], ["hard palate", [14.0, 27.5]],
-      ["alveolar ridge", [-30.0, 4.0]], ["velum", [40.0, 9.0]], ["tongue", [18.0, -18.0]],
-      ["pharynx", [64.0, -5.0]], ["lips", [-36.0, -12.0]], ["jaw", [-4.0, -44.0]]]) {
-      const q = px(at);
-      ctx.fillText(text, q[0], q[1]);
-    }
+    for (const [text, at] of SIDE.labels) { const q = px(at); ctx.fillText(text, q[0], q[1]); }
   }
   ctx.restore();
 }
