@@ -15,11 +15,15 @@ from fastapi.testclient import TestClient
 from ttvs import export, pipeline
 from ttvs.cli import get_parser, main
 from ttvs.errors import OutputError, UsageError
-from ttvs.export.arkit import arkit_table, arkit_values
+from ttvs.export import ExportInput
+from ttvs.export.arkit import arkit_table, arkit_values, write_arkit
 from ttvs.export.azure import viseme_events
 from ttvs.export.ovr import ovr_table, ovr_weights
 from ttvs.export.rhubarb import mouth_cues
+from ttvs.types import FapTrack
 from ttvs.web import create_app
+
+from .builders import HELD_OUT_SENTENCES
 
 #: A paragraph with every closure kind: b/p/m, f, l, rounded u/o/ü, wide a, pauses.
 PARAGRAPH = (
@@ -128,6 +132,55 @@ def test_arkit_csv_parses_as_live_link_face(anim, tmp_path):
     heads = np.array([[float(x) for x in r[54:57]] for r in body])
     # radians: the motion stage's few degrees of head motion
     assert 0.005 < np.abs(heads).max() < 0.2
+
+
+def _rotations_from_csv(path) -> dict[str, np.ndarray]:
+    rows = list(csv.DictReader(open(path, encoding="utf-8")))
+    names = arkit_table()[1]
+    return {n: np.array([float(r[n]) for r in rows]) for n in names}
+
+
+def test_arkit_rotation_signs_and_radians(tmp_path):
+    """Live Link Face's signs (arkit.toml [rotation_weights]): HeadPitch + = nod down, HeadYaw +
+    = a turn to the face's own right, HeadRoll + = the top of the head to the face's own left;
+    eyes as the head; |value| = the FAP angle in radians (1 AU = 1e-5 rad)."""
+    v = np.zeros((6, 68))
+    v[1, 47] = 3000  # FAP 48 head_pitch: nod down 0.03 rad
+    v[2, 48] = 5000  # FAP 49 head_yaw: to the face's own left 0.05 rad
+    v[3, 49] = 2000  # FAP 50 head_roll: top of the head to the face's own right 0.02 rad
+    v[4, 22:24] = 10000  # FAPs 23/24: both eyes to the face's own left 0.1 rad
+    v[5, 24:26] = 8000  # FAPs 25/26: both eyes down 0.08 rad
+    track = FapTrack(25.0, v, np.ones(68, bool))
+    out = tmp_path / "rot.csv"
+    write_arkit(out, ExportInput(track, pipeline.Timeline((), (), 0.2, "file")))
+    r = _rotations_from_csv(out)
+    want = {n: np.zeros(6) for n in r}
+    want["HeadPitch"][1] = 0.03  # down: positive, as ARKit's right-handed pitch
+    want["HeadYaw"][2] = -0.05  # to the face's left: negative (LLF's left-handed yaw)
+    want["HeadRoll"][3] = -0.02  # to the face's right: negative
+    want["LeftEyeYaw"][4] = want["RightEyeYaw"][4] = -0.1
+    want["LeftEyePitch"][5] = want["RightEyePitch"][5] = 0.08
+    for n in r:
+        assert r[n] == pytest.approx(want[n], abs=1e-6), n
+
+
+def test_arkit_head_follows_the_nods(anim, tmp_path):
+    """On the motion stage's own nods (head down, FAP 48 rising): HeadPitch rises, in radians."""
+    out = tmp_path / "face.csv"
+    pipeline.write_outputs(anim, arkit=out)
+    r = _rotations_from_csv(out)
+    fap = anim.track.values
+    for name, col, sign in (("HeadPitch", 47, 1), ("HeadYaw", 48, -1), ("HeadRoll", 49, -1)):
+        assert r[name] == pytest.approx(sign * fap[:, col] * 1e-5, abs=1e-6), name
+    for name, col, sign in (("LeftEyeYaw", 22, -1), ("RightEyePitch", 25, 1)):
+        assert r[name] == pytest.approx(sign * fap[:, col] * 1e-5, abs=1e-6), name
+    nods = [g for g in anim.gestures if g.kind == "nod"]
+    assert len(nods) >= 5
+    fps = anim.track.fps
+    for g in nods:
+        a, b = _frame(g.start_s, fps, len(fap)), _frame(g.end_s, fps, len(fap))
+        peak = a + int(np.argmax(fap[a : b + 1, 47]))
+        assert r["HeadPitch"][peak] - r["HeadPitch"][a] > np.radians(0.5), g.start_s
 
 
 # --- OVR -------------------------------------------------------------------------------------
@@ -248,6 +301,91 @@ def test_neural_voice_sentence(tmp_path):
     assert r >= 0.9
     events = viseme_events(anim.speech.timeline)
     assert 21 in {v for v, _ in events} and 18 in {v for v, _ in events}
+
+
+# --- at rest, and held-out sentences ---------------------------------------------------------
+
+
+def _check_every_format(anim, tmp_path) -> dict[str, int]:
+    """The issue's checks on one animation, every format; returns how many of each were seen."""
+    n, fps = anim.track.n_frames, anim.track.fps
+    shapes, *_ = arkit_table()
+    ak, _ = arkit_values(anim.track)
+    col = {s: ak[:, shapes.index(s)] for s in shapes}
+    names, _ = ovr_table()
+    w = ovr_weights(anim.visual_keyframes, n, fps)
+    dur = anim.speech.timeline.duration_s
+    cues = mouth_cues(anim.visual_keyframes, dur)
+    seen = {}
+
+    def top(t_s):
+        return names[int(np.argmax(w[_frame(t_s, fps, n)]))]
+
+    assert np.corrcoef(col["JawOpen"], anim.track.values[:, 2])[0, 1] >= 0.9
+    assert ((ak >= 0) & (ak <= 1)).all()
+    assert np.abs(w.sum(axis=1) - 1.0).max() <= 1e-6 and w.min() >= 0.0
+    checks = {
+        "I_bpm": lambda f, t: (
+            (min(col["MouthPressLeft"][f], col["MouthPressRight"][f]) >= 0.5
+             or col["MouthClose"][f] >= col["JawOpen"][f] - 0.02)
+            and top(t) == "PP" and _cue_at(cues, t) == "A"
+        ),
+        "I_f": lambda f, t: (
+            col["MouthRollLower"][f] >= 0.5 and top(t) == "FF" and _cue_at(cues, t) == "G"
+        ),
+        "I_l": lambda f, t: _cue_at(cues, t) == "H",
+        "F_u": lambda f, t: (
+            max(col["MouthFunnel"][f], col["MouthPucker"][f]) >= 0.5
+            and top(t) in ("ou", "oh") and _cue_at(cues, t) == "F"
+        ),
+        "F_a": lambda f, t: col["JawOpen"][f] >= 0.3 and _cue_at(cues, t) == "D",
+        "REST": lambda f, t: (
+            col["JawOpen"][f] <= 0.05 and top(t) == "sil" and _cue_at(cues, t) == "X"
+        ),
+    }  # fmt: skip
+    checks["F_o"] = checks["F_u"]
+    checks["F_v"] = lambda f, t: _cue_at(cues, t) == "F"
+    for k in _shown(anim, tuple(checks)):
+        assert checks[k.viseme](_frame(k.t_s, fps, n), k.t_s), (k.viseme, k.t_s)
+        seen[k.viseme] = seen.get(k.viseme, 0) + 1
+    assert cues[0][2] == "X" and cues[-1][2] == "X"
+    # the files, in their own terms
+    out = {f: tmp_path / f"o.{f}.{x}" for f, x in
+           (("arkit", "csv"), ("ovr", "csv"), ("rhubarb", "json"), ("azure", "json"))}  # fmt: skip
+    pipeline.write_outputs(anim, **out)
+    rows = list(csv.reader(out["arkit"].open(encoding="utf-8")))
+    assert len(rows) == n + 1 and all(len(r) == ARKIT_COLUMNS and r[1] == "61" for r in rows[1:])
+    rows = list(csv.reader(out["ovr"].open(encoding="utf-8")))
+    assert rows[0] == ["frame", "t_s", *names] and len(rows) == n + 1
+    doc = json.loads(out["rhubarb"].read_text(encoding="utf-8"))
+    assert [(c["start"], c["end"], c["value"]) for c in doc["mouthCues"]] == cues
+    events = json.loads(out["azure"].read_text(encoding="utf-8"))
+    assert events[0] == {"VisemeId": 0, "AudioOffset": 0} and events[-1]["VisemeId"] == 0
+    return seen
+
+
+def test_paragraph_every_format_and_rest(anim, tmp_path):
+    seen = _check_every_format(anim, tmp_path)
+    assert seen["REST"] >= 6 and seen["I_bpm"] >= 10 and seen["I_f"] >= 3
+
+
+@pytest.mark.parametrize("engine", ["silent", "fastspeech2"])
+@pytest.mark.parametrize("text", HELD_OUT_SENTENCES)
+def test_held_out_sentences_every_format(text, engine, tmp_path):
+    anim = pipeline.animate(pipeline.speak(text, engine=engine))
+    seen = _check_every_format(anim, tmp_path)
+    assert seen["REST"] >= 2
+
+
+def test_held_out_sentences_cover_the_checks(tmp_path):
+    """Together the held-out set exercises every check (so none passes vacuously)."""
+    total: dict[str, int] = {}
+    for text in HELD_OUT_SENTENCES:
+        anim = pipeline.animate(pipeline.speak(text, engine="silent"))
+        for k, v in _check_every_format(anim, tmp_path).items():
+            total[k] = total.get(k, 0) + v
+    assert {"I_bpm", "I_f", "I_l", "F_u", "F_o", "F_v", "F_a", "REST"} <= set(total), total
+    assert total["I_bpm"] >= 8 and total["I_f"] >= 4, total
 
 
 # --- the registry ----------------------------------------------------------------------------
