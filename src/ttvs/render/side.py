@@ -53,17 +53,18 @@ _RGB = {
 }
 #: the roof from the gum line back (the bone band's lower edge)
 _BONE = np.concatenate([ROOF[18:], PALATE_TOP[::-1]])
-#: labels: text, where (mm)
+#: labels: text, where its baseline starts (mm), and the point a thin leader line goes to (or
+#: None: the text sits on its part); the lines start in the free space in front of the face
 LABELS = (
-    ("nasal cavity", (2.0, 31.5)),
-    ("hard palate", (14.0, 23.2)),
-    ("alveolar ridge", (-9.0, 25.0)),
-    ("velum", (44.0, 29.0)),
-    ("tongue", (24.0, -6.0)),
-    ("pharynx", (50.0, -44.0)),
-    ("lips", (-33.0, -1.0)),
-    ("teeth", (-4.0, -22.0)),
-    ("jaw", (0.0, -46.0)),
+    ("nasal cavity", (2.0, 31.5), None),
+    ("alveolar ridge", (-33.0, 9.0), (6.4, 10.8)),
+    ("hard palate", (-33.0, 14.0), (22.0, 20.0)),
+    ("velum", (40.0, 43.0), (52.0, 21.5)),
+    ("tongue", (24.0, -6.0), None),
+    ("teeth", (-33.0, 4.0), (-0.6, 4.0)),
+    ("lips", (-33.0, -8.0), (-13.0, -4.0)),
+    ("jaw", (-33.0, -40.0), (-8.0, -34.0)),
+    ("pharynx", (50.0, -44.0), None),
 )
 
 
@@ -164,8 +165,12 @@ class SideView:
     def _label(self, img) -> None:
         fs = self.size / 1400
         th = max(1, round(self.size / 600))
-        for text, at in LABELS:
+        for text, at, to in LABELS:
             p = self._px(np.array([at]))[0] // 16
+            if to is not None:  # from the end of the text (its width in px) to the part
+                w_px = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, fs, th)[0][0]
+                start = np.array([at[0] + (w_px + 3) / self._scale, at[1] + 0.8])
+                self._line(img, np.array([start, to]), _RGB["label"], 0.5)
             cv2.putText(img, text, (int(p[0]), int(p[1])), cv2.FONT_HERSHEY_SIMPLEX, fs,
                         _RGB["label"], th, cv2.LINE_AA)  # fmt: skip
 

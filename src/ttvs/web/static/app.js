@@ -886,10 +886,12 @@ const SIDE = {
   columns: ["jaw_open_mm", "lip_aperture_mm", "lip_protrusion_mm", "lip_teeth_gap_mm",
             "tongue_tip_gap_mm", "tongue_blade_gap_mm", "tongue_dorsum_gap_mm", "tongue_tip_curl",
             "velum_open", "tongue_tip_place", "tongue_dorsum_back", "tongue_root_back"],
-  labels: [["nasal cavity", [2.0, 31.5]], ["hard palate", [14.0, 23.2]],
-           ["alveolar ridge", [-9.0, 25.0]], ["velum", [44.0, 29.0]], ["tongue", [24.0, -6.0]],
-           ["pharynx", [50.0, -44.0]], ["lips", [-33.0, -1.0]], ["teeth", [-4.0, -22.0]],
-           ["jaw", [0.0, -46.0]]],
+  // text, its baseline's start (mm), the point its leader line goes to (side.py LABELS)
+  labels: [["nasal cavity", [2.0, 31.5], null], ["alveolar ridge", [-33.0, 9.0], [6.4, 10.8]],
+           ["hard palate", [-33.0, 14.0], [22.0, 20.0]], ["velum", [40.0, 43.0], [52.0, 21.5]],
+           ["tongue", [24.0, -6.0], null], ["teeth", [-33.0, 4.0], [-0.6, 4.0]],
+           ["lips", [-33.0, -8.0], [-13.0, -4.0]], ["jaw", [-33.0, -40.0], [-8.0, -34.0]],
+           ["pharynx", [50.0, -44.0], null]],
 };
 
 const v2 = {
@@ -1134,7 +1136,14 @@ function drawSide(ctx, v, size = CANVAS_SIZE, labels = false) {
   if (labels) {
     ctx.fillStyle = css(C.label);
     ctx.font = `${Math.max(9, Math.round(size / 40))}px system-ui, sans-serif`;
-    for (const [text, at] of SIDE.labels) { const q = px(at); ctx.fillText(text, q[0], q[1]); }
+    for (const [text, at, to] of SIDE.labels) {
+      const q = px(at);
+      ctx.fillText(text, q[0], q[1]);
+      if (to) {
+        const start = [at[0] + (ctx.measureText(text).width + 3) / sc, at[1] + 0.8];
+        line([start, to], C.label, 0.5);
+      }
+    }
   }
   ctx.restore();
 }
