@@ -164,6 +164,27 @@ def test_arkit_rotation_signs_and_radians(tmp_path):
         assert r[n] == pytest.approx(want[n], abs=1e-6), n
 
 
+def test_arkit_eyes_pair_rotations_and_shapes_as_a_live_link_face_take():
+    """In a real Live Link Face take (arkit.toml: S07-001.csv, 12:27:55:57.102) a look up gives
+    EyeLookUp 0.38 with EyePitch -0.166 rad, and a gaze toward the face's Left (EyeLookOutLeft,
+    EyeLookInRight) negative EyeYaw on both eyes: ours pairs them the same way, at a similar
+    shape-per-radian scale (0.38 / 0.166 = 2.3 per rad there)."""
+    v = np.zeros((3, 68))
+    v[1, 24:26] = -16600  # FAPs 25/26: both eyes up 0.166 rad
+    v[2, 22:24] = 9000  # FAPs 23/24: both eyes toward the face's own left 0.09 rad
+    w, rot = arkit_values(FapTrack(25.0, v, np.ones(68, bool)))
+    shapes, rots, *_ = arkit_table()
+    s = {n: w[:, shapes.index(n)] for n in shapes}
+    r = {n: rot[:, rots.index(n)] for n in rots}
+    assert r["LeftEyePitch"][1] < 0 and r["RightEyePitch"][1] < 0
+    assert s["EyeLookUpLeft"][1] > 0 and s["EyeLookUpRight"][1] > 0
+    per_rad = s["EyeLookUpLeft"][1] / -r["LeftEyePitch"][1]
+    assert 2.3 / 1.5 < per_rad < 2.3 * 1.5, per_rad
+    assert s["EyeLookOutLeft"][2] > 0 and s["EyeLookInRight"][2] > 0
+    assert s["EyeLookInLeft"][2] == 0 and s["EyeLookOutRight"][2] == 0
+    assert r["LeftEyeYaw"][2] < 0 and r["RightEyeYaw"][2] < 0
+
+
 def test_arkit_head_follows_the_nods(anim, tmp_path):
     """On the motion stage's own nods (head down, FAP 48 rising): HeadPitch rises, in radians."""
     out = tmp_path / "face.csv"
