@@ -18,8 +18,7 @@ from ttvs import batch, cli
 pytestmark = pytest.mark.slow
 
 JOBS = [
-    # the neural voice: deterministic (eSpeak NG's audio varies by a few samples from call to
-    # call within one process, so its files are not byte-comparable)
+    # the neural voice (eSpeak NG is deterministic too since its wavegen statics are reset)
     {"id": "a", "text": "你好，世界。", "outputs": ["fap", "json", "wav", "TextGrid"],
      "alpha": 0.2},
     {"id": "b", "pinyin": "ni3 hao3", "outputs": ["fap", "csv", "arkit.csv", "rhubarb.json"],

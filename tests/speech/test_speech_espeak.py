@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import hashlib
+import subprocess
+import sys
+
 import numpy as np
 from speech_helpers import assert_timeline_ok, span_rms
 
@@ -81,3 +85,22 @@ def test_long_phrase_without_punctuation():
     sp = speech.synthesize(sy, engine="espeak")  # eSpeak alone would split it its own way
     assert_timeline_ok(sp)
     assert max(len(r) for r in espeak.split_phrases(sy)) <= espeak.MAX_PHRASE
+
+
+def test_same_text_same_bytes_whatever_came_before():
+    """eSpeak NG's wavegen keeps pitch-flutter and gain statics between calls (a few samples
+    more or less each time); the engine resets them, so a call's audio is the same bytes as a
+    fresh process's, after any other text."""
+    sy = text.analyze("你好，世界。今天天气很好。")
+    first = speech.synthesize(sy, engine="espeak")
+    speech.synthesize(text.analyze("不怕风，山上有八百个标兵。"), engine="espeak")
+    again = speech.synthesize(sy, engine="espeak")
+    assert again.audio.tobytes() == first.audio.tobytes()
+    assert again.timeline == first.timeline
+    code = (
+        "import sys, hashlib; from ttvs import speech, text;"
+        "a = speech.synthesize(text.analyze('你好，世界。今天天气很好。'), engine='espeak').audio;"
+        "sys.stdout.write(hashlib.sha256(a.tobytes()).hexdigest())"
+    )
+    fresh = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert fresh.stdout == hashlib.sha256(first.audio.tobytes()).hexdigest()

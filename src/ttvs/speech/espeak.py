@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import ctypes
 import logging
+import struct
 import threading
 from collections.abc import Sequence
 from functools import cache
@@ -51,6 +52,73 @@ _DEFAULT_WPM = 225
 
 #: One eSpeak process state per interpreter: a global lock guards it.
 _LOCK = threading.Lock()
+
+
+#: Function-local statics of eSpeak NG's ``wavegen.c`` (pitch-flutter phase, gain control,
+#: cycle counters) that no API call resets: each call went on from where the last one stopped,
+#: so the same phonemes gave a few samples more or less (pitch periods) and other bytes.
+#: Their initial values (``agc`` starts at 256) are written back before every call.
+_WAVEGEN_STATICS = {
+    "Flutter_ix": 0,
+    "agc": 256,
+    "h_switch_sign": 0,
+    "cycle_count": 0,
+    "amplitude2": 0,
+}
+
+
+def _elf_symbols(path: str) -> dict[str, tuple[int, int]]:
+    """``name -> (value, size)`` of an ELF64 little-endian file's ``.symtab`` (locals included).
+
+    The statics above are local symbols (``Flutter_ix.5965``): they are only in ``.symtab``,
+    which the wheel's library keeps (it is not stripped). Returns {} for any other file.
+    """
+    with open(path, "rb") as f:
+        b = f.read()
+    if b[:6] != b"\x7fELF\x02\x01":
+        return {}
+    (shoff,) = struct.unpack_from("<Q", b, 0x28)
+    shentsize, shnum = struct.unpack_from("<HH", b, 0x3A)
+    sections = [struct.unpack_from("<IIQQQQIIQQ", b, shoff + i * shentsize) for i in range(shnum)]
+    out: dict[str, tuple[int, int]] = {}
+    for _, kind, _, _, offset, size, link, _, _, entsize in sections:
+        if kind != 2 or entsize != 24:  # SHT_SYMTAB
+            continue
+        names_at = sections[link][4]
+        for k in range(size // 24):
+            name, _, _, _, value, sym_size = struct.unpack_from("<IBBHQQ", b, offset + k * 24)
+            end = b.index(b"\0", names_at + name)
+            out[b[names_at + name : end].decode("ascii", "replace")] = (value, sym_size)
+    return out
+
+
+def _wavegen_reset(lib: ctypes.CDLL, path: str) -> list[tuple[ctypes.c_int, int]]:
+    """The statics of ``_WAVEGEN_STATICS`` in the loaded ``lib`` as ``(c_int view, initial)``.
+
+    The library's load address is the address of an exported function minus its symbol value;
+    two exported functions must agree on it and every static must be found, 4 bytes long, or
+    [] is returned (another build: its audio then stays as eSpeak makes it).
+    """
+    try:
+        syms = _elf_symbols(path)
+    except (OSError, struct.error, ValueError, IndexError):
+        return []
+    bases = {
+        ctypes.cast(getattr(lib, fn), ctypes.c_void_p).value - syms[fn][0]
+        for fn in ("espeak_Synth", "espeak_ng_SetRandSeed")
+        if fn in syms
+    }
+    found = {n.split(".")[0]: v for n, v in syms.items() if n.split(".")[0] in _WAVEGEN_STATICS}
+    if len(bases) != 1 or set(found) != set(_WAVEGEN_STATICS):
+        log.debug("espeak: wavegen statics not found; its audio varies between calls")
+        return []
+    if any(size != 4 for _, size in found.values()):
+        return []
+    (base,) = bases
+    return [
+        (ctypes.c_int.from_address(base + value), _WAVEGEN_STATICS[n])
+        for n, (value, _) in found.items()
+    ]
 
 
 class _EventId(ctypes.Union):
@@ -160,6 +228,9 @@ class EspeakEngine:
                 raise EngineError("eSpeak NG has no Mandarin voice 'cmn'")
             self._cb = _CALLBACK(self._on_synth)  # keep a reference: C holds the pointer
             lib.espeak_SetSynthCallback(self._cb)
+        self._statics = _wavegen_reset(lib, espeakng_loader.get_library_path())
+        if self._statics:
+            lib.espeak_ng_SetRandSeed.argtypes = [ctypes.c_long]
         self._chunks: list[np.ndarray] = []
         self._events: list[tuple[int, int, str]] = []  # (type, sample, word number / mnemonic)
 
@@ -179,6 +250,11 @@ class EspeakEngine:
     def _synth(self, text: str) -> tuple[np.ndarray, list[tuple[int, int, str]]]:
         """One synthesis call -> int16 samples and the events (sample positions in them)."""
         self._chunks, self._events = [], []
+        # the same text gives the same bytes, whatever was said before in this process
+        for var, initial in self._statics:
+            var.value = initial
+        if self._statics:
+            self._lib.espeak_ng_SetRandSeed(1)
         raw = text.encode("utf-8")
         err = self._lib.espeak_Synth(
             raw, len(raw) + 1, 0, 1, 0, _CHARS_UTF8 | _PHONEMES, None, None
