@@ -173,6 +173,35 @@ def test_subprocess_exit_codes_and_no_traceback(tmp_path):
 
 
 @pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["fap", "你好", "--fps", "0"], "--fps=0 is out of range: use 1-240"),
+        (["fap", "你好", "--fps", "300"], "--fps=300 is out of range: use 1-240"),
+        (["fap", "你好", "--alpha", "0.7"], "--alpha=0.7 is out of range: use 0-0.5, 0.5 excl"),
+        (["fap", "你好", "--beta0", "0"], "--beta0=0 is out of range: use a number between 0"),
+        (["fap", "你好", "--beta0-if", "1"], "--beta0-if=1 is out of range"),
+        (["fap", "你好", "--beta0-fi", "1.5"], "--beta0-fi=1.5 is out of range"),
+        (["fap", "你好", "--lead-ms", "-5"], "--lead-ms=-5 is out of range: use 0-250"),
+        (["speak", "你好", "--rate", "9"], "--rate=9 is out of range: use 0.25-4"),
+        (["speak", "你好", "--pitch", "0.1"], "--pitch=0.1 is out of range: use 0.25-4"),
+        (["say", "你好", "--size", "10"], "--size=10 is out of range: use 64-2048"),
+        (["visemes", "--sheet", "OUTDIR/s.png", "--size", "10"], "--size=10 is out of range"),
+    ],
+)
+def test_range_errors_name_the_flag_typed(argv, message, tmp_path, capsys):
+    ext = {"fap": ".fap", "speak": ".wav", "say": ".mp4"}
+    argv = [a.replace("OUTDIR", str(tmp_path)) for a in argv]
+    if argv[0] in ext:
+        argv += ["-o", str(tmp_path / f"x{ext[argv[0]]}"), "--engine", "silent"]
+    if argv[0] == "speak":
+        argv[-1] = "espeak"  # silent makes no audio
+    code, err = run_main(argv, capsys)
+    assert code == 2 and err.startswith(f"ttvs: error: {message}"), err
+    assert_one_line_error(err)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
     "argv, needle",
     [
         (["fap", "你好", "-o", "OUTDIR/x.json", "--engine", "silent"], ".fap"),

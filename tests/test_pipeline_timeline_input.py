@@ -64,7 +64,7 @@ def test_cli_render_uses_the_files_interpolation(tmp_path, doc, monkeypatch):
         ("interp", 3, "params.interp): must be a string"),
         ("blink", "no", "params.blink): must be true or false"),
         ("seed", 1.5, "params.seed): must be a number"),
-        ("alpha", 0.9, "(params): alpha=0.9 must be in [0, 0.5)"),
+        ("alpha", 0.9, "(params): alpha=0.9 is out of range: use 0-0.5, 0.5 excluded"),
         ("interp", "cubic", "(params): unknown interpolation 'cubic'"),
     ],
 )

@@ -45,7 +45,7 @@ from pathlib import Path
 from typing import Any
 
 from ttvs import export, pipeline
-from ttvs.errors import TtvsError, UsageError, one_line
+from ttvs.errors import RangeError, TtvsError, UsageError, one_line
 from ttvs.types import SpeechOptions
 
 _LOGGER = logging.getLogger(__name__)
@@ -149,7 +149,7 @@ def check_job(spec: Any) -> None:
     for k in ("rate", "pitch", "energy"):
         v = spec.get(k, 1.0)
         if isinstance(v, bool) or not isinstance(v, int | float) or not (0.25 <= v <= 4.0):
-            raise UsageError(f"{k}={v!r} must be a number between 0.25 and 4")
+            raise RangeError(k, v, "a number from 0.25 to 4")
     if not pipeline.engine_capabilities(spec.get("engine", pipeline.DEFAULT_ENGINE)).server_safe:
         raise UsageError(f"engine {spec.get('engine')!r} reads files by path; not in batch jobs")
     _params(spec)  # types and ranges of the animation options

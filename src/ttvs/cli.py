@@ -18,7 +18,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ttvs import __version__, export, pipeline
-from ttvs.errors import InputError, OutputError, TtvsError, UsageError, one_line
+from ttvs.errors import InputError, OutputError, RangeError, TtvsError, UsageError, one_line
 from ttvs.kernel.paths import check_distinct, check_names
 from ttvs.types import SpeechOptions
 
@@ -500,7 +500,7 @@ def _speech_options(args: argparse.Namespace) -> tuple[str, SpeechOptions]:
     for name in ("rate", "pitch", "energy"):
         v = getattr(args, name)
         if not (0.25 <= v <= 4.0):
-            raise UsageError(f"--{name}={v:g} must be between 0.25 and 4")
+            raise RangeError(name, v, "0.25-4")
     return engine, SpeechOptions(
         rate=args.rate,
         pitch=args.pitch,
@@ -662,7 +662,7 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 def cmd_visemes(args: argparse.Namespace) -> int:
     if not (MIN_CELL <= args.size <= MAX_CELL):
-        raise UsageError(f"--size={args.size} must be between {MIN_CELL} and {MAX_CELL}")
+        raise RangeError("size", args.size, f"{MIN_CELL}-{MAX_CELL}")
     if (args.text or args.pinyin) and not args.sheet:
         raise UsageError("--text and --pinyin go with --sheet OUT.png")
     if (
@@ -783,7 +783,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except TtvsError as exc:
         if debug:
             raise
-        sys.stderr.write(f"ttvs: error: {one_line(str(exc))}\n")
+        # a range error names the option as typed here (--beta0-if), not the field (beta0_if)
+        msg = exc.named(exc.flag) if isinstance(exc, RangeError) else str(exc)
+        sys.stderr.write(f"ttvs: error: {one_line(msg)}\n")
         return exc.exit_code
     except Terminated:
         sys.stderr.write("ttvs: terminated\n")

@@ -36,6 +36,43 @@ class UsageError(TtvsError):
     exit_code = 2
 
 
+class RangeError(UsageError):
+    """An option value outside its range, named the way the caller spelled the option.
+
+    ``str(exc)`` names the field as in Python and the web API's JSON (``lead_ms=-5 is out of
+    range: use 0-250``); the CLI prints :meth:`named` with :attr:`flag`, the option the user
+    typed (``--lead-ms=-5 ...``).
+
+    Parameters
+    ----------
+    field : str
+        The parameter's name (``fps``, ``beta0_if``, ``size``).
+    value : object
+        The value given.
+    allowed : str
+        What to use instead (``1-240``, ``0-0.5, 0.5 excluded``).
+    """
+
+    def __init__(self, field: str, value: object, allowed: str) -> None:
+        self.field, self.value, self.allowed = field, value, allowed
+        super().__init__(self.named(field))
+
+    @property
+    def flag(self) -> str:
+        """The command-line option of the field: ``beta0_if`` -> ``--beta0-if``."""
+        return "--" + self.field.replace("_", "-")
+
+    def named(self, name: str) -> str:
+        """The message with the option called ``name``.
+
+        >>> RangeError("lead_ms", -5.0, "0-250").named("--lead-ms")
+        '--lead-ms=-5 is out of range: use 0-250'
+        """
+        v = self.value
+        shown = f"{v:g}" if isinstance(v, int | float) and not isinstance(v, bool) else repr(v)
+        return one_line(f"{name}={shown} is out of range: use {self.allowed}", 300)
+
+
 class InputError(TtvsError):
     """Bad content: empty or non-Chinese text, unknown pinyin, a text over the length limit."""
 

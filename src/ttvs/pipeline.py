@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ttvs import articulation, export, face, fap, motion, render, speech, text, timebase, viseme
-from ttvs.errors import DataFileError, InputError, OutputError, UsageError
+from ttvs.errors import DataFileError, InputError, OutputError, RangeError, UsageError
 from ttvs.kernel.paths import check_distinct
 from ttvs.types import (
     VISEME_COLUMNS,
@@ -90,7 +90,7 @@ class AnimationParams:
     def validate(self) -> AnimationParams:
         """Raise :class:`UsageError` for any value out of range; returns self."""
         if not (MIN_FPS <= self.fps <= MAX_FPS):
-            raise UsageError(f"fps={self.fps:g} must be between {MIN_FPS:g} and {MAX_FPS:g}")
+            raise RangeError("fps", self.fps, f"{MIN_FPS:g}-{MAX_FPS:g}")
         if self.interp not in fap.INTERPOLATORS:
             raise UsageError(
                 f"unknown interpolation {self.interp!r}; choose one of: "
@@ -99,13 +99,12 @@ class AnimationParams:
         for name in ("beta0", "beta0_if", "beta0_fi"):
             v = getattr(self, name)
             if not (0.0 < v < 1.0):
-                raise UsageError(f"{name.replace('_', '-')}={v:g} must be inside (0, 1)")
+                raise RangeError(name, v, "a number between 0 and 1, both excluded")
         if not (0.0 <= self.alpha < 0.5):
-            raise UsageError(f"alpha={self.alpha:g} must be in [0, 0.5)")
+            raise RangeError("alpha", self.alpha, "0-0.5, 0.5 excluded")
         lead = self.lead_ms
         if not (isinstance(lead, int | float) and 0.0 <= lead <= MAX_LEAD_MS):
-            shown = f"{lead:g}" if isinstance(lead, int | float) else repr(lead)
-            raise UsageError(f"lead-ms={shown} must be between 0 and {MAX_LEAD_MS:g}")
+            raise RangeError("lead_ms", lead, f"0-{MAX_LEAD_MS:g}")
         if self.paper and lead != 0.0:
             raise UsageError(f"--paper has no visual lead; drop --lead-ms {lead:g}")
         name, level = motion.parse_expression(self.expression)
@@ -556,7 +555,7 @@ def fit_face(
 
 def _check_size(size: int) -> None:
     if not (MIN_SIZE <= size <= MAX_SIZE):
-        raise UsageError(f"--size={size} must be between {MIN_SIZE} and {MAX_SIZE}")
+        raise RangeError("size", size, f"{MIN_SIZE}-{MAX_SIZE}")
 
 
 #: How much of the photo a video shows (``portrait`` is the default; see ttvs.render.framing).

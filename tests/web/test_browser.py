@@ -202,23 +202,21 @@ def test_long_text_streams_sentence_by_sentence(server, page):
     gaps = page.evaluate("""window.ttvs.chunks.slice(1).map((c, i) =>
         c.offset - (window.ttvs.chunks[i].offset + window.ttvs.chunks[i].duration))""")
     assert all(abs(g) < 1e-6 for g in gaps), gaps
-    # play across the first boundary: the highlight moves into the second sentence
-    seen = page.evaluate("""async () => {
-      const st = window.ttvs; const out = [];
-      const el = [...document.querySelectorAll('.syl')];
-      el[0].click();  // clicking a syllable plays from it
-      await new Promise(r => setTimeout(r, 200));
-      const target = st.chunks[1].syllables[0];
-      el[target.index - 1].click();
-      const t0 = performance.now();
-      while (performance.now() - t0 < 2500) {
-        await new Promise(r => setTimeout(r, 50));
-        const cur = st.currentSyllable;
-        if (cur >= 0) out.push(st.syllables[cur].chunk);
-      }
-      return out;
-    }""")
-    assert 0 in seen and 1 in seen, seen
+    # play across the first boundary: the highlight moves into the second sentence. The
+    # page's clock (performance.now, requestAnimationFrame, timers) is Playwright's fake one,
+    # advanced 50 ms at a time, so a loaded machine cannot skip a syllable or run out of time.
+    page.clock.install()
+    page.evaluate("document.querySelectorAll('.syl')[0].click()")  # plays from a syllable
+    page.clock.run_for(200)
+    target = page.evaluate("window.ttvs.chunks[1].syllables[0].index")
+    page.evaluate(f"document.querySelectorAll('.syl')[{target - 1}].click()")
+    seen = []
+    for _ in range(50):  # 2.5 s of the page's time
+        page.clock.run_for(50)
+        cur = page.evaluate("window.ttvs.currentSyllable")
+        if cur >= 0:
+            seen.append(page.evaluate(f"window.ttvs.syllables[{cur}].chunk"))
+    assert 0 in seen and 1 in seen and seen == sorted(seen), seen
     assert not page.errors, page.errors
 
 

@@ -15,7 +15,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from ttvs.errors import UsageError
+from ttvs.errors import RangeError, UsageError
 from ttvs.types import VISEME_FAPS, Keyframe
 
 #: FAPs an ``I_bpm`` keyframe never lets coarticulation change.
@@ -69,7 +69,7 @@ def coarticulate(
     30.0
     """
     if not (0.0 <= alpha < 0.5):
-        raise UsageError(f"alpha={alpha:g} must be in [0, 0.5)")
+        raise RangeError("alpha", alpha, "0-0.5, 0.5 excluded")
     kfs = tuple(keyframes)
     if alpha == 0.0 or len(kfs) < 2:
         return kfs

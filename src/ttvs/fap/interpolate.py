@@ -25,7 +25,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from ttvs import timebase
-from ttvs.errors import UsageError
+from ttvs.errors import RangeError, UsageError
 from ttvs.registry import Registry
 from ttvs.types import N_FAPS, VISEME_COLUMNS, FapTrack, Keyframe
 
@@ -57,7 +57,7 @@ def _linear(beta: np.ndarray, beta0: np.ndarray) -> np.ndarray:
 def _check_beta0(beta0: float | np.ndarray, name: str = "beta0") -> np.ndarray:
     b0 = np.asarray(beta0, dtype=np.float64)
     if not np.all((b0 > 0.0) & (b0 < 1.0)):
-        raise UsageError(f"{name}={beta0} must be inside (0, 1)")
+        raise RangeError(name, beta0, "a number between 0 and 1, both excluded")
     return b0
 
 

@@ -27,7 +27,7 @@ from typing import Protocol
 import numpy as np
 
 from ttvs import resources, timebase
-from ttvs.errors import EngineError, UsageError
+from ttvs.errors import EngineError, RangeError
 from ttvs.registry import Registry
 from ttvs.types import Break, Phone, PhoneKind, Speech, SpeechOptions, Syllable, Timeline
 
@@ -111,7 +111,7 @@ def check_options(options: SpeechOptions) -> None:
     for name in ("rate", "pitch", "energy"):
         value = getattr(options, name)
         if not (isinstance(value, int | float) and lo <= value <= hi):
-            raise UsageError(f"{name}={value!r} must be a number between {lo:g} and {hi:g}")
+            raise RangeError(name, value, f"a number from {lo:g} to {hi:g}")
 
 
 class SpanBuilder:
