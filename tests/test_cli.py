@@ -186,6 +186,7 @@ def test_subprocess_exit_codes_and_no_traceback(tmp_path):
         (["speak", "你好", "--pitch", "0.1"], "--pitch=0.1 is out of range: use 0.25-4"),
         (["say", "你好", "--size", "10"], "--size=10 is out of range: use 64-2048"),
         (["visemes", "--sheet", "OUTDIR/s.png", "--size", "10"], "--size=10 is out of range"),
+        (["fap", "你好", "--paper", "--expression", "joy"], "--paper has no expressions; drop --"),
     ],
 )
 def test_range_errors_name_the_flag_typed(argv, message, tmp_path, capsys):

@@ -18,7 +18,15 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ttvs import __version__, export, pipeline
-from ttvs.errors import InputError, OutputError, RangeError, TtvsError, UsageError, one_line
+from ttvs.errors import (
+    InputError,
+    OptionError,
+    OutputError,
+    RangeError,
+    TtvsError,
+    UsageError,
+    one_line,
+)
 from ttvs.kernel.paths import check_distinct, check_names
 from ttvs.types import SpeechOptions
 
@@ -783,8 +791,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except TtvsError as exc:
         if debug:
             raise
-        # a range error names the option as typed here (--beta0-if), not the field (beta0_if)
-        msg = exc.named(exc.flag) if isinstance(exc, RangeError) else str(exc)
+        # an option error names the option as typed here (--beta0-if), not the field (beta0_if)
+        msg = exc.as_flags() if isinstance(exc, OptionError) else str(exc)
         sys.stderr.write(f"ttvs: error: {one_line(msg)}\n")
         return exc.exit_code
     except Terminated:

@@ -7,6 +7,7 @@ else escaping is a bug.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 
@@ -36,12 +37,42 @@ class UsageError(TtvsError):
     exit_code = 2
 
 
-class RangeError(UsageError):
-    """An option value outside its range, named the way the caller spelled the option.
+def flag_of(field: str) -> str:
+    """The command-line option of a parameter: ``beta0_if`` -> ``--beta0-if``.
 
-    ``str(exc)`` names the field as in Python and the web API's JSON (``lead_ms=-5 is out of
-    range: use 0-250``); the CLI prints :meth:`named` with :attr:`flag`, the option the user
-    typed (``--lead-ms=-5 ...``).
+    >>> flag_of("lead_ms")
+    '--lead-ms'
+    """
+    return "--" + field.replace("_", "-")
+
+
+class OptionError(UsageError):
+    """A bad option value whose message names options the way the caller spelled them.
+
+    The message is a template with ``{field}`` placeholders: ``str(exc)`` fills them with the
+    field names of Python and the web API's JSON (``paper``, ``lead_ms``); the CLI prints
+    :meth:`as_flags`, the options the user typed (``--paper``, ``--lead-ms``).
+
+    >>> e = OptionError("{paper} has no visual lead; drop {lead_ms} 40")
+    >>> str(e), e.as_flags()
+    ('paper has no visual lead; drop lead_ms 40', '--paper has no visual lead; drop --lead-ms 40')
+    """
+
+    def __init__(self, template: str) -> None:
+        self.template = template
+        super().__init__(self._spelled(lambda f: f))
+
+    def _spelled(self, name) -> str:
+        fields = re.findall(r"\{(\w+)\}", self.template)
+        return one_line(self.template.format(**{f: name(f) for f in fields}), 300)
+
+    def as_flags(self) -> str:
+        """The message with every field written as its command-line option."""
+        return self._spelled(flag_of)
+
+
+class RangeError(OptionError):
+    """An option value outside its range (``lead_ms=-5 is out of range: use 0-250``).
 
     Parameters
     ----------
@@ -51,26 +82,17 @@ class RangeError(UsageError):
         The value given.
     allowed : str
         What to use instead (``1-240``, ``0-0.5, 0.5 excluded``).
+
+    >>> RangeError("lead_ms", -5.0, "0-250").as_flags()
+    '--lead-ms=-5 is out of range: use 0-250'
     """
 
     def __init__(self, field: str, value: object, allowed: str) -> None:
         self.field, self.value, self.allowed = field, value, allowed
-        super().__init__(self.named(field))
-
-    @property
-    def flag(self) -> str:
-        """The command-line option of the field: ``beta0_if`` -> ``--beta0-if``."""
-        return "--" + self.field.replace("_", "-")
-
-    def named(self, name: str) -> str:
-        """The message with the option called ``name``.
-
-        >>> RangeError("lead_ms", -5.0, "0-250").named("--lead-ms")
-        '--lead-ms=-5 is out of range: use 0-250'
-        """
-        v = self.value
+        v = value
         shown = f"{v:g}" if isinstance(v, int | float) and not isinstance(v, bool) else repr(v)
-        return one_line(f"{name}={shown} is out of range: use {self.allowed}", 300)
+        text = f"={shown} is out of range: use {allowed}".replace("{", "{{").replace("}", "}}")
+        super().__init__("{" + field + "}" + text)
 
 
 class InputError(TtvsError):

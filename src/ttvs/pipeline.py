@@ -13,7 +13,14 @@ from pathlib import Path
 import numpy as np
 
 from ttvs import articulation, export, face, fap, motion, render, speech, text, timebase, viseme
-from ttvs.errors import DataFileError, InputError, OutputError, RangeError, UsageError
+from ttvs.errors import (
+    DataFileError,
+    InputError,
+    OptionError,
+    OutputError,
+    RangeError,
+    UsageError,
+)
 from ttvs.kernel.paths import check_distinct
 from ttvs.types import (
     VISEME_COLUMNS,
@@ -106,10 +113,11 @@ class AnimationParams:
         if not (isinstance(lead, int | float) and 0.0 <= lead <= MAX_LEAD_MS):
             raise RangeError("lead_ms", lead, f"0-{MAX_LEAD_MS:g}")
         if self.paper and lead != 0.0:
-            raise UsageError(f"--paper has no visual lead; drop --lead-ms {lead:g}")
+            raise OptionError(f"{{paper}} has no visual lead; drop {{lead_ms}} {lead:g}")
         name, level = motion.parse_expression(self.expression)
         if self.paper and name != "neutral" and level > 0:
-            raise UsageError(f"--paper has no expressions; drop --expression {self.expression}")
+            shown = str(self.expression).replace("{", "{{").replace("}", "}}")
+            raise OptionError(f"{{paper}} has no expressions; drop {{expression}} {shown}")
         return self
 
     def to_dict(self) -> dict:

@@ -211,6 +211,22 @@ def test_profile_inline_toml_and_dict(client):
     assert a["params"]["profile"] == "inline"  # the server's file name is not shown
 
 
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        ({"fps": 0}, "fps: "),
+        ({"beta0_if": 1}, "beta0_if: "),
+        ({"lead_ms": -5}, "lead_ms=-5 is out of range: use 0-250"),
+        ({"paper": True, "lead_ms": 40}, "paper has no visual lead; drop lead_ms 40"),
+        ({"paper": True, "expression": "joy"}, "paper has no expressions; drop expression joy"),
+    ],
+)
+def test_option_errors_name_the_json_field(client, extra, message):
+    """A 4xx names the field of the body, never a command-line flag (was "--lead-ms")."""
+    body = _assert_error(client.post("/api/v1/speak", json={**HELLO, **extra}), 422)
+    assert body["error"].startswith(message) and "--" not in body["error"], body
+
+
 def test_profile_errors(client):
     _assert_error(client.post("/api/v1/speak", json={**HELLO, "profile": "[F_a\n"}), 422, "TOML")
     bad = {**HELLO, "profile": {"F_zz": {"3": 1}}}
