@@ -144,6 +144,9 @@ def test_usage_errors(tmp_path):
     with pytest.raises(Exception, match="job file not found"):
         batch.batch(tmp_path / "none.jsonl", tmp_path / "o")
     assert cli.main(["batch", str(tmp_path / "none.jsonl"), "-o", str(tmp_path / "o")]) == 2
+    # a folder or a device exists: it is not "not found" (was: job file not found: /dev/null)
+    with pytest.raises(Exception, match="is not a regular file"):
+        batch.batch("/dev/null", tmp_path / "o")
     jobs = _write_jobs(tmp_path / "j.jsonl", JOBS[:1])
     assert cli.main(["batch", str(jobs), "-o", str(tmp_path / "o"), "--workers", "0"]) == 2
 

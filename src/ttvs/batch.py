@@ -543,8 +543,10 @@ def batch(
         Counts and the results rows of this run.
     """
     jobs_path, out = Path(jobs), Path(outdir)
-    if not jobs_path.is_file():
+    if not jobs_path.exists():
         raise UsageError(f"job file not found: {jobs_path}")
+    if not jobs_path.is_file():  # it is read twice (a count for the progress, then the jobs)
+        raise UsageError(f"job file {jobs_path} is not a regular file (a folder, device or pipe)")
     if not (1 <= int(workers) <= 256):
         raise UsageError(f"--workers {workers}: give 1 to 256")
     if not timeout_s > 0:
