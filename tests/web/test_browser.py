@@ -204,15 +204,16 @@ def test_long_text_streams_sentence_by_sentence(server, page):
     assert all(abs(g) < 1e-6 for g in gaps), gaps
     # play across the first boundary: the highlight moves into the second sentence. The
     # page's clock (performance.now, requestAnimationFrame, timers) is Playwright's fake one,
-    # advanced 50 ms at a time, so a loaded machine cannot skip a syllable or run out of time.
+    # paused and advanced 20 ms at a time, so a loaded machine cannot skip a syllable.
     page.clock.install()
+    page.clock.pause_at(time.time() * 1000 + 5000)  # from here time moves only by run_for
     page.evaluate("document.querySelectorAll('.syl')[0].click()")  # plays from a syllable
     page.clock.run_for(200)
     target = page.evaluate("window.ttvs.chunks[1].syllables[0].index")
     page.evaluate(f"document.querySelectorAll('.syl')[{target - 1}].click()")
     seen = []
-    for _ in range(50):  # 2.5 s of the page's time
-        page.clock.run_for(50)
+    for _ in range(125):  # 2.5 s of the page's time
+        page.clock.run_for(20)
         cur = page.evaluate("window.ttvs.currentSyllable")
         if cur >= 0:
             seen.append(page.evaluate(f"window.ttvs.syllables[{cur}].chunk"))
