@@ -64,7 +64,11 @@ class OptionError(UsageError):
 
     def _spelled(self, name) -> str:
         fields = re.findall(r"\{(\w+)\}", self.template)
-        return one_line(self.template.format(**{f: name(f) for f in fields}), 300)
+        try:
+            text = self.template.format(**{f: name(f) for f in fields})
+        except (KeyError, ValueError, IndexError):  # a stray brace: the template as it is
+            text = self.template
+        return one_line(text, 300)
 
     def as_flags(self) -> str:
         """The message with every field written as its command-line option."""

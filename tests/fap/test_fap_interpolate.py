@@ -119,8 +119,8 @@ def test_long_track():
 
 @pytest.mark.parametrize(
     "kwargs,match",
-    [({"kind": "cubic"}, "cubic"), ({"beta0": 0.0}, "beta0"), ({"beta0_if": 1.0}, "beta0-if"),
-     ({"beta0_fi": -1}, "beta0-fi")],
+    [({"kind": "cubic"}, "cubic"), ({"beta0": 0.0}, "beta0"), ({"beta0_if": 1.0}, "beta0_if"),
+     ({"beta0_fi": -1}, "beta0_fi")],
 )  # fmt: skip
 def test_bad_arguments(kwargs, match):
     with pytest.raises(UsageError, match=match):

@@ -140,8 +140,8 @@ def interpolate(
     if not (np.isfinite(duration_s) and duration_s >= 0):
         raise UsageError(f"duration_s={duration_s} must be a non-negative number")
     fn = INTERPOLATORS.get(kind)
-    b0s = [_check_beta0(v, n) for v, n in ((beta0, "beta0"), (beta0_if, "beta0-if"),
-                                          (beta0_fi, "beta0-fi"))]  # fmt: skip
+    b0s = [_check_beta0(v, n) for v, n in ((beta0, "beta0"), (beta0_if, "beta0_if"),
+                                          (beta0_fi, "beta0_fi"))]  # fmt: skip
     n = timebase.n_frames(duration_s, fps)
     values = np.zeros((n, N_FAPS), dtype=np.float64)
     mask = np.zeros(N_FAPS, dtype=bool)
