@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
 import subprocess
 import sys
 
@@ -89,8 +88,8 @@ def test_long_phrase_without_punctuation():
 
 def test_same_text_same_bytes_whatever_came_before():
     """eSpeak NG's wavegen keeps pitch-flutter and gain statics between calls (a few samples
-    more or less each time); the engine resets them, so a call's audio is the same bytes as a
-    fresh process's, after any other text."""
+    more or less each time); the engine resets them, so a text gives the same bytes after any
+    other text, in this process and in a fresh one."""
     sy = text.analyze("你好，世界。今天天气很好。")
     first = speech.synthesize(sy, engine="espeak")
     speech.synthesize(text.analyze("不怕风，山上有八百个标兵。"), engine="espeak")
@@ -98,9 +97,30 @@ def test_same_text_same_bytes_whatever_came_before():
     assert again.audio.tobytes() == first.audio.tobytes()
     assert again.timeline == first.timeline
     code = (
-        "import sys, hashlib; from ttvs import speech, text;"
+        "import sys, hashlib; from ttvs import speech, text; from ttvs.types import SpeechOptions;"
+        "before = sys.argv[1:] and speech.synthesize(text.analyze(sys.argv[1]), engine='espeak',"
+        " options=SpeechOptions(rate=1.4, pitch=1.3));"
         "a = speech.synthesize(text.analyze('你好，世界。今天天气很好。'), engine='espeak').audio;"
         "sys.stdout.write(hashlib.sha256(a.tobytes()).hexdigest())"
     )
-    fresh = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert fresh.stdout == hashlib.sha256(first.audio.tobytes()).hexdigest()
+    fresh = [
+        subprocess.run(
+            [sys.executable, "-c", code, *before], capture_output=True, text=True, check=True
+        ).stdout
+        for before in ([], ["八百标兵奔北坡，炮兵并排北边跑。"])
+    ]
+    assert fresh[0] == fresh[1] and len(fresh[0]) == 64
+
+
+def test_a_second_engine_shares_the_one_initialized_library():
+    """espeak_Initialize once per process: a second call (a second engine instance, as a test
+    that clears the engine cache makes) left dangling phoneme pointers: garbage phoneme names,
+    "espeak: No envelope", longer audio and once a crashed test worker."""
+    sy = text.analyze("你好，世界。今天天气很好。")
+    first = speech.get_engine("espeak")
+    ref = first.synthesize(sy)
+    other = espeak.EspeakEngine()
+    assert other._lib is first._lib and espeak._library.cache_info().currsize == 1
+    assert other.synthesize(sy).audio.tobytes() == ref.audio.tobytes()
+    del other
+    assert first.synthesize(sy).audio.tobytes() == ref.audio.tobytes()

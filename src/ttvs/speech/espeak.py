@@ -195,6 +195,47 @@ def split_phrases(syllables: Sequence[Syllable], max_len: int = MAX_PHRASE) -> l
     return out
 
 
+@cache
+def _library() -> tuple[ctypes.CDLL, list[tuple[ctypes.c_int, int]]]:
+    """eSpeak NG loaded, initialized with the Mandarin voice, once per process (call under _LOCK).
+
+    Every engine instance shares it: ``espeak_Initialize`` frees and reloads eSpeak's phoneme
+    data while pointers into the old data survive, so a second call (a second engine instance)
+    gave garbage phoneme names, "espeak: No envelope", audio 7 % too long and once a crash in
+    the test suite. A failure is not cached: a later call retries. Returns the library and the
+    wavegen statics to reset (see :func:`_wavegen_reset`).
+    """
+    try:
+        import espeakng_loader
+
+        path = espeakng_loader.get_library_path()
+        lib = ctypes.CDLL(path)
+        data = espeakng_loader.get_data_path().encode()
+    except (ImportError, OSError, RuntimeError) as exc:
+        raise EngineError(
+            f"eSpeak NG is not available ({exc}); install it with `pip install espeakng-loader`"
+        ) from None
+    lib.espeak_Synth.argtypes = [
+        ctypes.c_char_p, ctypes.c_size_t, ctypes.c_uint, ctypes.c_int, ctypes.c_uint,
+        ctypes.c_uint, ctypes.c_void_p, ctypes.c_void_p,
+    ]  # fmt: skip
+    rate = lib.espeak_Initialize(_AUDIO_OUTPUT_SYNCHRONOUS, 0, data, _INITIALIZE_PHONEME_EVENTS)
+    if rate != SAMPLE_RATE:
+        raise EngineError(f"eSpeak NG failed to start (espeak_Initialize -> {rate})")
+    if lib.espeak_SetVoiceByName(b"cmn") != 0:
+        raise EngineError("eSpeak NG has no Mandarin voice 'cmn'")
+    statics = _wavegen_reset(lib, path)
+    if statics:
+        lib.espeak_ng_SetRandSeed.argtypes = [ctypes.c_long]
+        # eSpeak fixes some state (the voice's pitch-adjusted formants) at the first synthesis
+        # of a process, with the pitch of that call: a first call at pitch 1.3 changed every
+        # later call's bytes. One short call at the default pitch fixes it the same way always.
+        lib.espeak_SetParameter(_PITCH, 50, 0)
+        lib.espeak_SetParameter(_RATE, _DEFAULT_WPM, 0)
+        lib.espeak_Synth(b"[[a55]]", 8, 0, 1, 0, _CHARS_UTF8 | _PHONEMES, None, None)
+    return lib, statics
+
+
 @ENGINES.register("espeak")
 class EspeakEngine:
     """A small robotic Mandarin voice that is always available (22050 Hz)."""
@@ -204,33 +245,10 @@ class EspeakEngine:
     sample_rate = SAMPLE_RATE
 
     def __init__(self) -> None:
-        try:
-            import espeakng_loader
-
-            self._lib = ctypes.CDLL(espeakng_loader.get_library_path())
-            data = espeakng_loader.get_data_path().encode()
-        except (ImportError, OSError, RuntimeError) as exc:
-            raise EngineError(
-                f"eSpeak NG is not available ({exc}); install it with `pip install espeakng-loader`"
-            ) from None
-        lib = self._lib
-        lib.espeak_Synth.argtypes = [
-            ctypes.c_char_p, ctypes.c_size_t, ctypes.c_uint, ctypes.c_int, ctypes.c_uint,
-            ctypes.c_uint, ctypes.c_void_p, ctypes.c_void_p,
-        ]  # fmt: skip
         with _LOCK:
-            rate = lib.espeak_Initialize(
-                _AUDIO_OUTPUT_SYNCHRONOUS, 0, data, _INITIALIZE_PHONEME_EVENTS
-            )
-            if rate != SAMPLE_RATE:
-                raise EngineError(f"eSpeak NG failed to start (espeak_Initialize -> {rate})")
-            if lib.espeak_SetVoiceByName(b"cmn") != 0:
-                raise EngineError("eSpeak NG has no Mandarin voice 'cmn'")
+            self._lib, self._statics = _library()
             self._cb = _CALLBACK(self._on_synth)  # keep a reference: C holds the pointer
-            lib.espeak_SetSynthCallback(self._cb)
-        self._statics = _wavegen_reset(lib, espeakng_loader.get_library_path())
-        if self._statics:
-            lib.espeak_ng_SetRandSeed.argtypes = [ctypes.c_long]
+            self._lib.espeak_SetSynthCallback(self._cb)
         self._chunks: list[np.ndarray] = []
         self._events: list[tuple[int, int, str]] = []  # (type, sample, word number / mnemonic)
 
@@ -243,7 +261,9 @@ class EspeakEngine:
             if ev.type == _EVENT_WORD:
                 self._events.append((_EVENT_WORD, ev.sample, str(ev.id.number)))
             elif ev.type == _EVENT_PHONEME:
-                self._events.append((_EVENT_PHONEME, ev.sample, ev.id.string.decode("ascii")))
+                # never raise here: C gets no return value from a callback that raised
+                name = ev.id.string.decode("ascii", "replace")
+                self._events.append((_EVENT_PHONEME, ev.sample, name))
             i += 1
         return 0
 
