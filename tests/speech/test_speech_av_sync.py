@@ -20,4 +20,4 @@ def test_open_jaw_follows_audio_envelope(engine):
         a = sp.audio[int(round((k - 0.5) * hop)) if k else 0 : int(round((k + 0.5) * hop))]
         env[k] = np.sqrt(np.mean(a.astype(np.float64) ** 2)) if len(a) else 0.0
     r = float(np.corrcoef(jaw, env)[0, 1])
-    assert r > 0.3, r  # measured: fastspeech2 0.52, espeak 0.40
+    assert r > 0.3, r  # measured: fastspeech2 0.52, espeak 0.34 (2026-12-15, deterministic)
