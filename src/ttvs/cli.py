@@ -88,10 +88,12 @@ def _speech_args(p: argparse.ArgumentParser, *, default_engine: str) -> None:
         "gives timing only; 'aligned' takes --audio (and optionally --alignment)",
     )
     g.add_argument(
-        "--rate", type=float, default=1.0, help="speaking rate, >1 is faster (default 1)"
+        "--rate", type=float, default=1.0, help="speaking rate 0.25-4, >1 is faster (default 1)"
     )
-    g.add_argument("--pitch", type=float, default=1.0, help="pitch scale (default 1)")
-    g.add_argument("--energy", type=float, default=1.0, help="energy (loudness) scale (default 1)")
+    g.add_argument("--pitch", type=float, default=1.0, help="pitch scale 0.25-4 (default 1)")
+    g.add_argument(
+        "--energy", type=float, default=1.0, help="energy (loudness) scale 0.25-4 (default 1)"
+    )
     g.add_argument(
         "--audio",
         metavar="REC.wav",
@@ -109,7 +111,7 @@ def _speech_args(p: argparse.ArgumentParser, *, default_engine: str) -> None:
 def _anim_args(p: argparse.ArgumentParser, *, title: str = "animation") -> None:
     d = pipeline.AnimationParams()
     g = p.add_argument_group(title)
-    g.add_argument("--fps", type=float, default=d.fps, help=f"frame rate (default {d.fps:g})")
+    g.add_argument("--fps", type=float, default=d.fps, help=f"frame rate 1-240 (default {d.fps:g})")
     g.add_argument(
         "--interp",
         default=d.interp,
@@ -171,7 +173,7 @@ def _mode_args(g, *, from_file: bool = False) -> None:
         type=float,
         default=None,
         metavar="MS",
-        help=f"how far the mouth moves ahead of the sound, in ms (default {default})",
+        help=f"how far the mouth moves ahead of the sound, 0-250 ms (default {default})",
     )
 
 
