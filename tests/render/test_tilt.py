@@ -103,8 +103,9 @@ def teeth_angle_deg(r: Renderer, vertices: np.ndarray, values: np.ndarray) -> fl
     """
     img = r.frame(vertices, values).astype(float)
     v = r.to_output(vertices)
-    bare = r.neutral_frame()
+    bare = r.image.copy()
     r._warper.warp(v, bare, r.moving_triangles(vertices))
+    r.eyes.draw(bare, v, values)
     changed = np.abs(img - bare).sum(axis=2) > 30
     lum = img @ [0.299, 0.587, 0.114]
     lo, hi = np.percentile(lum[changed], [10, 98])
@@ -165,15 +166,17 @@ def test_tilted_mouth_is_the_upright_mouth_turned(upright, monkeypatch):
 
 
 def test_interior_stays_inside_the_opening_on_a_tilted_face(tilted):
-    """Outside the (dilated) opening the frame is the warped photo, bit for bit."""
+    """Outside the (dilated) opening the frame is the warped photo (and the irises drawn over it,
+    ttvs.render.eyes), bit for bit."""
     deg, f, d = tilted
     values = viseme("F_a")
     r = Renderer(f, size=512)
     vertices = d(values)
     img = r.frame(vertices, values)
     v = r.to_output(vertices)
-    bare = r.neutral_frame()
+    bare = r.image.copy()
     r._warper.warp(v, bare, r.moving_triangles(vertices))
+    r.eyes.draw(bare, v, values)
     ring = np.concatenate([v[r.mouth.lips.upper], v[r.mouth.lips.lower][::-1]])
     mask = np.zeros((512, 512), np.uint8)
     cv2.fillPoly(mask, [np.round(ring * 16).astype(np.int32)], 1, shift=4)

@@ -296,9 +296,10 @@ def _lid_profile(v: np.ndarray, chain: np.ndarray) -> tuple[np.ndarray, np.ndarr
 def _eyes(acc: _Acc, face: Face, cfg: dict[str, Any]) -> None:
     c = face.contours
     irisd0 = face.fapu["IRISD0"]
-    radius = cfg["eyeball_radius"] * face.fapu["ES0"]
-    # Face's left eye: contours eye_l_*, FAPs 19 (upper), 21 (lower), 23 yaw, 25 pitch.
-    for side, up_fap, lo_fap, yaw, pitch in (("l", 19, 21, 23, 25), ("r", 20, 22, 24, 26)):
+    # Face's left eye: contours eye_l_*, FAPs 19 (upper), 21 (lower).
+    # The eyeball's yaw/pitch (23-26) move no vertex: the renderer draws the iris disc turned
+    # inside the opening (ttvs.render.eyes) instead of warping the eye's skin and sclera.
+    for side, up_fap, lo_fap in (("l", 19, 21), ("r", 20, 22)):
         up = np.asarray(c[f"eye_{side}_upper"])
         lo = np.asarray(c[f"eye_{side}_lower"])
         ux, uy = _lid_profile(acc.v, up)
@@ -356,8 +357,6 @@ def _eyes(acc: _Acc, face: Face, cfg: dict[str, Any]) -> None:
                 continue
             ri = np.asarray(c[f"eye_{side}_{ring}"])
             acc.along(fap, ri, gain * np.nan_to_num(gap_at(acc.v[ri, 0])) / irisd0)
-        acc.along(yaw, pupil, np.full(pupil.size, radius))
-        acc.along(pitch, pupil, np.full(pupil.size, radius))
 
 
 def _brows(acc: _Acc, face: Face, cfg: dict[str, Any]) -> None:

@@ -8,6 +8,7 @@ import cv2
 import numpy as np
 
 from ttvs.kernel.headpose import HEAD_COLUMNS, HeadRig
+from ttvs.render.eyes import EyeLayer
 from ttvs.render.framing import DEFAULT_FRAMING, framing_crop
 from ttvs.render.head import HeadWarper
 from ttvs.render.lids import LidLayer
@@ -92,7 +93,10 @@ class Renderer:
         self.crop = (cx, cy, cs)
         self.scale = self.size / cs
         self._offset = np.array([cx, cy], dtype=np.float64)
-        self.image = self._crop_image(face.image, cx, cy, cs)
+        # the irises are drawn over the warped frame, turned by the gaze: the mesh warps the
+        # photo without them (sclera behind), see ttvs.render.eyes
+        self.eyes = EyeLayer(face, self.scale)
+        self.image = self._crop_image(self.eyes.base_image(face.image), cx, cy, cs)
         self.neutral_photo = np.asarray(face.vertices, dtype=np.float64)
         self.neutral = self.to_output(self.neutral_photo)
         self._warper = TriangleWarper(self.image, self.neutral, face.triangles)
@@ -189,8 +193,10 @@ class Renderer:
         return (np.asarray(points, dtype=np.float64) - self._offset + 0.5) * self.scale - 0.5
 
     def neutral_frame(self) -> np.ndarray:
-        """The cropped, scaled photo: uint8 ``(size, size, 3)`` RGB (a copy)."""
-        return self.image.copy()
+        """The cropped, scaled photo: uint8 ``(size, size, 3)`` RGB (a copy), irises at rest."""
+        out = self.image.copy()
+        self.eyes.draw(out, self.neutral, np.zeros(N_FAPS))
+        return out
 
     def moving_triangles(self, vertices: np.ndarray) -> np.ndarray:
         """Indices of the triangles with a vertex away from its neutral position (photo px)."""
@@ -222,16 +228,18 @@ class Renderer:
             if np.any(f[HEAD_COLUMNS]):
                 return self._frame_turned(vertices, f)
         out = self.image.copy()
+        f = np.zeros(N_FAPS) if fap_values is None else np.asarray(fap_values, dtype=np.float64)
         tris = self.moving_triangles(vertices)
-        if tris.size == 0:
-            return out
         v_out = self.to_output(vertices)
+        if tris.size == 0:
+            self.eyes.draw(out, v_out, f)
+            return out
         lid = self.lids.is_lid[tris]
         self._warper.warp(v_out, out, tris[~lid])
         # the upper lids' skin slides over the (still) eye opening: drawn last, anti-aliased
         self.lids.draw(self._warper, out, v_out, tris[lid])
+        self.eyes.draw(out, v_out, f)  # the irises, clipped by the lids' current opening
         if self.mouth is not None:
-            f = np.zeros(N_FAPS) if fap_values is None else np.asarray(fap_values, dtype=np.float64)
             if self._upright is None:
                 self.mouth.draw(out, v_out, f)
             else:
@@ -270,6 +278,7 @@ class Renderer:
                 dst=out[y0:y1, x0:x1],
                 borderMode=cv2.BORDER_REPLICATE,
             )
+        self.eyes.draw(out, v_fin, f)
         if self.mouth is not None:
             lips = np.concatenate([self.mouth.lips.upper, self.mouth.lips.lower])
             dx, dy = np.clip(np.round((v_fin[lips] - v_out[lips]).mean(axis=0)), -pad, pad)
