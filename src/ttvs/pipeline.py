@@ -524,10 +524,12 @@ def face_dict(face_model: Face) -> dict:
     matrix already moves the mesh along the face's own axes). ``mouth`` is the renderer's mouth
     model (data/render/mouth.toml) with this face's sampled colours (``mouth["face"]``: sclera,
     lip), so the page draws the same interior; ``head`` the head rig (weights and depths per
-    vertex, pivot) of the head turn (FAPs 48-50).
+    vertex, pivot) of the head turn (FAPs 48-50); ``eyes`` the irises turned by the gaze
+    (FAPs 23-26, :func:`ttvs.render.eyes_document`).
     """
     doc = face.deformer(face_model).to_dict()
     doc["mouth"] = render.mouth_document(face_model)
+    doc["eyes"] = render.eyes_document(face_model)
     doc["framings"] = {name: list(render.framing_crop(face_model, name)) for name in FRAMINGS}
     doc["default_framing"] = DEFAULT_FRAMING
     doc["roll_deg"] = round(float(np.degrees(face_model.roll_rad)), 4)

@@ -5,6 +5,7 @@ only the moving region) and draws the mouth interior in the lips' opening. :clas
 draws the learner's midsagittal view of an articulator track (:mod:`ttvs.render.side`).
 """
 
+from ttvs.render.eyes import EyeLayer, eye_models, eyes_document
 from ttvs.render.framing import DEFAULT_FRAMING, FRAMINGS, framing_crop
 from ttvs.render.mouth import (
     MouthModel,
@@ -19,6 +20,9 @@ from ttvs.render.warp import TriangleWarper, affine_to_source, rasterize
 
 __all__ = [
     "Renderer",
+    "EyeLayer",
+    "eye_models",
+    "eyes_document",
     "SideView",
     "side_frames",
     "default_crop",

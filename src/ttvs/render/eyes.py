@@ -31,7 +31,7 @@ import numpy as np
 from ttvs import resources
 from ttvs.types import Face
 
-__all__ = ["EyeLayer", "EyeModel", "eye_models", "eye_params", "fill_sclera"]
+__all__ = ["EyeLayer", "EyeModel", "eye_models", "eye_params", "eyes_document", "fill_sclera"]
 
 #: FAP columns (0-based) of the eyeball yaw / pitch of the face's left (23, 25) and right (24, 26).
 _GAZE = {"l": (22, 24), "r": (23, 25)}
@@ -145,7 +145,11 @@ def _measure_rims(
         if not profs:
             sides.append(None)
             continue
-        prof = np.nanmean(np.asarray(profs), axis=0)
+        stack = np.asarray(profs)
+        seen = np.isfinite(stack)
+        n_seen = seen.sum(axis=0)
+        prof = np.where(seen, stack, 0.0).sum(axis=0) / np.maximum(n_seen, 1)
+        prof[n_seen == 0] = np.nan
         grad = np.gradient(prof)
         sides.append(np.nan_to_num(grad, nan=-np.inf))
     rims = []
@@ -524,17 +528,29 @@ class EyeLayer:
             )
         return out
 
-    def draw(self, out: np.ndarray, vertices_out: np.ndarray, fap_values: np.ndarray) -> None:
+    def draw(
+        self,
+        out: np.ndarray,
+        vertices_out: np.ndarray,
+        fap_values: np.ndarray,
+        *,
+        under_lid_px: float = 0.0,
+    ) -> None:
         """Draw the irises into ``out`` (in place), clipped by the lids' current opening.
 
         Parameters
         ----------
         out : ndarray, uint8, shape (H, W, 3)
-            The frame, lids already drawn.
+            The frame: the mesh warped (the lids' skin drawn already, or drawn over it next).
         vertices_out : ndarray, float64, shape (V, 2)
             This frame's vertices in output pixels (head turn included).
         fap_values : ndarray, shape (68,)
             FAP values; 23-26 turn the eyeballs.
+        under_lid_px : float
+            How far the iris reaches above a lowered lid's lash line (output px): 1 when the
+            lid is drawn over it afterwards with an anti-aliased edge (:mod:`ttvs.render.lids`),
+            so that edge blends the lid with the iris, not with the sclera behind it; 0 when
+            the lid is already drawn.
         """
         if not self._eyes:
             return
@@ -554,15 +570,88 @@ class EyeLayer:
             v = vertices_out
             lid, lo = v[e.lid], v[e.lower]
             top = np.interp(xs, lid[:, 0], lid[:, 1], left=np.inf, right=np.inf)
-            if e.ball is not None:  # a raised lid (FAP 19 < 0) uncovers no more than the opening
-                bt = v[e.ball]
-                top = np.maximum(top, np.interp(xs, bt[:, 0], bt[:, 1]))
             bot = np.interp(xs, lo[:, 0], lo[:, 1], left=-np.inf, right=-np.inf)
+            if e.ball is not None and under_lid_px > 0:
+                # (only meshes with eyeball twins have a lid layer; never below the lower lid:
+                # a closed eye shows no iris at the lid's fringe)
+                top -= np.clip(bot - top, 0.0, under_lid_px)
+                # the margin is the photo's lid rim at rest: a lid that came down (a blink) has
+                # its own rim drawn over the eye, so the iris reaches up to its lash line; and a
+                # raised lid (FAP 19 < 0) uncovers no more than the opening
+                bt = v[e.ball]
+                top = np.maximum(top, np.interp(xs, bt[:, 0], bt[:, 1]) + e.margins[0])
+            else:
+                top += e.margins[0]
+            bot -= e.margins[1]
+            # the pixel's coverage by the opening [top, bot] (one interval per column): the
+            # overlap of its rows [y - 0.5, y + 0.5] with it, 0 where the lids meet
             ys = np.arange(y0, y1, dtype=np.float32)[:, None]
-            cov = ys - (top + (e.margins[0] - 0.5)).astype(np.float32)
-            below = (bot + (0.5 - e.margins[1])).astype(np.float32) - ys
-            np.minimum(cov, below, out=cov)  # (the opening is one interval per column)
+            cov = np.minimum(bot.astype(np.float32), ys + 0.5)
+            cov -= np.maximum(top.astype(np.float32), ys - 0.5)
             np.clip(cov, 0.0, 1.0, out=cov)
             cov *= alpha[sl]
             region = out[y0:y1, x0:x1]
             region[:] = cv2.blendLinear(region, e.rgb[j, i][sl], 1.0 - cov, cov)
+
+
+def _png_data_url(rgb_or_rgba: np.ndarray) -> str:
+    import base64
+
+    a = np.ascontiguousarray(rgb_or_rgba)
+    bgr = cv2.cvtColor(a, cv2.COLOR_RGBA2BGRA if a.shape[2] == 4 else cv2.COLOR_RGB2BGR)
+    ok, buf = cv2.imencode(".png", bgr)
+    if not ok:  # pragma: no cover - cv2 encodes any uint8 image
+        raise RuntimeError("PNG encoding failed")
+    return "data:image/png;base64," + base64.b64encode(buf.tobytes()).decode("ascii")
+
+
+def eyes_document(face: Face, models: Sequence[EyeModel] | None = None) -> dict[str, Any]:
+    """The eyes for a browser renderer (``web/static/app.js``), JSON-able, photo pixels.
+
+    ``eyes``: per eye ``side``, ``pupil`` (vertex), ``offset`` (iris centre minus the pupil
+    vertex at rest), ``radius``, ``origin`` (the patches' top-left photo pixel), ``centre``
+    (the iris centre in the patch), ``margins`` (upper, lower), ``lid`` / ``ball`` / ``lower``
+    (vertex chains ordered by x; ``ball`` may be null), ``iris`` (PNG data URL, RGBA, straight
+    alpha = the disc's coverage) and ``sclera`` (PNG data URL, RGB: the photo's patch with the
+    iris taken out, drawn into the page's texture once). ``eyeball_radius`` (photo px) and
+    ``gaze_faps`` (``[yaw, pitch]`` FAP numbers per side) turn the disc as :class:`EyeLayer`
+    does.
+    """
+    models = eye_models(face) if models is None else models
+    c = face.contours
+    v0 = np.asarray(face.vertices, dtype=np.float64)
+
+    def by_x(name: str) -> list[int]:
+        idx = np.asarray(c[name], dtype=np.intp)
+        return [int(i) for i in idx[np.argsort(v0[idx, 0], kind="stable")]]
+
+    eyes = []
+    for m in models:
+        a = m.iris[..., 3]
+        col = m.iris[..., :3] / np.maximum(a, 1e-6)[..., None]
+        rgba = np.concatenate([col, a[..., None] * 255.0], axis=2)
+        ball = f"eye_{m.side}_ball_upper"
+        eyes.append(
+            {
+                "side": m.side,
+                "pupil": int(m.pupil),
+                "offset": [round(float(x), 4) for x in m.centre_px - v0[m.pupil]],
+                "radius": round(float(m.radius_px), 4),
+                "origin": [int(m.origin[0]), int(m.origin[1])],
+                "centre": [round(float(x), 4) for x in m.centre_px - np.asarray(m.origin)],
+                "margins": [round(float(x), 4) for x in m.margins_px],
+                "lid": by_x(f"eye_{m.side}_upper"),
+                "ball": by_x(ball) if ball in c else None,
+                "lower": by_x(f"eye_{m.side}_lower"),
+                "iris": _png_data_url(np.clip(rgba + 0.5, 0, 255).astype(np.uint8)),
+                "sclera": _png_data_url(m.sclera),
+            }
+        )
+    return {
+        "eyes": eyes,
+        "eyeball_radius": round(
+            eye_params()["eyeball_radius_es"] * float(face.fapu.get("ES0", 0.0)), 4
+        ),
+        "rad_per_unit": _AU_RAD,
+        "gaze_faps": {side: [i + 1, j + 1] for side, (i, j) in _GAZE.items()},
+    }

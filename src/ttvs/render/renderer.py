@@ -236,9 +236,11 @@ class Renderer:
             return out
         lid = self.lids.is_lid[tris]
         self._warper.warp(v_out, out, tris[~lid])
+        # the irises, in the eye opening up to the lid's lash line (and a pixel under a lowered
+        # lid: its anti-aliased edge is blended over them)
+        self.eyes.draw(out, v_out, f, under_lid_px=1.0)
         # the upper lids' skin slides over the (still) eye opening: drawn last, anti-aliased
         self.lids.draw(self._warper, out, v_out, tris[lid])
-        self.eyes.draw(out, v_out, f)  # the irises, clipped by the lids' current opening
         if self.mouth is not None:
             if self._upright is None:
                 self.mouth.draw(out, v_out, f)

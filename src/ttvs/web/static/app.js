@@ -114,7 +114,7 @@ function normalizeFace(doc) {
     mRows: Int32Array.from(rows), mCols: Int32Array.from(cols), mVals: Float64Array.from(vals),
     fp, fapu: doc.fapu || {}, inner, outer, photoUrl: doc.photo_url,
     innerUpper, centerX, contours, mouth: doc.mouth || null, mouthModel: null,
-    head: doc.head || null,
+    head: doc.head || null, eyes: doc.eyes || null, irises: [],
     framings: doc.framings || {}, defaultFraming: doc.default_framing || "portrait",
   };
 }
@@ -131,7 +131,7 @@ function loadImage(url) {
 async function loadFace(faceId) {
   const doc = await api("/face" + (faceId ? `?face_id=${faceId}` : ""));
   const face = normalizeFace(doc);
-  state.photo = await loadImage(face.photoUrl);
+  state.photo = await eyeTexture(await loadImage(face.photoUrl), face);
   state.face = face;
   state.moved = new Uint8Array(face.nV);
   state.verts = new Float64Array(face.neutral);
@@ -210,10 +210,85 @@ function draw() {
       N[2 * a], N[2 * a + 1], N[2 * b], N[2 * b + 1], N[2 * c], N[2 * c + 1],
       V[2 * a], V[2 * a + 1], V[2 * b], V[2 * b + 1], V[2 * c], V[2 * c + 1]);
   }
+  drawEyes(ctx, s);
   ctx.setTransform(1, 0, 0, 1, state.ox, state.oy);
   drawMouth(ctx, s);
   turnHead(ctx, s);
   state.frameCount++;
+}
+
+/* The eyeballs, as the video draws them (ttvs/render/eyes.py; the face document's "eyes"): the
+ * photo the mesh warps has each iris taken out (the sclera filled in behind it, drawn into the
+ * texture once), and every frame each iris disc is drawn moved by its eyeball's rotation (FAPs
+ * 23-26, 1e-5 rad: the centre moves R sin(angle) along the face's axes, R the eyeball radius),
+ * clipped by the lids' current opening: below the upper lid's lash line (at rest, its margin
+ * below the eye's own upper edge: the photo's lid rim stays over the iris) and above the lower
+ * lid less its margin. */
+async function eyeTexture(img, face) {
+  const E = face.eyes;
+  if (!E || !Array.isArray(E.eyes) || !E.eyes.length) return img;
+  const tex = document.createElement("canvas");
+  tex.width = img.naturalWidth; tex.height = img.naturalHeight;
+  const t = tex.getContext("2d");
+  t.drawImage(img, 0, 0);
+  for (const e of E.eyes) {
+    const [sclera, iris] = await Promise.all([loadImage(e.sclera), loadImage(e.iris)]);
+    t.drawImage(sclera, e.origin[0], e.origin[1]);
+    face.irises.push({ ...e, img: iris });
+  }
+  return tex;
+}
+
+/* np.interp with a value outside [xp[0], xp[-1]] (no edge there). */
+function interpOr(x, xp, yp, outside) {
+  if (x < xp[0] || x > xp[xp.length - 1]) return outside;
+  return interp(x, xp, yp);
+}
+
+function drawEyes(ctx, s) {
+  const f = state.face, E = f.eyes, V = state.verts;
+  if (!E || !f.irises.length) return;
+  const au = E.rad_per_unit || 1e-5, R = E.eyeball_radius || 0;
+  const roll = faceRoll(f), c = Math.cos(roll), sn = Math.sin(roll);
+  const ox = state.ox, oy = state.oy;
+  const chain = (idx) => {  // a vertex chain in canvas px: [xs, ys]
+    const xs = idx.map((i) => V[2 * i] * s + ox), ys = idx.map((i) => V[2 * i + 1] * s + oy);
+    return [xs, ys];
+  };
+  for (const e of f.irises) {
+    const [fy, fp] = E.gaze_faps[e.side];
+    const dx = R * Math.sin(state.fap[fy] * au), dy = R * Math.sin(state.fap[fp] * au);
+    // the iris centre (photo px): on the pupil vertex, turned along the face's axes
+    const cx = V[2 * e.pupil] + e.offset[0] + c * dx - sn * dy;
+    const cy = V[2 * e.pupil + 1] + e.offset[1] + sn * dx + c * dy;
+    const [lx, ly] = chain(e.lid), [wx, wy] = chain(e.lower);
+    const ball = e.ball ? chain(e.ball) : null;
+    const mt = Math.max(e.margins[0] - 1, 0) * s, mb = Math.max(e.margins[1] - 1, 0) * s;
+    const x0 = Math.max(lx[0], wx[0]), x1 = Math.min(lx[lx.length - 1], wx[wx.length - 1]);
+    if (!(x1 > x0)) continue;
+    // the opening, sampled every canvas pixel: top = the lash line (or the eye's own edge plus
+    // the rim's margin, whichever is lower), bottom = the lower lid less its margin
+    const top = [], bot = [];
+    const n = Math.max(2, Math.ceil(x1 - x0) + 1);
+    for (let k = 0; k < n; k++) {
+      const x = x0 + (k * (x1 - x0)) / (n - 1);
+      let yt = interpOr(x, lx, ly, Infinity);
+      yt = ball ? Math.max(yt, interp(x, ball[0], ball[1]) + mt) : yt + mt;
+      const yb = interpOr(x, wx, wy, -Infinity) - mb;
+      top.push([x, yt]); bot.push([x, Math.max(yb, yt)]);
+    }
+    ctx.save();
+    ctx.setTransform(1, 0, 0, 1, 0, 0);
+    ctx.beginPath();
+    ctx.moveTo(top[0][0], top[0][1]);
+    for (const p of top) ctx.lineTo(p[0], p[1]);
+    for (let k = bot.length - 1; k >= 0; k--) ctx.lineTo(bot[k][0], bot[k][1]);
+    ctx.closePath();
+    ctx.clip();
+    ctx.setTransform(s, 0, 0, s, ox, oy);
+    ctx.drawImage(e.img, cx - e.centre[0], cy - e.centre[1]);
+    ctx.restore();
+  }
 }
 
 /* The head turn (FAPs 48-50, 1e-5 rad), as the video renders it: the finished face is drawn
@@ -321,8 +396,8 @@ function warpTriangle(ctx, img, s, s0x, s0y, s1x, s1y, s2x, s2y, d0x, d0y, d1x, 
   // only the source triangle's bounding box (plus a margin) is drawn
   const x0 = Math.max(0, Math.floor(Math.min(s0x, s1x, s2x)) - 2);
   const y0 = Math.max(0, Math.floor(Math.min(s0y, s1y, s2y)) - 2);
-  const x1 = Math.min(img.naturalWidth, Math.ceil(Math.max(s0x, s1x, s2x)) + 2);
-  const y1 = Math.min(img.naturalHeight, Math.ceil(Math.max(s0y, s1y, s2y)) + 2);
+  const x1 = Math.min(img.naturalWidth || img.width, Math.ceil(Math.max(s0x, s1x, s2x)) + 2);
+  const y1 = Math.min(img.naturalHeight || img.height, Math.ceil(Math.max(s0y, s1y, s2y)) + 2);
   if (x1 > x0 && y1 > y0) ctx.drawImage(img, x0, y0, x1 - x0, y1 - y0, x0, y0, x1 - x0, y1 - y0);
   ctx.restore();
 }
