@@ -330,7 +330,7 @@ def _eyes(acc: _Acc, face: Face, cfg: dict[str, Any]) -> None:
             acc.vector(up_fap, ui, down * acc.dirs[up_fap - 1, 1] / irisd0)
             if lash.size:  # the lash row rides with the lid vertex below it
                 acc.vector(up_fap, lash, down * acc.dirs[up_fap - 1, 1] / irisd0)
-            # (the lower lid closes up toward its partner: ``down`` times the FAP's own direction, up)
+            # (the lower lid closes up toward its partner: ``down`` times the FAP's direction, up)
             acc.vector(lo_fap, li, down * acc.dirs[lo_fap - 1, 1] / irisd0)
             m = (len(up) - 1) // 2  # the pupil's column
             to_lo = acc.v[[lo[m]]] - acc.v[pupil]
