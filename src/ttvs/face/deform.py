@@ -375,6 +375,17 @@ def _brows(acc: _Acc, face: Face, cfg: dict[str, Any]) -> None:
         share, _ = _idw(acc.v[idx], acc.v[[fp[k] for k in labels]])
         for k, fap in enumerate(faps):
             acc.along(fap, idx, share[:, k])
+        # The skin between the brow and the upper lid (the eye's "above" ring, at the lid's
+        # crease) is pulled up with the brow by a share: the stretch of a raise is spread over
+        # brow -> crease -> lid instead of all of it in the thin band under the brow, which
+        # dragged the brow's hair down into a thick smear. (Above the brow the forehead's
+        # triangles reach the hairline, which stays: the skin's rise fades linearly up to it.)
+        above = c.get(f"eye_{side}_above")
+        if above:
+            ai = np.asarray(above)
+            a_share, _ = _idw(acc.v[ai], acc.v[[fp[k] for k in labels]])
+            for k, fap in enumerate(faps):
+                acc.along(fap, ai, cfg["crease_gain"] * a_share[:, k])
         w = raised_cosine(
             np.hypot(*(acc.v[idx] - acc.v[fp[inner]]).T) / (cfg["squeeze_radius"] * es0)
         )
