@@ -456,9 +456,10 @@ class _Eye:
         pad = np.pad(iris, ((1, 1), (1, 1), (0, 0)))
         # ... and shifted by every 1/SUBPIXEL px (a frame then only picks one: at most 1/16 px
         # off), ``shifted[j, i]`` moved right by i / SUBPIXEL and down by j / SUBPIXEL
-        # (colour un-premultiplied to uint8 for cv2.blendLinear, coverage float32 apart)
+        # (colour un-premultiplied, coverage apart: the blend is one lerp; numpy, not
+        # cv2.blendLinear, whose thread pool costs more than the blend on a 25 x 25 box)
         q = SUBPIXEL
-        self.rgb = np.empty((q, q, *pad.shape[:2], 3), dtype=np.uint8)
+        self.rgb = np.empty((q, q, *pad.shape[:2], 3), dtype=np.float32)
         self.alpha = np.empty((q, q, *pad.shape[:2]), dtype=np.float32)
         for j in range(q):
             for i in range(q):
@@ -469,7 +470,7 @@ class _Eye:
                 sh[1:] += row[:-1] * np.float32(ty)
                 a = sh[..., 3]
                 col = sh[..., :3] / np.maximum(a, 1e-6)[..., None]
-                self.rgb[j, i] = np.clip(col + 0.5, 0, 255).astype(np.uint8)
+                self.rgb[j, i] = np.clip(col, 0, 255)
                 self.alpha[j, i] = a
         c_patch = (m.centre_px - np.asarray(m.origin, dtype=np.float64) + 0.5) * (
             nw / w,
@@ -588,10 +589,14 @@ class EyeLayer:
             ys = np.arange(y0, y1, dtype=np.float32)[:, None]
             cov = np.minimum(bot.astype(np.float32), ys + 0.5)
             cov -= np.maximum(top.astype(np.float32), ys - 0.5)
-            np.clip(cov, 0.0, 1.0, out=cov)
+            np.maximum(cov, 0.0, out=cov)
+            np.minimum(cov, 1.0, out=cov)
             cov *= alpha[sl]
             region = out[y0:y1, x0:x1]
-            region[:] = cv2.blendLinear(region, e.rgb[j, i][sl], 1.0 - cov, cov)
+            f = region.astype(np.float32)
+            f += (e.rgb[j, i][sl] - f) * cov[..., None]
+            f += 0.5
+            region[:] = f.astype(np.uint8)
 
 
 def _png_data_url(rgb_or_rgba: np.ndarray) -> str:
