@@ -50,15 +50,22 @@ def face(request, shared):
     return face_mod.fit(shared / "faces" / f"{name[4:]}.jpg")
 
 
-def opening_mask(face, v_out: np.ndarray, shape, grow_px: float = 1.0) -> np.ndarray:
-    """Pixels whose centre is inside an eye's current opening (upper lid .. lower lid), grown."""
+def opening_mask(r: Renderer, v_out: np.ndarray, shape, grow_px: float = 1.0) -> np.ndarray:
+    """Pixels whose centre is inside an eye's current opening (upper lid .. lower lid), grown.
+
+    The lower lid is the mesh's, lowered where the photo's iris was measured below it
+    (``EyeModel.lower_ext_px``, at most 0.2 iris radii).
+    """
+    face = r.face
     h, w = shape
     ys, xs = np.mgrid[0:h, 0:w].astype(float)
     mask = np.zeros((h, w), dtype=bool)
+    ext = {m.side: np.asarray(m.lower_ext_px) * r.scale for m in r.eyes.models}
     for side in ("r", "l"):
         up = v_out[list(face.contours[f"eye_{side}_upper"])]
         lo = v_out[list(face.contours[f"eye_{side}_lower"])]
         up, lo = up[np.argsort(up[:, 0])], lo[np.argsort(lo[:, 0])]
+        lo[:, 1] += ext.get(side, 0.0)
         x0, x1 = up[0, 0], up[-1, 0]
         top = np.interp(xs, up[:, 0], up[:, 1]) - grow_px
         bot = np.interp(xs, lo[:, 0], lo[:, 1]) + grow_px
@@ -172,7 +179,7 @@ def test_the_iris_stays_in_the_opening(face, yaw, pitch):
     v = d(vals)
     img, changed = drawn_by_eyes(r, v, vals)
     assert changed.sum() > 50  # something was drawn
-    assert not (changed & ~opening_mask(face, r.to_output(v), changed.shape)).any()
+    assert not (changed & ~opening_mask(r, r.to_output(v), changed.shape)).any()
     # and elsewhere the frame is the photo without its irises (the gaze moves no vertex)
     assert (img[~changed] == r.image[~changed]).all()
 
@@ -203,7 +210,7 @@ def test_a_fitted_face_speaks_a_paragraph_with_its_eyes_in_place(face):
         v = d(f)
         _, changed = drawn_by_eyes(r, v, f)
         v_fin = r._head.vertex_shift(r.to_output(v), f[47:50]) + r.to_output(v)
-        assert not (changed & ~opening_mask(face, v_fin, changed.shape, 1.5)).any(), k
+        assert not (changed & ~opening_mask(r, v_fin, changed.shape, 1.5)).any(), k
         area = signed_areas(v, face.triangles)
         assert area.min() > 0.05, (k, area.min())  # photo px^2
         visible.append(changed.sum())

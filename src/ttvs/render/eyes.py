@@ -71,6 +71,9 @@ class EyeModel:
     margins_px : tuple of float
         The lids' margins (upper, lower): the iris is drawn this far inside the opening, the
         photo's lid rims (lashes, shadow, wet line) stay over it.
+    lower_ext_px : tuple of float
+        Per lower-lid vertex (ordered by x): how far below it the photo's iris reaches (the mesh's
+        lid sits above the photo's there); the opening is drawn that much deeper.
     """
 
     side: str
@@ -81,6 +84,7 @@ class EyeModel:
     sclera: np.ndarray
     pupil: int
     margins_px: tuple[float, float] = (1.0, 1.0)
+    lower_ext_px: tuple[float, ...] = ()
 
 
 def _opening(face: Face, side: str, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -251,8 +255,9 @@ def _inner(mask: np.ndarray, top: int, bottom: int) -> np.ndarray:
     m = mask.copy()
     m[top:] &= mask[:-top]  # a pixel ``top`` rows below the opening's top edge
     m[:top] = False
-    m[:-bottom] &= mask[bottom:]
-    m[-bottom:] = False
+    if bottom:
+        m[:-bottom] &= mask[bottom:]
+        m[-bottom:] = False
     m[:, 1:-1] &= mask[:, :-2] & mask[:, 2:]
     m[:, [0, -1]] = False
     return m
@@ -313,6 +318,53 @@ def _row_fill(patch: np.ndarray, known: np.ndarray, todo: np.ndarray) -> np.ndar
     return out
 
 
+def _iris_below(
+    luma: np.ndarray,
+    disc: np.ndarray,
+    opening: np.ndarray,
+    lo_y: np.ndarray,
+    r: float,
+    snap_r: float,
+) -> np.ndarray:
+    """How far (px) the iris reaches below the mesh's lower lid in each column of a patch.
+
+    A pixel under the lid line, inside the disc, darker than halfway between the iris (median
+    luma of its visible inside) and the lower lid's skin (median a little further down) is iris;
+    the run of such pixels from the lid line down, at most ``snap_r`` iris radii, is the
+    extension (a median over 3 columns: no single-column spikes).
+    """
+    h, w = luma.shape
+    iris = opening & (disc >= 1.0)
+    k_max = int(np.ceil(snap_r * r))
+    if iris.sum() < 8 or k_max < 1:
+        return np.zeros(w)
+    iris_l = float(np.median(luma[iris]))
+    rows = np.floor(lo_y).astype(int)
+    skin = [
+        luma[y, x]
+        for x, y0 in enumerate(rows)
+        for y in range(y0 + k_max + 1, y0 + k_max + 4)
+        if 0 <= y < h and disc[y, x] == 0.0
+    ]
+    if len(skin) < 4:
+        return np.zeros(w)
+    thr = iris_l + 0.5 * (float(np.median(skin)) - iris_l)
+    ext = np.zeros(w)
+    for x, y0 in enumerate(rows):
+        k = 0
+        while (
+            k < k_max
+            and 0 <= y0 + 1 + k < h
+            and disc[y0 + 1 + k, x] >= 0.5
+            and luma[y0 + 1 + k, x] < thr
+        ):
+            k += 1
+        if k:
+            ext[x] = max(0.0, y0 + 1 + k - 0.5 - lo_y[x])
+    pad = np.concatenate([ext[:1], ext, ext[-1:]])
+    return np.median(np.stack([pad[:-2], pad[1:-1], pad[2:]]), axis=0)
+
+
 def _model(face: Face, side: str, centre: np.ndarray, r: float) -> EyeModel | None:
     """One eye's patches for its iris disc ``(centre, r)`` (photo px)."""
     p = eye_params()
@@ -345,6 +397,17 @@ def _model(face: Face, side: str, centre: np.ndarray, r: float) -> EyeModel | No
     yy, xx = np.mgrid[0:hh, 0:ww].astype(np.float64)
     rho = np.hypot(xx - c[0], yy - c[1])
     disc = np.clip(r + 0.5 - rho, 0.0, 1.0)
+    # where the mesh's lower lid sits above the photo's (the iris shows below it), the opening
+    # reaches down to the photo's lid: else a sliver of the old iris stays there as it turns
+    cols = bx0 + np.arange(ww, dtype=np.float64)
+    lo_y = np.interp(cols, lo[:, 0], lo[:, 1]) - by0
+    ext = _iris_below(_luma(patch), disc, opening, lo_y, r, p["lower_snap_r"])
+    inside_x = (cols >= lo[0, 0]) & (cols <= lo[-1, 0])
+    opening = opening | (
+        (yy >= lo_y[None, :] - 0.5) & (yy <= (lo_y + ext)[None, :]) & inside_x[None, :]
+    )
+    # per lower-lid vertex (ordered by x), the drawn opening's extra depth
+    lower_ext = np.interp(lo[:, 0], cols, ext)
     # visible iris: in the opening, off the lids' edges (lashes and their shadow are not iris)
     top_m = max(1, int(round(p["lid_margin_r"] * r)))
     low_m = max(1, int(round(p["lower_margin_r"] * r)))
@@ -357,7 +420,9 @@ def _model(face: Face, side: str, centre: np.ndarray, r: float) -> EyeModel | No
     # sclera: interpolated along each row between the visible sclera on either side of the disc
     grow = max(2.0, p["sclera_ring_r"] * r)
     off_disc = rho > r + grow
-    todo = safe & ~off_disc
+    # (the lower lid's margin too: a row of the old iris left along the lid would show as a dark
+    # streak when the eye turns; the upper lid's margin stays, under the lashes' shadow)
+    todo = _inner(opening, top_m, 0) & ~off_disc
     sclera = np.clip(patch, 0, 255).astype(np.uint8)
     # (along lines parallel to the upper lid: the sclera's shading under a curved lid follows it)
     xs = bx0 + np.arange(ww, dtype=np.float64)
@@ -374,6 +439,7 @@ def _model(face: Face, side: str, centre: np.ndarray, r: float) -> EyeModel | No
         sclera=np.ascontiguousarray(sclera),
         pupil=pupil,
         margins_px=(float(top_m), float(low_m)),
+        lower_ext_px=tuple(float(x) for x in lower_ext),
     )
 
 
@@ -424,6 +490,8 @@ class _Eye:
         "lid",
         "ball",
         "lower",
+        "lower_ext",
+        "has_ext",
         "rel",
         "rgb",
         "alpha",
@@ -445,6 +513,9 @@ class _Eye:
         ball = f"eye_{m.side}_ball_upper"
         self.ball = by_x(ball) if ball in c else None
         self.lower = by_x(f"eye_{m.side}_lower")
+        ext = np.asarray(m.lower_ext_px, dtype=np.float64)
+        self.lower_ext = ext * scale if ext.size == self.lower.size else np.zeros(self.lower.size)
+        self.has_ext = bool(self.lower_ext.any())
         # iris centre relative to the pupil vertex at rest (output px)
         self.rel = (m.centre_px - v0[m.pupil]) * scale
         # the premultiplied iris at output resolution (area-averaged once: no aliasing per
@@ -572,6 +643,9 @@ class EyeLayer:
             lid, lo = v[e.lid], v[e.lower]
             top = np.interp(xs, lid[:, 0], lid[:, 1], left=np.inf, right=np.inf)
             bot = np.interp(xs, lo[:, 0], lo[:, 1], left=-np.inf, right=-np.inf)
+            if e.has_ext:  # the photo's lower lid below the mesh's: never more than the gap
+                ext = np.interp(xs, lo[:, 0], e.lower_ext)
+                bot += np.minimum(ext, np.maximum(bot - top, 0.0))
             if e.ball is not None and under_lid_px > 0:
                 # (only meshes with eyeball twins have a lid layer; never below the lower lid:
                 # a closed eye shows no iris at the lid's fringe)
@@ -616,7 +690,8 @@ def eyes_document(face: Face, models: Sequence[EyeModel] | None = None) -> dict[
     ``eyes``: per eye ``side``, ``pupil`` (vertex), ``offset`` (iris centre minus the pupil
     vertex at rest), ``radius``, ``origin`` (the patches' top-left photo pixel), ``centre``
     (the iris centre in the patch), ``margins`` (upper, lower), ``lid`` / ``ball`` / ``lower``
-    (vertex chains ordered by x; ``ball`` may be null), ``iris`` (PNG data URL, RGBA, straight
+    (vertex chains ordered by x; ``ball`` may be null), ``lower_ext`` (per ``lower`` vertex, the
+    opening's extra depth below it), ``iris`` (PNG data URL, RGBA, straight
     alpha = the disc's coverage) and ``sclera`` (PNG data URL, RGB: the photo's patch with the
     iris taken out, drawn into the page's texture once). ``eyeball_radius`` (photo px) and
     ``gaze_faps`` (``[yaw, pitch]`` FAP numbers per side) turn the disc as :class:`EyeLayer`
@@ -648,6 +723,7 @@ def eyes_document(face: Face, models: Sequence[EyeModel] | None = None) -> dict[
                 "lid": by_x(f"eye_{m.side}_upper"),
                 "ball": by_x(ball) if ball in c else None,
                 "lower": by_x(f"eye_{m.side}_lower"),
+                "lower_ext": [round(float(x), 4) for x in m.lower_ext_px],
                 "iris": _png_data_url(np.clip(rgba + 0.5, 0, 255).astype(np.uint8)),
                 "sclera": _png_data_url(m.sclera),
             }

@@ -262,6 +262,7 @@ function drawEyes(ctx, s) {
     const cx = V[2 * e.pupil] + e.offset[0] + c * dx - sn * dy;
     const cy = V[2 * e.pupil + 1] + e.offset[1] + sn * dx + c * dy;
     const [lx, ly] = chain(e.lid), [wx, wy] = chain(e.lower);
+    const ext = e.lower_ext && e.lower_ext.length === wy.length ? e.lower_ext.map((d) => d * s) : null;
     const ball = e.ball ? chain(e.ball) : null;
     const mt = Math.max(e.margins[0] - 1, 0) * s, mb = Math.max(e.margins[1] - 1, 0) * s;
     const x0 = Math.max(lx[0], wx[0]), x1 = Math.min(lx[lx.length - 1], wx[wx.length - 1]);
@@ -274,7 +275,11 @@ function drawEyes(ctx, s) {
       const x = x0 + (k * (x1 - x0)) / (n - 1);
       let yt = interpOr(x, lx, ly, Infinity);
       yt = ball ? Math.max(yt, interp(x, ball[0], ball[1]) + mt) : yt + mt;
-      const yb = interpOr(x, wx, wy, -Infinity) - mb;
+      const yl = interpOr(x, lx, ly, Infinity);
+      let yb = interpOr(x, wx, wy, -Infinity);
+      // the photo's lower lid below the mesh's (lower_ext): never more than the gap
+      if (ext) yb += Math.min(interp(x, wx, ext), Math.max(yb - yl, 0));
+      yb -= mb;
       top.push([x, yt]); bot.push([x, Math.max(yb, yt)]);
     }
     ctx.save();
