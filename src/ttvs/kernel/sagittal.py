@@ -209,6 +209,11 @@ def geometry(values: np.ndarray) -> dict[str, np.ndarray]:
     # the tongue's base: on the mouth floor, from behind the lower incisor to the vallecula
     base_front = low_ctrl[5] + [1.2, -1.8]
     under2 = np.array([max(under2[0], base_front[0] + 0.5), max(under2[1], base_front[1] + 2.0)])
+    # a lowered tip rests against the lower incisor: its underside follows the tooth down to
+    # the floor (no undercut), its upper side rises toward the blade
+    over_tip = over_tip + down * np.array([-0.4, 0.6])
+    under_tip = under_tip + down * (tip + [0.2, -2.6] - under_tip)
+    under2 = under2 + down * (0.5 * (under_tip + base_front) + [0.6, 0.0] - under2)
     ctrl = np.array(
         [tip, over_tip, blade, dorsum, root, root_low, floor[3], floor[2], floor[1], base_front,
          under2, under_tip]

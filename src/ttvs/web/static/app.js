@@ -1022,12 +1022,17 @@ function sideGeometry(v) {
   const rootLow = [45.0 + 5.0 * rootBack, -18.0];
   const curl = clip(col("tongue_tip_curl"), 0, 1);
   const fc = (a, b) => v2.add(tip, v2.add(v2.mul(a, 1 - curl), v2.mul(b, curl)));
-  const overTip = fc([3.2, 0.9], [2.6, -2.2]);
-  const underTip = fc([0.6, -3.4], [-1.2, -3.0]);
+  let overTip = fc([3.2, 0.9], [2.6, -2.2]);
+  let underTip = fc([0.6, -3.4], [-1.2, -3.0]);
   let under2 = fc([3.0, -6.5], [0.8, -7.5]);
   blade = [Math.max(blade[0], overTip[0] + 3.5), blade[1]];
   const baseFront = v2.add(lowCtrl[5], [1.2, -1.8]);
   under2 = [Math.max(under2[0], baseFront[0] + 0.5), Math.max(under2[1], baseFront[1] + 2.0)];
+  // a lowered tip rests against the lower incisor (no undercut), its upper side rising
+  overTip = v2.add(overTip, v2.mul([-0.4, 0.6], down));
+  underTip = v2.add(underTip, v2.mul(v2.sub(v2.add(tip, [0.2, -2.6]), underTip), down));
+  under2 = v2.add(under2, v2.mul(v2.sub(v2.add(v2.mul(v2.add(underTip, baseFront), 0.5),
+    [0.6, 0.0]), under2), down));
   const ctrl = [tip, overTip, blade, dorsum, root, rootLow, floor[3], floor[2], floor[1],
                 baseFront, under2, underTip];
   const nSeg = 8;
