@@ -7,6 +7,7 @@ else escaping is a bug.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 
@@ -34,6 +35,68 @@ class UsageError(TtvsError):
     """A bad option value (fps <= 0, alpha outside [0, 0.5), an unknown engine, ...)."""
 
     exit_code = 2
+
+
+def flag_of(field: str) -> str:
+    """The command-line option of a parameter: ``beta0_if`` -> ``--beta0-if``.
+
+    >>> flag_of("lead_ms")
+    '--lead-ms'
+    """
+    return "--" + field.replace("_", "-")
+
+
+class OptionError(UsageError):
+    """A bad option value whose message names options the way the caller spelled them.
+
+    The message is a template with ``{field}`` placeholders: ``str(exc)`` fills them with the
+    field names of Python and the web API's JSON (``paper``, ``lead_ms``); the CLI prints
+    :meth:`as_flags`, the options the user typed (``--paper``, ``--lead-ms``).
+
+    >>> e = OptionError("{paper} has no visual lead; drop {lead_ms} 40")
+    >>> str(e), e.as_flags()
+    ('paper has no visual lead; drop lead_ms 40', '--paper has no visual lead; drop --lead-ms 40')
+    """
+
+    def __init__(self, template: str) -> None:
+        self.template = template
+        super().__init__(self._spelled(lambda f: f))
+
+    def _spelled(self, name) -> str:
+        fields = re.findall(r"\{(\w+)\}", self.template)
+        try:
+            text = self.template.format(**{f: name(f) for f in fields})
+        except (KeyError, ValueError, IndexError):  # a stray brace: the template as it is
+            text = self.template
+        return one_line(text, 300)
+
+    def as_flags(self) -> str:
+        """The message with every field written as its command-line option."""
+        return self._spelled(flag_of)
+
+
+class RangeError(OptionError):
+    """An option value outside its range (``lead_ms=-5 is out of range: use 0-250``).
+
+    Parameters
+    ----------
+    field : str
+        The parameter's name (``fps``, ``beta0_if``, ``size``).
+    value : object
+        The value given.
+    allowed : str
+        What to use instead (``1-240``, ``0-0.5, 0.5 excluded``).
+
+    >>> RangeError("lead_ms", -5.0, "0-250").as_flags()
+    '--lead-ms=-5 is out of range: use 0-250'
+    """
+
+    def __init__(self, field: str, value: object, allowed: str) -> None:
+        self.field, self.value, self.allowed = field, value, allowed
+        v = value
+        shown = f"{v:g}" if isinstance(v, int | float) and not isinstance(v, bool) else repr(v)
+        text = f"={shown} is out of range: use {allowed}".replace("{", "{{").replace("}", "}}")
+        super().__init__("{" + field + "}" + text)
 
 
 class InputError(TtvsError):
