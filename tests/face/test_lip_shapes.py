@@ -122,3 +122,37 @@ def test_no_viseme_crosses_the_lips_or_folds_a_triangle(shapes, shared):
         # of overlap between vertices, invisible at any output size)
         assert g[vid]["min_gap_px"] >= -0.25, vid
         assert signed_areas(d(viseme_vector(vid)), f.triangles).min() > 0.05, vid
+
+
+def _notch_depth(xs: np.ndarray, ys: np.ndarray, down: bool) -> float:
+    """How far (px) a lip contour dips into the opening below its convex hull: 0 for a convex
+    opening. ``down``: the lower lip (the opening lies above it, in image y)."""
+    order = np.argsort(xs)
+    x, y = xs[order], (ys[order] if down else -ys[order])
+    hull: list[tuple[float, float]] = []  # upper hull of (x, y): the concave majorant
+    for p in zip(x.tolist(), y.tolist(), strict=True):
+        while len(hull) >= 2:
+            (ax, ay), (bx, by) = hull[-2], hull[-1]
+            if (bx - ax) * (p[1] - ay) - (by - ay) * (p[0] - ax) >= 0:
+                hull.pop()
+            else:
+                break
+        hull.append(p)
+    hx, hy = np.array(hull).T
+    return float(np.max(np.interp(x, hx, hy) - y))
+
+
+@pytest.mark.parametrize("vid", ["F_a", "F_ai", "F_ao", "F_e", "F_ei", "F_er", "F_ou", "F_i"])
+def test_open_vowels_have_a_convex_opening(shapes, vid):
+    """Neither inner lip steps into the opening (the F_ou lower lip used to drop 11 px between
+    two vertices at the side points, a notch 8 px deep at 512 px): every inner-lip vertex lies
+    within 0.02 MW0 (~1.4 px at 512 px on the whole photo) of the opening's convex hull."""
+    face, _ = shapes
+    d = deformer(face)
+    verts = d(viseme_vector(vid))
+    c = face.contours
+    up, lo = verts[list(c["lip_inner_upper"])], verts[list(c["lip_inner_lower"])]
+    mw0 = face.fapu["MW0"]
+    depth_u = _notch_depth(up[:, 0], up[:, 1], down=False) / mw0
+    depth_l = _notch_depth(lo[:, 0], lo[:, 1], down=True) / mw0
+    assert depth_u <= 0.02 and depth_l <= 0.02, (vid, depth_u, depth_l)
