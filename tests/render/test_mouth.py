@@ -7,6 +7,9 @@ and rows the anatomy says.
 
 from __future__ import annotations
 
+from pathlib import Path
+
+import cv2
 import numpy as np
 import pytest
 
@@ -70,15 +73,92 @@ def test_a_face_without_eyes_falls_back_to_the_table(setup, syn_face):
     [("F_a", 0.80, 1.05), ("F_ai", 0.80, 1.05), ("F_i", 0.70, 1.0), ("F_u", 0.45, 0.8)],
 )
 def test_teeth_are_lit_like_the_photos_eye_whites(setup, name, lo, hi):
-    """The brightest tenth of the visible upper teeth against the sclera: an open vowel's
-    incisors nearly as bright as the eye whites; a rounded, protruded mouth dimmer (before this
-    model: a fixed grey, 72-146 against ~150-190)."""
+    """The brightest tenth of the visible upper teeth against the eye whites lit as the mouth
+    is (the sclera's luma times the photo's light at the mouth over its light at the eyes): an
+    open vowel's incisors nearly as bright as the eye whites; a rounded, protruded mouth
+    dimmer (before this model: a fixed grey, 72-146 against ~150-190)."""
     _, deform, r, table = setup
     *_, rgb, layers, inside = _model_view(r, deform, _faps(table, name))
     teeth = (layers["upper_teeth"] > 0.95) & (layers["inner_upper"] < 0.05) & inside
     assert teeth.sum() > 60
-    ratio = np.percentile(_luma(rgb[teeth]), 90) / r.mouth.sclera_luma
+    assert r.mouth.white_luma == pytest.approx(r.mouth.sclera_luma * r.mouth.light_ratio)
+    ratio = np.percentile(_luma(rgb[teeth]), 90) / r.mouth.white_luma
     assert lo <= ratio <= hi, ratio
+
+
+POINTS = Path(__file__).resolve().parents[1] / "data" / "face" / "man-047-points.json"
+
+
+@pytest.fixture(scope="module")
+def man_setup(shared):
+    from ttvs.face import deformer, fit
+    from ttvs.viseme import load_visemes
+
+    face = fit(shared / "faces" / "man-047.jpg", points=POINTS)
+    return face, deformer(face), Renderer(face, size=SIZE), load_visemes()
+
+
+def test_the_mouths_light_is_measured_against_the_eyes(setup, man_setup):
+    """The teeth are lit by the light at the mouth, the eye whites by the light at the eyes:
+    the lit skin (upper quartile of luma) around the lips over that around the eyes. By hand on
+    the default photo (its eyes in the brows' shadow): skin ~168 around the lips, ~118 around
+    the eyes (1.42); on man-047 (bright, even light) ~163 against ~179 (0.91)."""
+    assert 1.3 <= face_colors(setup[0])["light"] <= 1.45
+    assert 0.8 <= face_colors(man_setup[0])["light"] <= 1.0
+
+
+def _lab(rgb):
+    px = np.asarray(rgb, dtype=np.float32).reshape(-1, 1, 3) / 255.0
+    return cv2.cvtColor(px, cv2.COLOR_RGB2LAB).reshape(-1, 3)
+
+
+@pytest.mark.parametrize("which", ["default", "man"])
+@pytest.mark.parametrize("name", ["F_a", "F_ai", "F_i", "I_dtn"])
+def test_teeth_are_neutral_ivory(setup, man_setup, which, name):
+    """Not khaki, not grey-green: the visible upper crowns' median CIELab chroma is small and
+    warm (ivory: hue 60-85 degrees in full light; the lips' warm bounce in the mouth's shadow
+    turns dim teeth toward 30-40 degrees, never toward green, 90+). Before: the sclera's warm
+    cast times an ivory tint, darkened to L* 51,
+    read as khaki (a* 3, b* 9)."""
+    _, deform, r, table = setup if which == "default" else man_setup
+    *_, rgb, layers, inside = _model_view(r, deform, _faps(table, name))
+    teeth = (layers["upper_teeth"] > 0.95) & (layers["inner_upper"] < 0.05) & inside
+    teeth &= layers["translucent"] < 0.1  # the crowns, not the edge the cavity shows through
+    assert teeth.sum() > 60
+    _, a, b = np.median(_lab(rgb[teeth]), axis=0)
+    chroma, hue = np.hypot(a, b), np.degrees(np.arctan2(b, a))
+    assert 0.0 <= a <= 9.0 and 2.0 <= b <= 9.0, (a, b)
+    assert chroma <= 11.0 and 30.0 <= hue <= 90.0, (chroma, hue)
+
+
+def test_no_green_around_the_teeth_in_a_decoded_mp4(setup, tmp_path):
+    """H.264 keeps colour at half resolution (4:2:0): beside the red lips the teeth must not
+    turn green. Every pixel of the opening (and 2 px around it) of the decoded frames keeps a
+    CIELab a* >= -1 (green is a* < 0; a just noticeable difference is ~1-2), 99 % >= 0."""
+    import av
+
+    from ttvs.export import write_video
+
+    face, deform, r, table = setup
+    m = r.mouth
+    names = ["F_a", "F_i", "F_e"]
+    fs = [_faps(table, n) for n in names]
+    frames = [r.frame(deform(f), f) for f in fs]
+    path = write_video(
+        tmp_path / "m.mp4", [x for x in frames for _ in range(3)], fps=25, progress=False
+    )
+    with av.open(str(path)) as c:
+        decoded = [
+            fr.to_ndarray(format="rgb24") for k, fr in enumerate(c.decode(video=0)) if k % 3 == 1
+        ]
+    for name, f, img in zip(names, fs, decoded, strict=True):
+        v = r.to_output(deform(f))
+        poly = np.concatenate([v[m.lips.upper], v[m.lips.lower][::-1]])
+        mask = np.zeros(img.shape[:2], np.uint8)
+        cv2.fillPoly(mask, [np.round(poly * 16).astype(np.int32)], 1, cv2.LINE_8, 4)
+        near = cv2.dilate(mask, np.ones((5, 5), np.uint8)) > 0
+        a = _lab(img[near])[:, 1]
+        assert a.min() >= -1.0 and np.percentile(a, 1) >= 0.0, (name, a.min())
 
 
 def test_protrusion_and_a_small_opening_dim_the_teeth(setup):
@@ -205,3 +285,47 @@ def test_cavity_darkens_as_the_mouth_opens_wider(setup):
         assert cav.sum() > 5
         means.append(_luma(rgb[cav]).mean())
     assert all(b < a for a, b in zip(means, means[1:], strict=False)), means
+
+
+def test_a_raised_tongue_tip_is_soft_rounded_and_shaded(setup):
+    """er (tip up and curled back) and l/d/t/n in context: the tip is one smooth outline with
+    the body, soft across its steep flanks and shaded like a rounded body, not a hard flat
+    trapezoid. Measured on the model's own tongue layer and colour: in the row halfway down
+    the visible tip, its edges rise over at least 2 px on each side (a hard edge: 1); the
+    outline has no corner (second difference of its height at most 0.6 px per column^2; the
+    fillets where a raised tip meets the body measure 0.5); the
+    middle of the tip is brighter than its flanks by at least 8 % (measured 10 % for er, whose
+    curled tip shows its darker underside)."""
+    _, deform, r, table = setup
+    m = r.mouth
+    for name in ("F_er", "I_l", "I_dtn"):
+        f = _faps(table, name) if name == "F_er" else _in_context(table, name)
+        xs, ys, yu, yl, rgb, layers, inside = _model_view(r, deform, f)
+        a_t = layers["tongue"]
+        free = inside & (layers["upper_teeth"] < 0.05) & (layers["inner_lower"] < 0.05)
+        free &= layers["lower_teeth"] < 0.05
+        seen = (a_t > 0.5) & free
+        cols = np.flatnonzero(seen.any(axis=0))
+        c = int(np.argmin(np.abs(xs - m.center_x)))
+        assert seen[:, c].any(), name
+        # the outline: where the tongue layer crosses 0.5 in each column near the tip
+        near = (np.abs(xs - m.center_x) < 0.3 * m.mw) & (a_t.max(axis=0) > 0.95)
+        tops = np.array([np.interp(0.5, a_t[:, j], ys[:, 0]) for j in np.flatnonzero(near)])
+        seen_top = tops > ys[0, 0] + 1.0  # where the outline is inside this view
+        d2 = np.diff(tops, 2)[seen_top[:-2] & seen_top[1:-1] & seen_top[2:]]
+        assert np.abs(d2).max() <= 0.6, (name, d2.round(2))
+        # halfway down the visible part of the tip (below the teeth), across
+        rows = np.flatnonzero(seen[:, c])
+        row = rows[len(rows) // 3]
+        prof = a_t[row] * free[row]
+        left, right = prof[: c + 1][::-1], prof[c:]
+        for side in (left, right):
+            edge = side[(side > 0.05) & (side < 0.95)]
+            if side.min() < 0.05:  # the tip's flank is inside the opening on this row
+                assert edge.size >= 2, (name, prof.round(2))
+        lum = _luma(rgb[row])
+        half = int(np.flatnonzero(right < 0.5)[0]) if (right < 0.5).any() else right.size
+        if half >= 4:
+            flank = lum[c + int(0.75 * half)]
+            assert lum[c] >= 1.08 * flank, (name, lum[c], flank)
+        assert cols.size > 3

@@ -158,10 +158,12 @@ def test_tilted_mouth_is_the_upright_mouth_turned(upright, monkeypatch):
     face, d0 = upright
     values = viseme("F_a")
     diff = {deg: opening_difference(face, d0, deg, values) for deg in (8, 15)}
-    assert max(diff.values()) < 2.8  # measured 2.33 and 2.34 (resampling)
+    # measured 2.72 and 2.95 (resampling); 2.33 and 2.34 before the teeth were lit by the
+    # mouth's light (1.42 x brighter on this photo: the resampling error grows with contrast)
+    assert max(diff.values()) < 3.3
     monkeypatch.setattr(renderer_mod, "UPRIGHT_ROLL_RAD", 10.0)  # the old image-axes interior
     sheared = opening_difference(face, d0, 15, values)
-    assert sheared > 1.5 * diff[15]  # measured 5.18
+    assert sheared > 1.35 * diff[15]  # measured 4.28 (5.18 with the dimmer teeth)
 
 
 def test_interior_stays_inside_the_opening_on_a_tilted_face(tilted):

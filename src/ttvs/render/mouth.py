@@ -30,6 +30,11 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+try:  # the clip ufunc itself (numpy >= 2; numpy 1.x: numpy.core)
+    from numpy._core.umath import clip as _uclip
+except ImportError:  # pragma: no cover
+    from numpy.core.umath import clip as _uclip
+
 from ttvs import resources
 from ttvs.types import Face
 
@@ -68,6 +73,9 @@ TONGUE_HALF_WIDTH = float(_G["tongue_half_width"])
 TIP_GAIN = float(_G["tip_gain"])
 BODY_GAIN = float(_G["body_gain"])
 MIN_OPENING_PX2 = float(_L["min_opening_px2"])
+#: a column whose lip contour moves more than this (px) across it is covered sub-column by
+#: sub-column (anti-aliasing the steep corners); elsewhere at its mean edges
+STEEP_PX = float(_L["steep_px"])
 
 
 @dataclass(frozen=True)
@@ -204,9 +212,10 @@ def opening_area(upper: np.ndarray, lower: np.ndarray) -> float:
 _SUBCOLUMNS = np.array([-0.375, -0.125, 0.125, 0.375])
 
 
-def _clip(a, lo, hi):
-    """``np.clip`` without its per-call overhead (this runs ~60 times per frame)."""
-    return np.minimum(np.maximum(a, lo), hi)
+def _clip(a, lo, hi, out=None):
+    """``np.clip`` without its Python wrapper's per-call overhead (half its cost on the few
+    thousand pixels of a mouth)."""
+    return _uclip(a, lo, hi, out=out)
 
 
 def _monotone(x: np.ndarray) -> np.ndarray:
@@ -232,6 +241,24 @@ def _polygon_pixels(image: np.ndarray, poly: np.ndarray, erode: int = 0) -> np.n
     return region[mask > 0].astype(np.float32)
 
 
+def _ring_pixels(image: np.ndarray, poly: np.ndarray | None, width_px: float) -> np.ndarray:
+    """RGB pixels (n, 3) in a ring ``width_px`` wide around a polygon (2 px off its edge)."""
+    if poly is None or width_px < 2:
+        return np.zeros((0, 3), np.float32)
+    g = int(round(width_px))
+    h, w = image.shape[:2]
+    lo = np.maximum(np.floor(poly.min(axis=0)).astype(int) - g - 3, 0)
+    hi = np.minimum(np.ceil(poly.max(axis=0)).astype(int) + g + 4, [w, h])
+    if np.any(hi - lo < 3):
+        return np.zeros((0, 3), np.float32)
+    inside = np.zeros((hi[1] - lo[1], hi[0] - lo[0]), np.uint8)
+    cv2.fillPoly(inside, [np.round(poly - lo).astype(np.int32)], 1)
+    outer = cv2.dilate(inside, np.ones((2 * g + 1,) * 2, np.uint8))
+    near = cv2.dilate(inside, np.ones((5, 5), np.uint8))
+    region = image[lo[1] : hi[1], lo[0] : hi[0]]
+    return region[(outer > 0) & (near == 0)].astype(np.float32)
+
+
 def _closed(face: Face, upper: str, lower: str) -> np.ndarray | None:
     c = face.contours
     if upper not in c or lower not in c or len(c[upper]) < 3 or len(c[lower]) < 3:
@@ -241,7 +268,8 @@ def _closed(face: Face, upper: str, lower: str) -> np.ndarray | None:
 
 
 def face_colors(face: Face) -> dict[str, list[float]]:
-    """The photo's own eye-white and lip colours, which light the mouth interior.
+    """The photo's own eye-white and lip colours and its light at the mouth, which light the
+    mouth interior.
 
     ``sclera``: inside both eye contours (eroded by 1 px off the lashes), the pixels of low
     saturation (not iris, skin or lashes) in the top tenth of luma; the brighter eye wins (the
@@ -252,7 +280,9 @@ def face_colors(face: Face) -> dict[str, list[float]]:
     Returns
     -------
     dict
-        ``{"sclera": [r, g, b], "lip": [r, g, b]}``, floats 0..255.
+        ``{"sclera": [r, g, b], "lip": [r, g, b], "light": ratio}``: colours 0..255; ``light``
+        is the lit skin's luma around the lips over that around the eyes (clamped to the data
+        table's ``light_min``..``light_max``; 1 without the contours).
     """
     img = face.image
     sclera = None
@@ -273,6 +303,21 @@ def face_colors(face: Face) -> dict[str, list[float]]:
         val = float(_luma(top.mean(axis=0)))
         if val > best:
             best, sclera = val, top.mean(axis=0)
+    # the light at the mouth against the light at the eyes: lit skin (upper quartile of luma)
+    # in a ring around the outer lips and around both eyes; the eye whites, read in the eyes'
+    # light, then light the teeth in the mouth's (the default photo's eyes sit in the brows'
+    # shadow: 1.4)
+    ring_px = float(_L["light_ring"]) * float(face.fapu.get("MNS0", 0.0))
+    eyes = [_ring_pixels(img, _closed(face, f"eye_{e}_upper", f"eye_{e}_lower"), ring_px)
+            for e in ("r", "l")]  # fmt: skip
+    mouth_ring = _ring_pixels(img, _closed(face, "lip_outer_upper", "lip_outer_lower"), ring_px)
+    eye_px = np.concatenate([e for e in eyes if len(e)] or [np.zeros((0, 3), np.float32)])
+    light = 1.0
+    if len(eye_px) >= 50 and len(mouth_ring) >= 50:
+        light = float(
+            np.percentile(_luma(mouth_ring), 75) / max(np.percentile(_luma(eye_px), 75), 1)
+        )
+        light = min(max(light, float(_L["light_min"])), float(_L["light_max"]))
     lips = []
     for side in ("upper", "lower"):
         poly = _closed(face, f"lip_outer_{side}", f"lip_inner_{side}")
@@ -285,6 +330,7 @@ def face_colors(face: Face) -> dict[str, list[float]]:
     return {
         "sclera": [round(float(x), 2) for x in sclera],
         "lip": [round(float(x), 2) for x in lip],
+        "light": round(light, 4),
     }
 
 
@@ -303,7 +349,8 @@ def mouth_document(face: Face) -> dict:
     doc = {k: (dict(v) if isinstance(v, dict) else v) for k, v in _P.items()}
     doc["face"] = face_colors(face)
     # for readers of the document: the teeth's colour in full light (the page derives it too)
-    doc["colors"]["teeth"] = [round(float(x), 2) for x in _teeth_rgb(doc["face"]["sclera"])]
+    teeth = _teeth_rgb(doc["face"]["sclera"]) * doc["face"]["light"]
+    doc["colors"]["teeth"] = [round(float(x), 2) for x in teeth]
     lips = find_inner_lips(face)
     if lips is not None:  # the renderer's own inner-lip chains (vertex indices, by neutral x)
         doc["upper"] = [int(i) for i in lips.upper]
@@ -313,6 +360,12 @@ def mouth_document(face: Face) -> dict:
 
 class MouthModel:
     """Draws the mouth interior of one face at one output resolution.
+
+    Everything fixed to the skull is computed once per face: per column of the area any opening
+    can reach (the neutral mouth, 0.6 MW0 wider on each side, from 0.6 MNS0 above the lip line to
+    4 MNS0 below it) the lip line, the arch and the teeth one by one; per pixel the upper teeth's
+    and the gum's visibility, translucency and shading. A frame then evaluates only what moves
+    (lips, jaw, tongue, light) on the opening's bounding box, in float32.
 
     Parameters
     ----------
@@ -337,6 +390,7 @@ class MouthModel:
         self.lips = lips
         self.mns = float(mns_px)
         self.mw = float(mw_px)
+        mns, mw = self.mns, self.mw
         up = neutral[lips.upper]
         lo = neutral[lips.lower]
         self._nu_x, self._nu_y = _monotone(up[:, 0]), up[:, 1].copy()
@@ -347,15 +401,98 @@ class MouthModel:
         lip = np.asarray(colors.get("lip", _C["lip_default"]), dtype=np.float32)
         #: the teeth's colour in full light: the sclera's, times enamel albedo and ivory tint
         self.sclera_luma = float(_luma(sclera))
-        self.teeth_rgb = _teeth_rgb(sclera)
+        #: the photo's light at the mouth over its light at the eyes (face_colors)
+        self.light_ratio = float(colors.get("light", 1.0))
+        #: the eye whites' luma as they would be lit at the mouth: the teeth's reference
+        self.white_luma = self.sclera_luma * self.light_ratio
+        self.teeth_rgb = _teeth_rgb(sclera) * np.float32(self.light_ratio)
         self.inner_lip_rgb = (lip * np.asarray(_W["gain"], dtype=np.float32)).astype(np.float32)
         #: the colours the interior is a per-pixel weighted sum of (order: _PALETTE_KEYS)
         self._palette = np.stack(
             [_C["cavity_edge"], _C["cavity_deep"], _C["tongue_dark"], _C["tongue"],
              self.teeth_rgb, _C["gum"], _C["shadow"], self.inner_lip_rgb]
         ).astype(np.float32)  # fmt: skip
+        self._palette_t = np.ascontiguousarray(self._palette.T)
+
+        # the area any opening can reach (output px): columns xa.., rows ya..
+        pts = np.concatenate([up, lo])
+        self._xa = int(np.floor(pts[:, 0].min() - 0.6 * mw))
+        self._ya = int(np.floor(pts[:, 1].min() - 0.6 * mns))
+        xb = int(np.ceil(pts[:, 0].max() + 0.6 * mw)) + 1
+        yb = int(np.ceil(pts[:, 1].max() + 4.0 * mns)) + 1
+        x = np.arange(self._xa, xb, dtype=np.float64)
+        y = np.arange(self._ya, yb, dtype=np.float64)[:, None]
+        line_y = np.interp(x, self._nu_x, self._nu_y)  # the skull's reference line
+        dx = x - self.center_x
+        ux = np.clip(dx / (UPPER_TEETH_HALF_WIDTH * mw), -1.5, 1.5)
+        # teeth one by one along the arch, convex (darker at their sides, smoothly)
+        bounds = np.asarray(TOOTH_BOUNDARIES, dtype=np.float64) * mw
+        tooth = np.interp(np.abs(dx), bounds, np.arange(bounds.size, dtype=np.float64))
+        ring = 0.5 + 0.5 * np.cos(2.0 * np.pi * tooth)  # 1 between two teeth, 0 mid-tooth
+        shade = 1.0 - float(_T["tooth_shade"]) * ring
+        corner = ring**4 * float(_T["notch"]) * mns  # rounded biting corners
+        ut_edge0 = line_y + UPPER_TEETH_EDGE * mns * (
+            1.0 - float(_G["arch"]) * np.minimum(ux**2, 1)
+        )
+        ut_top = line_y + UPPER_TEETH_TOP * mns
+        ut_edge = ut_edge0 - corner
+        side_u = np.clip((1.0 - np.abs(ux)) * 4.0, 0.0, 1.0)
+        ut_lit = shade * (1.0 - float(_T["side_dark"]) * np.minimum(ux**2, 1.0))
+        # gum and upper teeth: fixed to the skull, one picture per face; the crowns darken a
+        # little toward the gum (the lip's shadow, the arch leaning back)
+        a_gum = np.clip(ut_top - y + 0.5, 0.0, 1.0) * side_u
+        a_ut = np.clip(y - ut_top + 0.5, 0.0, 1.0) * np.clip(ut_edge - y + 0.5, 0.0, 1.0) * side_u
+        crown = 1.0 - float(_T["crown_dark"]) * np.clip((ut_edge0 - y) / (0.5 * mns), 0.0, 1.0)
+        # the incisal edge is translucent: the cavity or the tongue behind shows through
+        tr = float(_T["translucency"]) * np.clip(
+            1.0 - (ut_edge - y) / (float(_T["translucent_len"]) * mns), 0.0, 1.0
+        )
+        f32 = np.float32
+        self._a_ut, self._a_gum, self._tr = a_ut.astype(f32), a_gum.astype(f32), tr.astype(f32)
+        self._ut_own = (a_ut * (1.0 - tr)).astype(f32)  # the teeth's own colour shows
+        self._ut_lit = (a_ut * (1.0 - tr) * ut_lit * crown).astype(f32)  # ... this bright
+        self._gum = (a_gum * (1.0 - a_ut)).astype(f32)
+        self._rest = ((1.0 - a_ut) * (1.0 - a_gum)).astype(f32)  # what they leave visible
+        self._back = (a_ut * tr).astype(f32) + self._rest  # ... and through the edge
+        self._line_y, self._dx = line_y.astype(f32), dx.astype(f32)
+        self._ut_edge0 = ut_edge0.astype(f32)
+        self._corner = corner.astype(f32)
+        self._shade = shade.astype(f32)
+        # the neutral mesh may keep a hairline gap between the lips: only opening beyond it
+        # counts (per sub-column)
+        xsub = (x[:, None] + _SUBCOLUMNS).ravel()
+        gap = np.interp(xsub, self._nl_x, self._nl_y) - np.interp(xsub, self._nu_x, self._nu_y)
+        self._gap_sub = np.maximum(gap, 0.0).reshape(-1, _SUBCOLUMNS.size).T.astype(f32)
+        self._sub = (np.arange(x.size, dtype=np.float64) + _SUBCOLUMNS[:, None]).astype(f32)
+        self._cols, self._rows = x.astype(f32), y.astype(f32)
+        self._ring = np.concatenate([lips.upper, lips.lower[::-1]])
+        # the lower jaw and the tongue seen with the jaw centred (FAP 15 = 0; else per frame)
+        self._jaw0 = self._jaw_columns(dx, 0.0)
+
+    def _jaw_columns(self, dx: np.ndarray, jaw_dx: float) -> dict[str, np.ndarray]:
+        """Per column (float32): the lower teeth and the tongue, which ride on the jaw, for a
+        sideways jaw shift ``jaw_dx`` (px)."""
+        mw = self.mw
+        lx = np.clip((dx - jaw_dx) / (LOWER_TEETH_HALF_WIDTH * mw), -1.5, 1.5)
+        tx = (dx - jaw_dx) / (TONGUE_HALF_WIDTH * mw)
+        cols = {
+            "lt_arch": 0.10 * self.mns * lx**2,  # the lower edge drops at the arch's sides
+            "side_l": np.clip((1.0 - np.abs(lx)) * 4.0, 0.0, 1.0),
+            "lt_lit": float(_T["lower_gain"])
+            * self._shade_for(dx - jaw_dx)
+            * (1.0 - float(_T["side_dark"]) * np.minimum(lx**2, 1.0)),
+            "tx2": tx**2,
+            "t_side": np.clip((1.0 - np.abs(tx)) * float(_G["tongue_side_soft"]), 0.0, 1.0),
+            # rounded across: the body turns away at its sides
+            "t_round": 1.0 - 0.5 * np.minimum(tx**2, 1.0),
+        }
+        return {k: np.asarray(v, dtype=np.float32) for k, v in cols.items()}
+
+    def _shade_for(self, dx: np.ndarray) -> np.ndarray:
+        """Each tooth convex (darker at its sides, smoothly), at offsets ``dx`` from the midline."""
         bounds = np.asarray(TOOTH_BOUNDARIES, dtype=np.float64) * self.mw
-        self._tooth_at = (bounds, np.arange(bounds.size, dtype=np.float64))
+        tooth = np.interp(np.abs(dx), bounds, np.arange(bounds.size, dtype=np.float64))
+        return 1.0 - float(_T["tooth_shade"]) * (0.5 + 0.5 * np.cos(2.0 * np.pi * tooth))
 
     def opening(self, vertices: np.ndarray) -> float:
         """Area of the lips' opening in px^2 for deformed output-pixel ``vertices``."""
@@ -373,44 +510,60 @@ class MouthModel:
         fap_values : ndarray, shape (68,)
             The frame's FAP values (FAP units).
         """
-        up = vertices[self.lips.upper]
-        lo = vertices[self.lips.lower]
-        if opening_area(up, lo) < MIN_OPENING_PX2:
+        ring = vertices[self._ring]  # the upper lip (corner to corner), then the lower reversed
+        x, y = ring[:, 0], ring[:, 1]
+        area = 0.5 * float(
+            np.dot(x[:-1], y[1:]) - np.dot(y[:-1], x[1:]) + x[-1] * y[0] - y[-1] * x[0]
+        )
+        if area < MIN_OPENING_PX2:
             return False  # closed (or pressed) lips: no cavity, not even a line
         h_img, w_img = out.shape[:2]
-        x0 = max(int(np.floor(min(up[:, 0].min(), lo[:, 0].min()))), 0)
-        x1 = min(int(np.ceil(max(up[:, 0].max(), lo[:, 0].max()))) + 1, w_img)
-        y0 = max(int(np.floor(min(up[:, 1].min(), lo[:, 1].min()))) - 1, 0)
-        y1 = min(int(np.ceil(max(up[:, 1].max(), lo[:, 1].max()))) + 2, h_img)
+        ny, nx = self._rest.shape
+        (mnx, mny), (mxx, mxy) = ring.min(axis=0), ring.max(axis=0)
+        x0 = max(int(np.floor(mnx)), 0, self._xa)
+        x1 = min(int(np.ceil(mxx)) + 1, w_img, self._xa + nx)
+        y0 = max(int(np.floor(mny)) - 1, 0, self._ya)
+        y1 = min(int(np.ceil(mxy)) + 2, h_img, self._ya + ny)
         if x1 - x0 < 2 or y1 - y0 < 2:
             return False
-        # the contours sampled at 4 sub-columns per pixel: exact vertical coverage in each,
-        # averaged, anti-aliases steep edges (the corners) as well as flat ones
-        xs = np.arange(x0, x1, dtype=np.float64)
-        xsub = (xs[:, None] + _SUBCOLUMNS).ravel()
-        yu_s = np.interp(xsub, _monotone(up[:, 0]), up[:, 1])
-        yl_s = np.interp(xsub, _monotone(lo[:, 0]), lo[:, 1])
-        # a neutral mesh may keep a hairline gap between the lips: only opening beyond it counts
-        gap_n = np.maximum(
-            np.interp(xsub, self._nl_x, self._nl_y) - np.interp(xsub, self._nu_x, self._nu_y), 0.0
-        )
-        yl_s = yl_s - gap_n
-        if float((yl_s - yu_s).max()) <= 0.02:
+        # the contours at 4 sub-columns per pixel (rows of yu_s, yl_s); a column's coverage is
+        # its exact vertical coverage averaged over the sub-columns where a contour is steep
+        # (the corners: anti-aliased too), taken once at the column's mean edges elsewhere (the
+        # same to within STEEP_PX / 8)
+        n = x1 - x0
+        nu = self.lips.upper.size
+        xsub = self._sub[:, :n] + float(x0)
+        g = x0 - self._xa
+        yu_s = np.interp(xsub, _monotone(x[:nu]), y[:nu]).astype(np.float32)
+        yl_s = np.interp(xsub, _monotone(x[nu:][::-1]), y[nu:][::-1]).astype(np.float32)
+        yl_s -= self._gap_sub[:, g : g + n]
+        yu = (yu_s[0] + yu_s[1] + yu_s[2] + yu_s[3]) * 0.25
+        yl = (yl_s[0] + yl_s[1] + yl_s[2] + yl_s[3]) * 0.25
+        if float((yl - yu).max()) <= 0.02:
             return False
-        ys = np.arange(y0, y1, dtype=np.float32)[:, None]
-        yu_s32, yl_s32 = yu_s.astype(np.float32), yl_s.astype(np.float32)
-        cov = _clip(np.minimum(ys + 0.5, yl_s32) - np.maximum(ys - 0.5, yu_s32), 0.0, 1.0)
-        cov = cov.reshape(cov.shape[0], -1, _SUBCOLUMNS.size).mean(axis=2)
+        ys = self._rows[y0 - self._ya : y1 - self._ya]
+        cov = np.minimum(ys + 0.5, yl)
+        cov -= np.maximum(ys - 0.5, yu)
+        _clip(cov, 0.0, 1.0, out=cov)
+        steep = np.flatnonzero(
+            (np.abs(yu_s[3] - yu_s[0]) > STEEP_PX) | (np.abs(yl_s[3] - yl_s[0]) > STEEP_PX)
+        )
+        if steep.size:
+            c = np.minimum(ys + 0.5, yl_s[:, None, steep])  # (4, h, n_steep)
+            c -= np.maximum(ys - 0.5, yu_s[:, None, steep])
+            _clip(c, 0.0, 1.0, out=c)
+            cov[:, steep] = (c[0] + c[1] + c[2] + c[3]) * (1.0 / _SUBCOLUMNS.size)
         if not cov.any():
             return False
-        xs32 = xs.astype(np.float32)
-        yu32 = yu_s32.reshape(-1, _SUBCOLUMNS.size).mean(axis=1)
-        yl32 = yl_s32.reshape(-1, _SUBCOLUMNS.size).mean(axis=1)
-        rgb = self.shade(xs32, ys, yu32, yl32, fap_values)  # (h, w, 3)
+        xs = self._cols[x0 - self._xa : x1 - self._xa]
+        rgb = self.shade(xs, ys, yu, yl, fap_values)  # (h, w, 3)
+        # blend over the warped lips with the coverage: region + c (rgb - region), rounded
         region = out[y0:y1, x0:x1]
-        c = cov[..., None]
-        layer = rgb * c + region * (1.0 - c)
-        np.copyto(region, _clip(layer + 0.5, 0, 255).astype(np.uint8))
+        base = region.astype(np.float32)
+        cv2.subtract(rgb, base, rgb)
+        cv2.multiply(rgb, cv2.merge((cov, cov, cov)), rgb)
+        cv2.add(rgb, base, rgb)
+        region[...] = cv2.convertScaleAbs(rgb)  # rounds half away from zero, saturates
         return True
 
     def shade(
@@ -431,9 +584,9 @@ class MouthModel:
         Parameters
         ----------
         xs : ndarray, float32, shape (w,)
-            Pixel columns (output px).
+            Consecutive pixel columns (output px) inside the model's area.
         ys : ndarray, float32, shape (h, 1)
-            Pixel rows.
+            Consecutive pixel rows.
         yu, yl : ndarray, float32, shape (w,)
             The inner upper and lower lip's y in each column.
         f : ndarray, shape (68,)
@@ -441,156 +594,160 @@ class MouthModel:
         """
         mns, mw = self.mns, self.mw
         fapu_mns, fapu_mw = mns / 1024.0, mw / 1024.0
+        c0 = int(round(float(xs[0]))) - self._xa
+        r0 = int(round(float(ys[0, 0]))) - self._ya
+        ny, nx = self._rest.shape
+        if 0 <= c0 and c0 + xs.size <= nx and 0 <= r0 and r0 + ys.shape[0] <= ny:
+            cs, rs = slice(c0, c0 + xs.size), slice(r0, r0 + ys.shape[0])
+        else:  # beyond the area any opening reaches (a test's view): its edges continue
+            cs = np.clip(np.arange(c0, c0 + xs.size), 0, nx - 1)
+            rs = np.clip(np.arange(r0, r0 + ys.shape[0]), 0, ny - 1)[:, None]
         jaw_dy = max(float(f[2]), 0.0) * fapu_mns  # FAP 3 open_jaw, down
         jaw_dx = -float(f[14]) * fapu_mw  # FAP 15 shift_jaw, positive to the face's right (-x)
-        open_h = max(float(np.max(yl - yu)), 0.0)
+        h_loc = np.maximum(yl - yu, 0.0)  # the local opening of each column
+        open_h = float(h_loc.max())
         protrusion = max(float(f[15]), 0.0) + max(float(f[16]), 0.0)  # FAPs 16, 17 forward
         exposure = min(max(_L["base"] + _L["per_opening"] * open_h / mns, _L["base"]), _L["max"])
         exposure *= 1.0 - _L["protrusion_drop"] * min(protrusion / _L["protrusion_full"], 1.0)
 
-        line_y = np.interp(xs, self._nu_x, self._nu_y).astype(np.float32)  # skull reference
-        cx = self.center_x
-        dx = xs - cx
-        ux = _clip(dx / (UPPER_TEETH_HALF_WIDTH * mw), -1.5, 1.5)
-        lx = _clip((dx - jaw_dx) / (LOWER_TEETH_HALF_WIDTH * mw), -1.5, 1.5)
-        h_loc = np.maximum(yl - yu, 0.0)  # the local opening of each column
-
-        # light on everything behind the lips: aperture, the upper lip's shadow, dark corners
+        # --- per column (1-D) ---
+        line_y, ut_edge0, corner = self._line_y[cs], self._ut_edge0[cs], self._corner[cs]
+        if jaw_dx == 0.0:
+            jc = {k: v[cs] for k, v in self._jaw0.items()}
+        else:
+            jc = {k: v[cs] for k, v in self._jaw_columns(self._dx, jaw_dx).items()}
         half_span = max(0.5 * float(xs[-1] - xs[0]), 1.0)
-        ox = (xs - 0.5 * float(xs[0] + xs[-1])) / half_span
-        light = (
-            exposure
-            * (
-                1.0
-                - _L["lip_shadow"]
-                * np.exp(-np.maximum(ys - yu, 0.0) / (_L["lip_shadow_len"] * mns))
-            )
-            * (1.0 - _L["corner_dark"] * np.minimum(np.abs(ox), 1.0) ** 3)
-        )
+        ox = np.minimum(np.abs((xs - 0.5 * float(xs[0] + xs[-1])) / half_span), 1.0)
+        # light on everything behind the lips: aperture, dark corners (x), the upper lip's
+        # shadow (y, below)
+        light_x = exposure * (1.0 - _L["corner_dark"] * ox**3)
+        corner_dist = _L["corner_depth"] * half_span * (1.0 - ox)
 
-        # cavity: the deep colour away from the lips and the corners (wider: darker)
-        dist = np.minimum(
-            np.minimum(ys - yu, yl - ys), _L["corner_depth"] * half_span * (1.0 - np.abs(ox))
-        )
-        deep = 1.0 - np.exp(-np.maximum(dist, 0.0) / (_L["cavity_depth"] * mns))
+        # lower teeth: with the jaw
+        lt_top = line_y + ((UPPER_TEETH_EDGE - TEETH_OVERLAP) * mns + jaw_dy) + jc["lt_arch"]
+        side_l, lt_lit = jc["side_l"], jc["lt_lit"]
 
-        # tongue: rides on the jaw; its tip (narrow) rises with FAP 44 behind the upper teeth,
-        # its body (wide) with FAP 46; seen from the front, the higher of the two outlines
-        lt_top = line_y + (UPPER_TEETH_EDGE - TEETH_OVERLAP) * mns + jaw_dy + 0.10 * mns * lx**2
-        rest_y = (
-            line_y
-            + (UPPER_TEETH_EDGE - TEETH_OVERLAP + float(_G["tongue_rest"])) * mns
-            + float(_G["tongue_jaw"]) * jaw_dy
-        )
-        tx = (dx - jaw_dx) / (TONGUE_HALF_WIDTH * mw)
+        # tongue: rides on the jaw. Its body (wide, FAP 46 raises it) is a dome; its tip (FAP
+        # 44) a rounded bell on it, as wide as the tip seen from the front at its base, joining
+        # the body without a corner; one smooth outline wherever the tip goes
         thrust = min(max(float(f[44]) / 600.0, -1.0), 1.0)  # FAP 45 forward
         roll = float(f[46]) / 512.0  # FAP 47 (AU; 512 is a clear U)
         tip_w = float(_G["tip_half_width"]) / TONGUE_HALF_WIDTH * (1.0 + 0.25 * thrust)
-        tip_top = rest_y - TIP_GAIN * float(f[43]) * fapu_mns + 0.45 * mns * (tx / tip_w) ** 2
-        body_top = (
-            rest_y
-            + float(_G["body_drop"]) * mns
-            - BODY_GAIN * float(f[45]) * fapu_mns
-            + (0.28 - 0.2 * roll) * mns * tx**2
-        )
-        top = np.minimum(tip_top, body_top)
-        a_t = _clip((ys - top) * 0.7 + 0.5, 0.0, 1.0) * _clip((1.0 - np.abs(tx)) * 6.0, 0.0, 1.0)
-        # lit where it shows first (its top, or the tip's front just under the upper teeth),
-        # darker lower down
-        ut_edge0 = line_y + UPPER_TEETH_EDGE * mns * (
-            1.0 - float(_G["arch"]) * np.minimum(ux**2, 1.0)
-        )
-        depth = _clip((ys - np.maximum(top, ut_edge0)) / (0.5 * mns), 0.0, 1.0)
-        # rounded across (the tip's sides and the body's turn away) and in the upper teeth's
-        # shadow right under their edge
-        t_side = (1.0 - 0.5 * np.minimum(tx**2, 1.0)) * (
-            1.0 - 0.35 * np.minimum((tx / tip_w) ** 2, 1.0)
-        )
-        t_shadow = 1.0 - 0.3 * np.exp(-np.maximum(ys - ut_edge0, 0.0) / (0.06 * mns))
-        t_lit = (1.0 - depth) * t_side * t_shadow
-
-        # teeth: one by one along the arch, convex (darker at their sides, smoothly)
-        bounds, idx = self._tooth_at
-        tooth = np.interp(np.abs(dx), bounds, idx)
-        ring = 0.5 + 0.5 * np.cos(2.0 * np.pi * tooth)  # 1 between two teeth, 0 mid-tooth
-        shade = 1.0 - float(_T["tooth_shade"]) * ring
-        corner = ring**4 * float(_T["notch"]) * mns  # rounded biting corners
-
-        # lower teeth: with the jaw
-        lt_bot = lt_top + LOWER_TEETH_HEIGHT * mns
-        a_lt = (
-            _clip(ys - (lt_top + corner) + 0.5, 0.0, 1.0)
-            * _clip(lt_bot - ys + 0.5, 0.0, 1.0)
-            * _clip((1.0 - np.abs(lx)) * 4.0, 0.0, 1.0)
-        )
-        lt_lit = (
-            float(_T["lower_gain"])
-            * shade
-            * (1.0 - float(_T["side_dark"]) * np.minimum(lx**2, 1.0))
-        )
-
-        # gum and upper teeth: fixed to the skull; the biting edge rises at the arch's sides
-        ut_top = line_y + UPPER_TEETH_TOP * mns
-        ut_edge = ut_edge0 - corner
-        side_u = _clip((1.0 - np.abs(ux)) * 4.0, 0.0, 1.0)
-        a_gum = _clip(ut_top - ys + 0.5, 0.0, 1.0) * side_u
-        a_ut = _clip(ys - ut_top + 0.5, 0.0, 1.0) * _clip(ut_edge - ys + 0.5, 0.0, 1.0) * side_u
-        ut_lit = shade * (1.0 - float(_T["side_dark"]) * np.minimum(ux**2, 1.0))
-        # the incisal edge is translucent: the cavity or the tongue behind shows through
-        tr = float(_T["translucency"]) * _clip(
-            1.0 - (ut_edge - ys) / (float(_T["translucent_len"]) * mns), 0.0, 1.0
-        )
+        body_mid = float(_G["body_drop"]) * mns - BODY_GAIN * float(f[45]) * fapu_mns
+        rest = (UPPER_TEETH_EDGE - TEETH_OVERLAP + float(_G["tongue_rest"])) * mns
+        rest += float(_G["tongue_jaw"]) * jaw_dy
+        tx2 = jc["tx2"]
+        body_top = line_y + (rest + body_mid) + ((float(_G["body_curve"]) - 0.2 * roll) * mns) * tx2
+        tip_h = max(body_mid + TIP_GAIN * float(f[43]) * fapu_mns, 0.0)  # tip above the body
+        u2 = tx2 * (1.0 / tip_w**2)  # (across the tip, -1..1)^2
+        bl = np.maximum(1.0 - u2, 0.0)
+        top = body_top - tip_h * (bl * bl)
+        # its outline is soft across as well as down: the edge ramp is measured perpendicular
+        # to the outline (steep flanks of a raised tip get it across the columns)
+        soft = float(_G["tongue_soft"]) / np.sqrt(1.0 + np.gradient(top) ** 2)
+        # shaded as a rounded body: across the body and across the raised tip (a cylinder,
+        # whose flanks and the body beside it, in its shadow, are darker), and a tip curled
+        # back (retroflex: FAP 44 up, FAP 45 back) shows its darker underside
+        tip_vis = min(tip_h / (0.15 * mns), 1.0)
+        retro = min(max(-float(f[44]) / 100.0, 0.0), 1.0) * min(max(float(f[43]) / 200.0, 0), 1)
+        t_x = jc["t_round"] * (1.0 - float(_G["retro_dark"]) * retro * np.minimum(4.0 * bl, 1.0))
+        t_x *= 1.0 - (float(_G["tip_flank"]) * tip_vis) * np.minimum(u2, 1.0)
+        a_side = jc["t_side"]
+        # lit where it shows first (its top, or just under the upper teeth), darker lower down
+        t_ref = np.maximum(top, ut_edge0)
 
         # the lips' wet inner surface: grows as they part, covers the top of the upper teeth
-        wu = np.minimum(float(_W["upper_max"]) * mns, float(_W["frac"]) * h_loc) + 0.3
-        wl = np.minimum(float(_W["lower_max"]) * mns, float(_W["frac"]) * h_loc) + 0.3
-        su = (ys - yu) / wu  # 0 at the lip's edge, 1 where it turns inward
-        sl = (yl - ys) / wl
-        a_wu = _clip((1.0 - su) * wu, 0.0, 1.0)
-        a_wl = _clip((1.0 - sl) * wl, 0.0, 1.0)
-        gloss = float(_W["gloss"])
-        wet_u = (
-            1.0
-            - float(_W["inward_dark"]) * _clip(su, 0.0, 1.0)
-            + gloss * np.exp(-(((su - 0.3) / 0.25) ** 2))
-        )
-        wet_l = (
-            1.0
-            - float(_W["inward_dark"]) * _clip(sl, 0.0, 1.0)
-            + gloss * np.exp(-(((sl - 0.35) / 0.25) ** 2))
-        )
+        # (protruded lips turn out: more of it shows)
+        everted = float(_W["everted"]) * mns * min(protrusion / _L["protrusion_full"], 1.0)
+        wu = np.minimum(float(_W["upper_max"]) * mns, float(_W["frac"]) * h_loc) + (0.3 + everted)
+        wl = np.minimum(float(_W["lower_max"]) * mns, float(_W["frac"]) * h_loc) + (0.3 + everted)
+        kd = float(_W["inward_dark"])
 
-        # Painted back to front (cavity, tongue, lower teeth, gum, upper teeth through whose
-        # edge the cavity and tongue show, lower then upper inner lip), each an alpha over what
-        # is behind. Every element's colour is a scalar field times one fixed colour (lit
-        # part + warm bounce in its shadow), so the picture is a weighted sum of the palette:
-        # the visibilities are composed front to back on scalar fields, then one matrix product.
+        # --- per pixel (2-D) ---
+        dyu = ys - yu
+        dyl = yl - ys
+        e = np.maximum(dyu, 0.0)
+        e *= -1.0 / (_L["lip_shadow_len"] * mns)
+        np.exp(e, out=e)
+        e *= -_L["lip_shadow"]
+        e += 1.0
+        light = e
+        light *= light_x
+        dist = np.minimum(dyu, dyl)
+        np.minimum(dist, corner_dist, out=dist)
+        np.maximum(dist, 0.0, out=dist)
+        dist *= -1.0 / (_L["cavity_depth"] * mns)
+        deep = np.exp(dist, out=dist)  # 1 at the lips ... 0 deep inside
+        np.subtract(1.0, deep, out=deep)
+        a_t = ys * soft - (top * soft - 0.5)
+        _clip(a_t, 0.0, 1.0, out=a_t)
+        a_t *= a_side
+        t_lit = ys * (2.0 / mns) - t_ref * (2.0 / mns)  # depth under the lit top, 0.5 MNS0
+        _clip(t_lit, 0.0, 1.0, out=t_lit)
+        np.subtract(1.0, t_lit, out=t_lit)
+        t_lit *= t_x
+        k_rim = soft * (1.0 / (float(_G["tongue_soft"]) * float(_G["tongue_rim"]) * mns))
+        rim = ys * k_rim - (top * k_rim - 0.3)
+        _clip(rim, 0.0, 1.0, out=rim)  # its outline darker: the surface turning away
+        t_lit *= rim
+        a_lt = np.minimum(
+            ys - (lt_top + corner - 0.5), (lt_top + (LOWER_TEETH_HEIGHT * mns + 0.5)) - ys
+        )
+        _clip(a_lt, 0.0, 1.0, out=a_lt)
+        a_lt *= side_l
+        a_wu = wu - dyu
+        _clip(a_wu, 0.0, 1.0, out=a_wu)
+        a_wl = wl - dyl
+        _clip(a_wl, 0.0, 1.0, out=a_wl)
+        wet_u = dyu * (1.0 / wu)  # 0 at the lip's edge, 1 where it turns inward: darker
+        _clip(wet_u, 0.0, 1.0, out=wet_u)
+        wet_u *= -kd
+        wet_u += 1.0
+        wet_l = dyl * (1.0 / wl)
+        _clip(wet_l, 0.0, 1.0, out=wet_l)
+        wet_l *= -kd
+        wet_l += 1.0
+
+        # Back to front (cavity, tongue, lower teeth, gum, upper teeth through whose edge the
+        # cavity and tongue show, lower then upper inner lip), each an alpha over what is
+        # behind. Every element's colour is a scalar field times one fixed colour (lit part +
+        # warm bounce in its shadow), so the picture is a weighted sum of the palette: the
+        # visibilities are composed front to back on scalar fields, then one matrix product.
         k_lips = 1.0 - a_wu
         w_x = k_lips * (1.0 - a_wl)  # what the inner lips leave visible
-        w_ut = w_x * a_ut
-        w_y = w_x - w_ut
-        w_gum = w_y * a_gum
-        w_rest = w_y - w_gum
-        w_lt = w_rest * a_lt
-        w_ut_tr = w_ut * tr
-        w_ut_own = w_ut - w_ut_tr
-        w_b = w_ut_tr + (w_rest - w_lt)  # cavity + tongue, seen directly or through the edge
+        w_own = w_x * self._ut_own[rs, cs]
+        w_gum = w_x * self._gum[rs, cs]
+        w_lt = w_x * self._rest[rs, cs]
+        w_lt *= a_lt
+        w_b = w_x * self._back[rs, cs]
+        w_b -= w_lt  # cavity + tongue, seen directly or through the edge
         w_tg = w_b * a_t
         w_cav = w_b - w_tg
-        wts = np.empty(light.shape + (len(_PALETTE_KEYS),), dtype=np.float32)
-        wts[..., 0] = w_cav * (1.0 - deep)
-        wts[..., 1] = w_cav * deep
+        wts = np.empty((len(_PALETTE_KEYS),) + light.shape, dtype=np.float32)
+        np.multiply(w_cav, deep, out=wts[1])
+        np.subtract(w_cav, wts[1], out=wts[0])
         lit_tg = w_tg * light
-        wts[..., 2] = lit_tg * (1.0 - t_lit)
-        wts[..., 3] = lit_tg * t_lit
-        wts[..., 4] = light * (w_ut_own * ut_lit + w_lt * lt_lit)
-        wts[..., 5] = w_gum * light
-        wts[..., 6] = (w_ut_own + w_lt + w_gum + w_tg) * (1.0 - light)  # shadows are warm
-        wts[..., 7] = a_wu * wet_u + k_lips * a_wl * wet_l
-        rgb = (wts.reshape(-1, wts.shape[-1]) @ self._palette).reshape(light.shape + (3,))
+        np.multiply(lit_tg, t_lit, out=wts[3])
+        np.subtract(lit_tg, wts[3], out=wts[2])
+        teeth = w_lt * lt_lit
+        teeth += w_x * self._ut_lit[rs, cs]
+        np.multiply(teeth, light, out=wts[4])
+        np.multiply(w_gum, light, out=wts[5])
+        lit_sum = w_own + w_lt
+        lit_sum += w_gum
+        lit_sum += w_tg
+        np.multiply(lit_sum, 1.0 - light, out=wts[6])  # shadows are warm
+        a_wu *= wet_u
+        a_wl *= wet_l
+        a_wl *= k_lips
+        np.add(a_wu, a_wl, out=wts[7])
+        planes = (self._palette_t @ wts.reshape(wts.shape[0], -1)).reshape((3,) + light.shape)
+        rgb = cv2.merge((planes[0], planes[1], planes[2]))
         if layers is not None:
             layers.update(
-                tongue=a_t, lower_teeth=a_lt, gum=a_gum, upper_teeth=a_ut, inner_upper=a_wu,
-                inner_lower=a_wl, deep=deep, light=light, translucent=tr,
+                tongue=a_t, lower_teeth=a_lt, gum=self._a_gum[rs, cs],
+                upper_teeth=self._a_ut[rs, cs], inner_upper=np.clip(wu - dyu, 0, 1),
+                inner_lower=np.clip(wl - dyl, 0, 1), deep=deep, light=light,
+                translucent=self._tr[rs, cs],
             )  # fmt: skip
         return rgb

@@ -374,9 +374,16 @@ function mouthModel(face, s, off, place) {
   const C = M.colors, T = M.teeth, W = M.inner_lip, fc = M.face || {};
   const sclera = fc.sclera || C.sclera_default, lip = fc.lip || C.lip_default;
   const L = luma(sclera), k = T.neutral;
-  const teeth = sclera.map((v, i) => (k * L + (1 - k) * v) * T.albedo * T.tint[i]);
+  // the eye whites relit to the mouth's light (face_colors "light"), times enamel and ivory
+  const lightRatio = fc.light || 1;
+  const teeth = sclera.map((v, i) => (k * L + (1 - k) * v) * T.albedo * T.tint[i] * lightRatio);
+  // the area any opening can reach (MouthModel.__init__): the box is clipped to it
+  let mnx = 1e9, mxx = -1e9, mny = 1e9, mxy = -1e9;
+  for (const [x, y] of nu.concat(nl)) { mnx = Math.min(mnx, x); mxx = Math.max(mxx, x); mny = Math.min(mny, y); mxy = Math.max(mxy, y); }
+  const xa = Math.floor(mnx - 0.6 * mw), ya = Math.floor(mny - 0.6 * mns);
+  const nx = Math.ceil(mxx + 0.6 * mw) + 1 - xa, ny = Math.ceil(mxy + 4.0 * mns) + 1 - ya;
   return {
-    M, upper, lower, mw, mns, s, off, teeth, scleraLuma: L,
+    M, upper, lower, mw, mns, s, off, teeth, scleraLuma: L, xa, ya, nx, ny,
     innerLip: lip.map((v, i) => v * W.gain[i]),
     nuX: cummax(nu.map((p) => p[0])), nuY: nu.map((p) => p[1]),
     nlX: cummax(nl.map((p) => p[0])), nlY: nl.map((p) => p[1]),
@@ -514,7 +521,10 @@ function uprightPatch(face, s, off, roll) {
   return { axes: A, c, origin, w, h, canvas, toPatch, back: null };
 }
 
-/* Draw the interior into ctx (whose pixels the positions pos(i) are in); false if closed. */
+/* Draw the interior into ctx (whose pixels the positions pos(i) are in); false if closed.
+ * MouthModel.draw: the opening's box (clipped to the model's area), the contours at 4
+ * sub-columns, coverage per column (sub-column by sub-column where a contour is steep), then
+ * canvas + coverage x (interior - canvas). */
 function mouthInto(ctx, m, pos) {
   const fap = state.fap;
   const up = m.upper.map(pos), lo = m.lower.map(pos);
@@ -525,43 +535,50 @@ function mouthInto(ctx, m, pos) {
     const [x0, y0] = poly[i], [x1, y1] = poly[(i + 1) % poly.length];
     area += x0 * y1 - x1 * y0;
   }
-  if (Math.max(0.5 * area, 0) < m.M.light.min_opening_px2) return false;
+  if (0.5 * area < m.M.light.min_opening_px2) return false;
   const W = ctx.canvas.width, H = ctx.canvas.height;
   let mnx = 1e9, mxx = -1e9, mny = 1e9, mxy = -1e9;
   for (const [x, y] of poly) { mnx = Math.min(mnx, x); mxx = Math.max(mxx, x); mny = Math.min(mny, y); mxy = Math.max(mxy, y); }
-  const x0 = Math.max(Math.floor(mnx), 0), x1 = Math.min(Math.ceil(mxx) + 1, W);
-  const y0 = Math.max(Math.floor(mny) - 1, 0), y1 = Math.min(Math.ceil(mxy) + 2, H);
+  const x0 = Math.max(Math.floor(mnx), 0, m.xa), x1 = Math.min(Math.ceil(mxx) + 1, W, m.xa + m.nx);
+  const y0 = Math.max(Math.floor(mny) - 1, 0, m.ya), y1 = Math.min(Math.ceil(mxy) + 2, H, m.ya + m.ny);
   const w = x1 - x0, h = y1 - y0;
   if (w < 2 || h < 2) return false;
   const uX = cummax(up.map((p) => p[0])), uY = up.map((p) => p[1]);
   const lX = cummax(lo.map((p) => p[0])), lY = lo.map((p) => p[1]);
   const nsub = SUBCOLUMNS.length;
   const yuS = new Float64Array(w * nsub), ylS = new Float64Array(w * nsub);
+  const yu = new Float64Array(w), yl = new Float64Array(w);
   let maxOpen = -1e9;
   for (let i = 0; i < w; i++) {
+    let su = 0, sl = 0;
     for (let k = 0; k < nsub; k++) {
       const x = x0 + i + SUBCOLUMNS[k], j = i * nsub + k;
       const gap = Math.max(interp(x, m.nlX, m.nlY) - interp(x, m.nuX, m.nuY), 0);
       yuS[j] = interp(x, uX, uY);
       ylS[j] = interp(x, lX, lY) - gap;
-      maxOpen = Math.max(maxOpen, ylS[j] - yuS[j]);
+      su += yuS[j]; sl += ylS[j];
     }
+    yu[i] = 0.25 * su; yl[i] = 0.25 * sl;
+    maxOpen = Math.max(maxOpen, yl[i] - yu[i]);
   }
   if (maxOpen <= 0.02) return false;
+  const steepPx = m.M.light.steep_px;
   const cov = new Float64Array(w * h);
   let any = false;
-  const yu = new Float64Array(w), yl = new Float64Array(w);
   for (let i = 0; i < w; i++) {
-    let su = 0, sl = 0;
-    for (let k = 0; k < nsub; k++) { su += yuS[i * nsub + k]; sl += ylS[i * nsub + k]; }
-    yu[i] = su / nsub; yl[i] = sl / nsub;
+    const j0 = i * nsub, j3 = j0 + nsub - 1;
+    const steep = Math.abs(yuS[j3] - yuS[j0]) > steepPx || Math.abs(ylS[j3] - ylS[j0]) > steepPx;
     for (let r = 0; r < h; r++) {
       const y = y0 + r;
-      let c = 0;
-      for (let k = 0; k < nsub; k++) {
-        c += clamp(Math.min(y + 0.5, ylS[i * nsub + k]) - Math.max(y - 0.5, yuS[i * nsub + k]), 0, 1);
+      let c;
+      if (steep) {
+        c = 0;
+        for (let k = 0; k < nsub; k++) c += clamp(Math.min(y + 0.5, ylS[j0 + k]) - Math.max(y - 0.5, yuS[j0 + k]), 0, 1);
+        c /= nsub;
+      } else {
+        c = clamp(Math.min(y + 0.5, yl[i]) - Math.max(y - 0.5, yu[i]), 0, 1);
       }
-      cov[r * w + i] = c / nsub;
+      cov[r * w + i] = c;
       if (c > 0) any = true;
     }
   }
@@ -571,88 +588,108 @@ function mouthInto(ctx, m, pos) {
     const c = cov[r * w + i];
     if (c <= 0) return;
     const p = 4 * (r * w + i);
-    for (let ch = 0; ch < 3; ch++) d[p + ch] = clamp(Math.floor(rgb[ch] * c + d[p + ch] * (1 - c) + 0.5), 0, 255);
+    for (let ch = 0; ch < 3; ch++) d[p + ch] = clamp(Math.round(d[p + ch] + c * (rgb[ch] - d[p + ch])), 0, 255);
   });
   ctx.putImageData(img, x0, y0);
   return true;
 }
 
-/* MouthModel.shade, pixel by pixel: cavity, tongue, lower teeth, gum, upper teeth, inner lips. */
+/* MouthModel.shade, pixel by pixel: cavity, tongue, lower teeth, gum, upper teeth, inner lips,
+ * composed front to back into the weights of the palette (the same order and formulas). */
 function shadeMouth(m, x0, y0, w, h, yuA, ylA, fap, put) {
   const M = m.M, G = M.geometry, Lt = M.light, T = M.teeth, Wl = M.inner_lip, C = M.colors;
   const mns = m.mns, mw = m.mw, fm = mns / 1024, fw = mw / 1024;
   const F = (n) => fap[n] || 0;
   const jawDy = Math.max(F(3), 0) * fm, jawDx = -F(15) * fw;
   let openH = 0;
-  for (let i = 0; i < w; i++) openH = Math.max(openH, ylA[i] - yuA[i]);
+  for (let i = 0; i < w; i++) openH = Math.max(openH, Math.max(ylA[i] - yuA[i], 0));
   const prot = Math.max(F(16), 0) + Math.max(F(17), 0);
   let exposure = Math.min(Math.max(Lt.base + Lt.per_opening * openH / mns, Lt.base), Lt.max);
   exposure *= 1 - Lt.protrusion_drop * Math.min(prot / Lt.protrusion_full, 1);
+  const everted = Wl.everted * mns * Math.min(prot / Lt.protrusion_full, 1);
   const halfSpan = Math.max(0.5 * (w - 1), 1), midX = x0 + 0.5 * (w - 1);
   const UTE = G.upper_teeth_edge, OV = G.teeth_overlap;
   const thrust = clamp(F(45) / 600, -1, 1), roll = F(47) / 512;
   const tipW = G.tip_half_width / G.tongue_half_width * (1 + 0.25 * thrust);
+  const bodyMid = G.body_drop * mns - G.body_gain * F(46) * fm;
+  const rest = (UTE - OV + G.tongue_rest) * mns + G.tongue_jaw * jawDy;
+  const tipH = Math.max(bodyMid + G.tip_gain * F(44) * fm, 0);
+  const tipVis = Math.min(tipH / (0.15 * mns), 1);
+  const retro = clamp(-F(45) / 100, 0, 1) * clamp(F(44) / 200, 0, 1);
   const idx = m.bounds.map((_, i) => i);
-  const rgb = [0, 0, 0], behind = [0, 0, 0];
+  const toothShade = (dx) => 1 - T.tooth_shade * (0.5 + 0.5 * Math.cos(2 * Math.PI * interp(Math.abs(dx), m.bounds, idx)));
+  // the tongue's outline per column first: its edge ramp needs the outline's slope
+  const lineA = new Float64Array(w), topA = new Float64Array(w), bodyA = new Float64Array(w), u2A = new Float64Array(w);
   for (let i = 0; i < w; i++) {
-    const x = x0 + i, yu = yuA[i], yl = ylA[i];
-    const lineY = interp(x, m.nuX, m.nuY), dx = x - m.centerX;
+    const x = x0 + i, lineY = interp(x, m.nuX, m.nuY);
+    const tx = (x - m.centerX - jawDx) / (G.tongue_half_width * mw), tx2 = tx * tx;
+    const bodyTop = lineY + (rest + bodyMid) + (G.body_curve - 0.2 * roll) * mns * tx2;
+    const u2 = tx2 / (tipW * tipW), bl = Math.max(1 - u2, 0);
+    lineA[i] = lineY; bodyA[i] = bodyTop; u2A[i] = u2;
+    topA[i] = bodyTop - tipH * bl * bl;
+  }
+  const rgb = [0, 0, 0], wts = new Float64Array(8);
+  const pal = [C.cavity_edge, C.cavity_deep, C.tongue_dark, C.tongue, m.teeth, C.gum, C.shadow, m.innerLip];
+  for (let i = 0; i < w; i++) {
+    const x = x0 + i, yu = yuA[i], yl = ylA[i], lineY = lineA[i], dx = x - m.centerX;
+    // fixed to the skull: the arch, the teeth one by one, the gum
     const ux = clamp(dx / (G.upper_teeth_half_width * mw), -1.5, 1.5);
-    const lx = clamp((dx - jawDx) / (G.lower_teeth_half_width * mw), -1.5, 1.5);
-    const hLoc = Math.max(yl - yu, 0);
-    const ox = (x - midX) / halfSpan;
-    const cornerLight = 1 - Lt.corner_dark * Math.min(Math.abs(ox), 1) ** 3;
-    const ltTop = lineY + (UTE - OV) * mns + jawDy + 0.10 * mns * lx * lx;
-    const restY = lineY + (UTE - OV + G.tongue_rest) * mns + G.tongue_jaw * jawDy;
-    const tx = (dx - jawDx) / (G.tongue_half_width * mw);
-    const tipTop = restY - G.tip_gain * F(44) * fm + 0.45 * mns * (tx / tipW) ** 2;
-    const bodyTop = restY + G.body_drop * mns - G.body_gain * F(46) * fm + (0.28 - 0.2 * roll) * mns * tx * tx;
-    const top = Math.min(tipTop, bodyTop);
-    const tSide = clamp((1 - Math.abs(tx)) * 6, 0, 1);
-    const utEdge0 = lineY + UTE * mns * (1 - G.arch * Math.min(ux * ux, 1));
-    const tLitX = (1 - 0.5 * Math.min(tx * tx, 1)) * (1 - 0.35 * Math.min((tx / tipW) ** 2, 1));
-    const tooth = interp(Math.abs(dx), m.bounds, idx);
-    const ring = 0.5 + 0.5 * Math.cos(2 * Math.PI * tooth);
+    const ring = 0.5 + 0.5 * Math.cos(2 * Math.PI * interp(Math.abs(dx), m.bounds, idx));
     const shade = 1 - T.tooth_shade * ring;
     const corner = ring ** 4 * T.notch * mns;
-    const ltBot = ltTop + G.lower_teeth_height * mns;
-    const ltSide = clamp((1 - Math.abs(lx)) * 4, 0, 1);
-    const ltLit = T.lower_gain * shade * (1 - T.side_dark * Math.min(lx * lx, 1));
+    const utEdge0 = lineY + UTE * mns * (1 - G.arch * Math.min(ux * ux, 1));
     const utTop = lineY + G.upper_teeth_top * mns, utEdge = utEdge0 - corner;
     const sideU = clamp((1 - Math.abs(ux)) * 4, 0, 1);
     const utLit = shade * (1 - T.side_dark * Math.min(ux * ux, 1));
-    const wu = Math.min(Wl.upper_max * mns, Wl.frac * hLoc) + 0.3;
-    const wl = Math.min(Wl.lower_max * mns, Wl.frac * hLoc) + 0.3;
-    const cornerDist = Lt.corner_depth * halfSpan * (1 - Math.abs(ox));
+    // with the jaw: the lower teeth, the tongue
+    const lx = clamp((dx - jawDx) / (G.lower_teeth_half_width * mw), -1.5, 1.5);
+    const tx = (dx - jawDx) / (G.tongue_half_width * mw), tx2 = tx * tx;
+    const ltTop = lineY + ((UTE - OV) * mns + jawDy) + 0.10 * mns * lx * lx;
+    const sideL = clamp((1 - Math.abs(lx)) * 4, 0, 1);
+    const ltLit = T.lower_gain * toothShade(dx - jawDx) * (1 - T.side_dark * Math.min(lx * lx, 1));
+    const top = topA[i], u2 = u2A[i], bl = Math.max(1 - u2, 0);
+    const grad = w < 2 ? 0 : i === 0 ? topA[1] - topA[0] : i === w - 1 ? topA[w - 1] - topA[w - 2] : 0.5 * (topA[i + 1] - topA[i - 1]);
+    const soft = G.tongue_soft / Math.sqrt(1 + grad * grad);
+    const kRim = soft / (G.tongue_soft * G.tongue_rim * mns);
+    const tX = (1 - 0.5 * Math.min(tx2, 1)) * (1 - G.retro_dark * retro * Math.min(4 * bl, 1)) * (1 - G.tip_flank * tipVis * Math.min(u2, 1));
+    const aSide = clamp((1 - Math.abs(tx)) * G.tongue_side_soft, 0, 1);
+    const tRef = Math.max(top, utEdge0);
+    const ox = Math.min(Math.abs((x - midX) / halfSpan), 1);
+    const lightX = exposure * (1 - Lt.corner_dark * ox ** 3);
+    const cornerDist = Lt.corner_depth * halfSpan * (1 - ox);
+    const hLoc = Math.max(yl - yu, 0);
+    const wu = Math.min(Wl.upper_max * mns, Wl.frac * hLoc) + (0.3 + everted);
+    const wl = Math.min(Wl.lower_max * mns, Wl.frac * hLoc) + (0.3 + everted);
     for (let r = 0; r < h; r++) {
-      const y = y0 + r;
-      const light = exposure * (1 - Lt.lip_shadow * Math.exp(-Math.max(y - yu, 0) / (Lt.lip_shadow_len * mns))) * cornerLight;
-      const dist = Math.min(Math.min(y - yu, yl - y), cornerDist);
-      const deep = 1 - Math.exp(-Math.max(dist, 0) / (Lt.cavity_depth * mns));
-      const aT = clamp((y - top) * 0.7 + 0.5, 0, 1) * tSide;
-      const depth = clamp((y - Math.max(top, utEdge0)) / (0.5 * mns), 0, 1);
-      const tLit = (1 - depth) * tLitX * (1 - 0.3 * Math.exp(-Math.max(y - utEdge0, 0) / (0.06 * mns)));
-      const aLt = clamp(y - (ltTop + corner) + 0.5, 0, 1) * clamp(ltBot - y + 0.5, 0, 1) * ltSide;
+      const y = y0 + r, dyu = y - yu, dyl = yl - y;
+      // the upper teeth and the gum (MouthModel.__init__'s pictures)
       const aGum = clamp(utTop - y + 0.5, 0, 1) * sideU;
       const aUt = clamp(y - utTop + 0.5, 0, 1) * clamp(utEdge - y + 0.5, 0, 1) * sideU;
+      const crown = 1 - T.crown_dark * clamp((utEdge0 - y) / (0.5 * mns), 0, 1);
       const tr = T.translucency * clamp(1 - (utEdge - y) / (T.translucent_len * mns), 0, 1);
-      const su = (y - yu) / wu, sl = (yl - y) / wl;
-      const aWu = clamp((1 - su) * wu, 0, 1), aWl = clamp((1 - sl) * wl, 0, 1);
-      const wetU = 1 - Wl.inward_dark * clamp(su, 0, 1) + Wl.gloss * Math.exp(-(((su - 0.3) / 0.25) ** 2));
-      const wetL = 1 - Wl.inward_dark * clamp(sl, 0, 1) + Wl.gloss * Math.exp(-(((sl - 0.35) / 0.25) ** 2));
+      const utOwn = aUt * (1 - tr), utLitW = utOwn * utLit * crown;
+      const gum = aGum * (1 - aUt), restV = (1 - aUt) * (1 - aGum), back = aUt * tr + restV;
+      const light = (1 - Lt.lip_shadow * Math.exp(-Math.max(dyu, 0) / (Lt.lip_shadow_len * mns))) * lightX;
+      const deep = 1 - Math.exp(-Math.max(Math.min(dyu, dyl, cornerDist), 0) / (Lt.cavity_depth * mns));
+      const aT = clamp((y - top) * soft + 0.5, 0, 1) * aSide;
+      const tLit = (1 - clamp((y - tRef) * (2 / mns), 0, 1)) * tX * clamp((y - top) * kRim + 0.3, 0, 1);
+      const aLt = clamp(Math.min(y - (ltTop + corner - 0.5), ltTop + (G.lower_teeth_height * mns + 0.5) - y), 0, 1) * sideL;
+      const aWu = clamp(wu - dyu, 0, 1), aWl = clamp(wl - dyl, 0, 1);
+      const wetU = 1 - Wl.inward_dark * clamp(dyu / wu, 0, 1);
+      const wetL = 1 - Wl.inward_dark * clamp(dyl / wl, 0, 1);
+      const kLips = 1 - aWu, wX = kLips * (1 - aWl);
+      const wOwn = wX * utOwn, wGum = wX * gum, wLt = wX * restV * aLt;
+      const wB = wX * back - wLt, wTg = wB * aT, wCav = wB - wTg;
+      wts[1] = wCav * deep; wts[0] = wCav - wts[1];
+      const litTg = wTg * light;
+      wts[3] = litTg * tLit; wts[2] = litTg - wts[3];
+      wts[4] = (wLt * ltLit + wX * utLitW) * light;
+      wts[5] = wGum * light;
+      wts[6] = (wOwn + wLt + wGum + wTg) * (1 - light);
+      wts[7] = aWu * wetU + kLips * aWl * wetL;
       for (let c = 0; c < 3; c++) {
-        const bounce = C.shadow[c] * (1 - light);
-        let v = C.cavity_edge[c] + deep * (C.cavity_deep[c] - C.cavity_edge[c]);
-        const tongue = C.tongue_dark[c] + tLit * (C.tongue[c] - C.tongue_dark[c]);
-        v += aT * (tongue * light + bounce - v);
-        const back = v;
-        v += aLt * (light * ltLit * m.teeth[c] + bounce - v);
-        v += aGum * (light * C.gum[c] + bounce - v);
-        let ut = light * utLit * m.teeth[c] + bounce;
-        ut += tr * (back - ut);
-        v += aUt * (ut - v);
-        v += aWl * (wetL * m.innerLip[c] - v);
-        v += aWu * (wetU * m.innerLip[c] - v);
+        let v = 0;
+        for (let k = 0; k < 8; k++) v += wts[k] * pal[k][c];
         rgb[c] = v;
       }
       put(r, i, rgb);
