@@ -897,6 +897,352 @@ function drawCursors(t) {
 }
 
 /* ---------------------------------------------------------------------------------------- */
+/* Side view: the learner's midsagittal drawing (issue 13)                                    */
+/*
+ * The same model and drawing as the server's ttvs/kernel/sagittal.py (geometry) and
+ * ttvs/render/side.py (SideView.frame), evaluated here from the articulator track the /speak
+ * answer carries ("articulators": 12 columns per frame, ttvs.types.ARTICULATOR_COLUMNS).
+ * Millimetres in a head frame whose origin is the upper incisor's edge, x toward the back of the
+ * head, y up; the face looks left. The frame shown at time t is the linear interpolation of the
+ * two track frames around t, as for the FAPs (sampleTrack), so the side and front views show the
+ * same instant and the slow-motion control slows both. A browser test
+ * (tests/web/test_browser_side.py) checks this geometry against Python's point by point, and the
+ * picture against the Python render.
+ */
+
+const SIDE = {
+  view: [-34.0, -50.0, 100.0],  // VIEW_MM: x0, y0, side
+  rgb: {
+    bg: [250, 250, 247], skin: [240, 214, 192], skin_edge: [150, 110, 90], air: [255, 255, 255],
+    nasal: [226, 238, 250], bone: [222, 208, 190], tongue: [214, 92, 110],
+    tongue_edge: [140, 40, 60], teeth: [255, 253, 240], teeth_edge: [120, 120, 110],
+    lip: [218, 138, 130], velum: [226, 150, 150], arrow: [40, 110, 210], label: [40, 40, 40],
+  },
+  condyle: [78.0, 22.0],
+  pharynxX: 62.0,
+  columns: ["jaw_open_mm", "lip_aperture_mm", "lip_protrusion_mm", "lip_teeth_gap_mm",
+            "tongue_tip_gap_mm", "tongue_blade_gap_mm", "tongue_dorsum_gap_mm", "tongue_tip_curl",
+            "velum_open", "tongue_tip_place", "tongue_dorsum_back", "tongue_root_back"],
+  // text, its baseline's start (mm), the point its leader line goes to (side.py LABELS)
+  labels: [["nasal cavity", [2.0, 31.5], null], ["alveolar ridge", [-33.0, 9.0], [6.4, 10.8]],
+           ["hard palate", [-33.0, 14.0], [22.0, 20.0]], ["velum", [40.0, 43.0], [52.0, 21.5]],
+           ["tongue", [24.0, -6.0], null], ["teeth", [-33.0, 4.0], [-0.6, 4.0]],
+           ["lips", [-33.0, -8.0], [-13.0, -4.0]], ["jaw", [-33.0, -40.0], [-8.0, -34.0]],
+           ["pharynx", [50.0, -44.0], null]],
+};
+
+const v2 = {
+  add: (a, b) => [a[0] + b[0], a[1] + b[1]],
+  sub: (a, b) => [a[0] - b[0], a[1] - b[1]],
+  mul: (a, k) => [a[0] * k, a[1] * k],
+  mix: (a, b, w) => [(1 - w) * a[0] + w * b[0], (1 - w) * a[1] + w * b[1]],
+};
+const clip = (x, lo, hi) => Math.min(hi, Math.max(lo, x));
+
+/* Catmull-Rom curve through pts, n samples per segment (sagittal.spline). */
+function sideSpline(pts, n = 8, closed = false) {
+  let p;
+  const L = pts.length;
+  if (closed) p = [pts[L - 1], ...pts, pts[0], pts[1]];
+  else p = [v2.sub(v2.mul(pts[0], 2), pts[1]), ...pts, v2.sub(v2.mul(pts[L - 1], 2), pts[L - 2])];
+  const out = [];
+  for (let k = 0; k + 3 < p.length; k++) {
+    const p0 = p[k], p1 = p[k + 1], p2 = p[k + 2], p3 = p[k + 3];
+    for (let i = 0; i < n; i++) {
+      const t = i / n, t2 = t * t, t3 = t2 * t;
+      out.push([0, 1].map((d) => 0.5 * (2 * p1[d] + (-p0[d] + p2[d]) * t
+        + (2 * p0[d] - 5 * p1[d] + 4 * p2[d] - p3[d]) * t2
+        + (-p0[d] + 3 * p1[d] - 3 * p2[d] + p3[d]) * t3)));
+    }
+  }
+  if (!closed) out.push(p[p.length - 2]);
+  return out;
+}
+
+/* Unit normals (t_y, -t_x) of a polyline, tangents as numpy.gradient (sagittal._normals). */
+function sideNormals(c) {
+  const n = c.length;
+  return c.map((_, i) => {
+    const a = c[Math.max(0, i - 1)], b = c[Math.min(n - 1, i + 1)];
+    let dx = b[0] - a[0], dy = b[1] - a[1];
+    if (i > 0 && i < n - 1) { dx /= 2; dy /= 2; }
+    const L = Math.max(Math.hypot(dx, dy), 1e-12);
+    return [dy / L, -dx / L];
+  });
+}
+
+function sideArgmin(c, p) {
+  let best = 0, bd = Infinity;
+  c.forEach((q, i) => { const d = Math.hypot(q[0] - p[0], q[1] - p[1]); if (d < bd) { bd = d; best = i; } });
+  return best;
+}
+
+/* The fixed contours (sagittal's module constants). */
+(() => {
+  SIDE.roof = sideSpline([[0.6, 0.3], [2.0, 2.6], [3.9, 5.8], [5.2, 8.6], [6.4, 10.8], [8.6, 12.3],
+    [11.6, 14.4], [15.5, 17.4], [21.0, 19.6], [28.0, 20.7], [35.0, 20.6], [41.0, 19.8],
+    [44.0, 19.2]], 6);
+  SIDE.roofN = sideNormals(SIDE.roof);
+  SIDE.tipAt = [[2.9, 4.2], [7.4, 11.6], [12.8, 15.3]].map((p) => sideArgmin(SIDE.roof, p));
+  SIDE.bladeAt = sideArgmin(SIDE.roof, [18.5, 18.6]);
+  SIDE.dorsumHardAt = sideArgmin(SIDE.roof, [33.0, 20.7]);
+  SIDE.upperIncisor = sideSpline([[0.0, 0.0], [-0.9, 3.0], [-1.3, 6.5], [-1.1, 10.0], [1.5, 11.6],
+    [4.6, 9.4], [3.9, 5.8], [2.0, 2.6], [0.6, 0.3]], 4, true);
+  SIDE.palateTop = [[4.6, 9.4], [3.0, 13.5], [6.0, 17.0], [14.0, 21.5], [24.0, 24.0],
+    [34.0, 24.5], [44.0, 23.4]];
+  SIDE.bone = [...SIDE.roof.slice(18), ...SIDE.palateTop.slice().reverse()];
+  SIDE.nasal = sideSpline([[-14.0, 24.0], [-6.0, 33.0], [15.0, 40.0], [42.0, 38.0], [58.0, 33.0],
+    [61.0, 27.5], [50.0, 26.5], [40.0, 26.2], [22.0, 25.8], [6.0, 23.0]], 6, true);
+  SIDE.headTop = sideSpline([[-8.0, 60.0], [-13.0, 44.0], [-22.0, 36.0], [-31.0, 27.0],
+    [-27.5, 20.5], [-12.5, 17.0]], 6);
+  SIDE.noseAir = sideSpline([[56.0, -10.0], [57.0, 10.0], [56.0, 30.0], [40.0, 33.0], [10.0, 32.0],
+    [-12.0, 27.0], [-24.0, 22.0]], 6);
+  SIDE.lowerIncisor = [[1.4, -0.6], [0.5, -3.5], [0.1, -7.0], [0.6, -10.5], [3.4, -11.6],
+    [6.0, -10.0], [5.0, -6.0], [3.0, -2.0]];
+  SIDE.mandible = [[-8.8, -13.5], [-11.5, -22.0], [-10.5, -29.5], [-3.0, -35.5], [12.0, -38.5],
+    [32.0, -40.5], [44.0, -44.0]];
+  SIDE.floor = [[6.5, -12.5], [12.0, -21.0], [28.0, -27.5], [43.0, -27.0]];
+  SIDE.epiglottis = [[44.0, -28.0], [48.0, -21.0], [51.0, -14.5], [53.0, -13.5], [52.5, -16.0],
+    [50.0, -24.0], [48.5, -31.0]];
+})();
+
+/* Jaw points at rest rotated about the condyle to open jawMm at the incisors. */
+function sideRotJaw(pts, jawMm) {
+  const C = SIDE.condyle, e = SIDE.lowerIncisor[0];
+  const ang = jawMm / Math.hypot(e[0] - C[0], e[1] - C[1]);
+  const c = Math.cos(ang), s = Math.sin(ang);
+  return pts.map(([x, y]) => {
+    const dx = x - C[0], dy = y - C[1];
+    return [C[0] + (c * dx - s * dy), C[1] + (s * dx + c * dy)];
+  });
+}
+
+/* Gap -> how far below the roof a blade / dorsum control point goes (sagittal._lowered). */
+function sideLowered(gap) {
+  const g = Math.max(0, gap);
+  return g + 1.0 * Math.min(1, g / 0.7);
+}
+
+/* The drawing's contours (mm) for one articulator row (sagittal.geometry). */
+function sideGeometry(v) {
+  const col = (name) => Number(v[SIDE.columns.indexOf(name)]);
+  const jaw = col("jaw_open_mm");
+  const lowCtrl = sideRotJaw(SIDE.lowerIncisor, jaw);
+  const lowInc = sideSpline(lowCtrl, 4, true);
+  const mand = sideRotJaw(SIDE.mandible, jaw);
+  const floor = sideRotJaw(SIDE.floor, jaw);
+  const prot = col("lip_protrusion_mm");
+  const vel = clip(col("velum_open"), 0, 1);
+  const vLo = v2.mix([52.0, 20.0], [49.5, 12.0], vel);
+  const vTip = v2.mix([60.2, 25.6], [53.0, 4.0], vel);
+  const vHi = v2.mix([54.0, 26.2], [54.5, 13.5], vel);
+  const rootPt = [44.0, 19.2];
+  const velum = sideSpline([rootPt, vLo, vTip, vHi, [44.0, 23.4]], 6);
+  const velumOral = sideSpline([[40.0, 20.2], rootPt, vLo, vTip, vHi], 6).slice(6, 19);
+  const R = SIDE.roof, RN = SIDE.roofN, T = SIDE.tipAt;
+  const place = clip(col("tongue_tip_place"), 0, 2);
+  const k = Math.min(Math.floor(place), 1);
+  const iTip = Math.floor(T[k] + (place - k) * (T[k + 1] - T[k]) + 0.5);
+  const tipGap = Math.max(0, col("tongue_tip_gap_mm"));
+  const behindLower = v2.add(lowCtrl[6], [2.0, -0.5]);
+  const near = v2.add(R[iTip], v2.mul(RN[iTip], Math.min(tipGap, 3.0)));
+  const down = clip((tipGap - 3.0) / 6.0, 0, 1);
+  const tip = v2.add(near, v2.mul(v2.sub(behindLower, near), down));
+  let blade = v2.add(R[SIDE.bladeAt], v2.mul(RN[SIDE.bladeAt], sideLowered(col("tongue_blade_gap_mm"))));
+  const back = clip(col("tongue_dorsum_back"), 0, 1);
+  const upperBack = [...R.slice(SIDE.dorsumHardAt, R.length - 1), ...velumOral.slice(1)];
+  const ubN = sideNormals(upperBack);
+  const j = Math.floor(back * (upperBack.length - 1) * 0.82 + 0.5);
+  const dorsum = v2.add(upperBack[j], v2.mul(ubN[j], sideLowered(col("tongue_dorsum_gap_mm"))));
+  const rootBack = clip(col("tongue_root_back"), 0, 1);
+  const root = [45.0 + 9.0 * rootBack, -5.0];
+  const rootLow = [45.0 + 5.0 * rootBack, -18.0];
+  const curl = clip(col("tongue_tip_curl"), 0, 1);
+  const fc = (a, b) => v2.add(tip, v2.add(v2.mul(a, 1 - curl), v2.mul(b, curl)));
+  const overTip = fc([3.2, 0.9], [2.6, -2.2]);
+  const underTip = fc([0.6, -3.4], [-1.2, -3.0]);
+  let under2 = fc([3.0, -6.5], [0.8, -7.5]);
+  blade = [Math.max(blade[0], overTip[0] + 3.5), blade[1]];
+  const baseFront = v2.add(lowCtrl[5], [1.2, -1.8]);
+  under2 = [Math.max(under2[0], baseFront[0] + 0.5), Math.max(under2[1], baseFront[1] + 2.0)];
+  const ctrl = [tip, overTip, blade, dorsum, root, rootLow, floor[3], floor[2], floor[1],
+                baseFront, under2, underTip];
+  const nSeg = 8;
+  const tongue = sideSpline(ctrl, nSeg, true);
+  const lt = Math.max(0, col("lip_teeth_gap_mm"));
+  const lIn = [-0.8 * lt - 0.6 * prot, -0.6 * lt];
+  const lTop = v2.add(lIn, [-5.5 - 0.6 * prot, -0.8]);
+  const ap = Math.max(0, col("lip_aperture_mm"));
+  const w = Math.exp(-ap / 3.0);
+  const uLow = [w * lTop[0] + (1 - w) * (-10.0 - prot), lTop[1] + ap];
+  const lab = sideRotJaw([[0.2, -4.0], [0.3, -9.5], [-1.5, -12.5]], jaw);
+  const fold = mand[0];
+  const uBorder = v2.add(uLow, [-3.6 - 0.5 * prot, 3.6]);
+  const uFront = v2.add(uLow, [-2.6 - 0.3 * prot, 1.2]);
+  const upperLip = sideSpline([[-12.5, 17.0], [-12.8 - 0.5 * prot, 11.0], uBorder, uFront, uLow,
+    v2.add(uLow, [3.5, 0.8]), [-1.6, Math.max(uLow[1] + 3.0, 4.5)], [-1.7, 10.5], [-3.5, 15.0]],
+    6, true);
+  const upperRed = sideSpline([uBorder, uFront, uLow, v2.add(uLow, [3.5, 0.8]),
+    v2.add(uLow, [0.6, 3.2])], 6, true);
+  const lFront = v2.add(lTop, [-2.4 - 0.3 * prot, -2.2]);
+  const lBelly = v2.add(lTop, [-2.6 - 0.4 * prot, -5.5]);
+  const lowerLip = sideSpline([lTop, lFront, lBelly, v2.add(fold, [0.4, 0.4]),
+    v2.add(lab[2], [-1.0, 0.0]), v2.add(lab[1], [-0.9, 0.0]), v2.add(lab[0], [-0.9, 0.0]), lIn,
+    v2.add(lIn, [-2.0, 0.4])], 6, true);
+  const lowerRed = sideSpline([lTop, lFront, v2.add(lBelly, [0.2, 0.5]), v2.add(lTop, [1.2, -4.0]),
+    v2.add(lIn, [-2.0, 0.4])], 6, true);
+  const m = ctrl.length * nSeg;
+  return {
+    velum, velum_oral: velumOral, tongue,
+    tongue_tip: [...tongue.slice(m - 2 * nSeg), ...tongue.slice(0, nSeg + 1)],
+    tongue_blade: tongue.slice(nSeg + nSeg / 2, 2 * nSeg + nSeg / 2 + 1),
+    tongue_dorsum: tongue.slice(2 * nSeg + nSeg / 2, 5 * nSeg + 1),
+    upper_lip: upperLip, lower_lip: lowerLip, upper_red: upperRed, lower_red: lowerRed,
+    epiglottis: sideSpline(SIDE.epiglottis.map((p) => [p[0] + 4.0 * (rootBack - 0.5), p[1]]), 4, true),
+    tongue_surface: [...tongue.slice(10 * nSeg), ...tongue.slice(0, 6 * nSeg + 1)],
+    lower_incisor: lowInc, mandible: mand, floor,
+    tip: [tip], blade: [blade], dorsum: [dorsum], u_low: [uLow], l_top: [lTop],
+    upper_inner: [uLow, v2.add(uLow, [3.5, 0.8]), [-1.6, Math.max(uLow[1] + 3.0, 4.5)]],
+    lower_inner: [v2.add(lab[0], [-0.9, 0.0]), lIn, v2.add(lIn, [-2.0, 0.4]), lTop],
+  };
+}
+
+/* One frame of the side view into ctx (size px square; side.py SideView.frame). */
+function drawSide(ctx, v, size = CANVAS_SIZE, labels = false) {
+  const g = sideGeometry(v), C = SIDE.rgb, sc = size / SIDE.view[2];
+  const ox = -SIDE.view[0], oy = SIDE.view[1] + SIDE.view[2];
+  // OpenCV's pixel centres are at integers, the canvas's at +0.5; 1/16 px like cv2's shift=4
+  const px = (p) => [Math.round((p[0] + ox) * sc * 16) / 16 + 0.5,
+                     Math.round((oy - p[1]) * sc * 16) / 16 + 0.5];
+  const css = (c) => `rgb(${c[0]},${c[1]},${c[2]})`;
+  // cv2's LINE_AA strokes cover ~0.75 px more than their thickness (measured against side.py:
+  // the mean difference of the pictures falls from 2.1 to 1.3 levels)
+  const width = (thick) => Math.max(1, Math.round((thick * size) / 400)) + 0.75;
+  const path = (pts, closed) => {
+    ctx.beginPath();
+    pts.forEach((p, i) => { const q = px(p); i ? ctx.lineTo(q[0], q[1]) : ctx.moveTo(q[0], q[1]); });
+    if (closed) ctx.closePath();
+  };
+  const fill = (pts, rgb, edge = null, thick = 1) => {
+    path(pts, true);
+    ctx.fillStyle = css(rgb);
+    ctx.fill("evenodd");  // cv2.fillPoly's rule
+    if (edge) { ctx.strokeStyle = css(edge); ctx.lineWidth = width(thick); ctx.stroke(); }
+  };
+  const line = (pts, rgb, thick = 1, closed = false) => {
+    path(pts, closed);
+    ctx.strokeStyle = css(rgb); ctx.lineWidth = width(thick); ctx.stroke();
+  };
+  ctx.save();
+  ctx.setTransform(1, 0, 0, 1, 0, 0);
+  ctx.lineJoin = "round"; ctx.lineCap = "round";
+  // the layer that never moves (SideView._static)
+  ctx.fillStyle = css(C.bg);
+  ctx.fillRect(0, 0, size, size);
+  fill([...SIDE.headTop, [-4.0, 12.0], [-4.0, 6.0], [100.0, 6.0], [100.0, 60.0]], C.skin);
+  line(SIDE.headTop, C.skin_edge, 1.5);
+  fill(SIDE.nasal, C.nasal, C.skin_edge, 1.0);
+  // the moving parts
+  const mand = g.mandible, lo = g.lower_incisor, fl = g.floor;
+  const jawLine = sideSpline([...mand, [50.0, -52.0], [46.0, -75.0]], 6);
+  fill([[-12.5, 17.0], [-4.0, 12.0], [-4.0, -8.0], ...jawLine, [100.0, -75.0], [100.0, 8.0],
+        [-4.0, 8.0]], C.skin);
+  line(jawLine, C.skin_edge, 1.5);
+  const nLo = lo.length / 8;
+  fill([...g.upper_inner, [-0.9, 3.0], [0.0, 0.0], ...SIDE.roof, [SIDE.pharynxX, 26.0],
+        [SIDE.pharynxX, -52.0], [50.0, -52.0], ...fl.slice().reverse(),
+        ...lo.slice(6 * nLo, 7 * nLo + 1).reverse(), ...lo.slice(0, nLo + 1), ...g.lower_inner],
+       C.air);
+  line([[SIDE.pharynxX, 27.0], [SIDE.pharynxX, -72.0]], C.skin_edge, 2);
+  fill(g.epiglottis, C.skin, C.skin_edge, 1.0);
+  fill(g.tongue, C.tongue);
+  line(g.tongue_surface, C.tongue_edge, 1.5);
+  fill(SIDE.bone, C.bone, C.skin_edge, 1.0);
+  fill(g.velum, C.velum, C.skin_edge, 1.0);
+  fill(SIDE.upperIncisor, C.teeth, C.teeth_edge, 1.0);
+  fill(lo, C.teeth, C.teeth_edge, 1.0);
+  fill(g.upper_lip, C.skin, C.skin_edge, 1.0);
+  fill(g.lower_lip, C.skin, C.skin_edge, 1.0);
+  fill(g.upper_red, C.lip);
+  fill(g.lower_red, C.lip);
+  if (Number(v[SIDE.columns.indexOf("velum_open")]) > 0.5) {  // air through the nose
+    line(SIDE.noseAir, C.arrow, 2.0);
+    const e = SIDE.noseAir[SIDE.noseAir.length - 1];
+    fill([e, v2.add(e, [4.0, 4.0]), v2.add(e, [5.0, -2.0])], C.arrow);
+  }
+  if (labels) {
+    ctx.fillStyle = css(C.label);
+    ctx.font = `${Math.max(9, Math.round(size / 40))}px system-ui, sans-serif`;
+    for (const [text, at, to] of SIDE.labels) {
+      const q = px(at);
+      ctx.fillText(text, q[0], q[1]);
+      if (to) {
+        const start = [at[0] + (ctx.measureText(text).width + 3) / sc, at[1] + 0.8];
+        line([start, to], C.label, 0.5);
+      }
+    }
+  }
+  ctx.restore();
+}
+
+function decodeArticulators(a) {
+  if (!a) return null;
+  const bin = atob(a.data);
+  const bytes = new Uint8Array(bin.length);
+  for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
+  return { fps: a.fps, n: a.shape[0], k: a.shape[1], columns: a.columns,
+           data: new Float32Array(bytes.buffer) };
+}
+
+/* Articulator row at global time t: linear interpolation between the two frames around it. */
+function sampleArticulators(t) {
+  const out = new Float64Array(SIDE.columns.length);
+  if (!state.chunks.length) return null;
+  const ch = chunkAt(t), a = ch.arts;
+  if (!a || a.n === 0) return null;
+  const x = Math.max(0, Math.min(a.n - 1, (t - ch.offset) * a.fps));
+  const k0 = Math.floor(x), k1 = Math.min(a.n - 1, k0 + 1), w = x - k0;
+  for (let j = 0; j < a.k; j++) out[j] = a.data[k0 * a.k + j] * (1 - w) + a.data[k1 * a.k + j] * w;
+  return out;
+}
+
+function viewMode() { return ($("view") && $("view").value) || "front"; }
+
+/* Show the chosen views (front / side / both) and lay them out. */
+function applyView() {
+  const m = viewMode();
+  $("face").hidden = m === "side";
+  $("side").hidden = m === "front";
+  $("stage").classList.toggle("view-both", m === "both");
+}
+
+/* The side canvas at global time t (nothing to do when it is hidden). */
+function drawSideAt(t) {
+  if (viewMode() === "front") return;
+  const v = sampleArticulators(t);
+  if (!v) return;
+  drawSide($("side").getContext("2d"), v, CANVAS_SIZE, $("side-labels").checked);
+  state.sideValues = v;
+  state.sideCount = (state.sideCount || 0) + 1;
+}
+
+/* The views at global time t: the face (unless only the side is shown) and the side. */
+function drawViews(t) {
+  if (viewMode() !== "side") {
+    sampleTrack(t);
+    deform();
+    draw();
+  }
+  drawSideAt(t);
+}
+
+state.side = { geometry: sideGeometry, draw: drawSide, sample: sampleArticulators };
+/* Draw the side view at one articulator row (12 values): for tests and tools. */
+state.renderSide = (vals, labels = false) => {
+  drawSide($("side").getContext("2d"), vals, CANVAS_SIZE, labels);
+};
+
+/* ---------------------------------------------------------------------------------------- */
 /* Clock and playback                                                                          */
 
 const audio = $("audio");
@@ -973,9 +1319,7 @@ function tick() {
       $("clock-note").textContent = "waiting for the next sentence…";
     }
   }
-  sampleTrack(t);
-  deform();
-  draw();
+  drawViews(t);
   highlight(t);
   drawCursors(t);
   state.t = t;
@@ -996,9 +1340,7 @@ function play(from = 0) {
 function seek(t) {
   state.playing = false;
   audio.pause();
-  sampleTrack(t);
-  deform();
-  draw();
+  drawViews(t);
   highlight(t);
   drawCursors(t);
   state.t = t;
@@ -1104,6 +1446,7 @@ async function showResult(r) {
   state.result = r;
   await waitAudio(r.audio_url);
   addChunk({ offset: 0, duration: r.duration_s, track: decodeTrack(r.track),
+             arts: decodeArticulators(r.articulators),
              audioUrl: r.audio_url, urls: r, display: r.display });
   state.streamDone = true;
   return r;
@@ -1128,6 +1471,7 @@ async function speakStream(body) {
     if (c.error) throw new Error(`sentence ${c.index + 1}: ${c.error}`);
     if (c.done) { state.streamDone = true; return; }
     const ch = { offset: c.offset_s, duration: c.duration_s, track: decodeTrack(c.track),
+                 arts: decodeArticulators(c.articulators),
                  audioUrl: c.audio_wav_base64 ? wavBlobUrl(c.audio_wav_base64) : null,
                  blob: !!c.audio_wav_base64, urls: c.timeline, display: c.display };
     if (!state.result) state.result = c.timeline;
@@ -1225,6 +1569,13 @@ async function init() {
     anchor(state.t || 0);
   });
   $("mute").addEventListener("change", () => { audio.muted = $("mute").checked; });
+  for (const id of ["view", "side-labels"]) {
+    $(id).addEventListener("change", () => {
+      applyView();
+      if (!state.playing && state.chunks.length) drawViews(state.t || 0);
+    });
+  }
+  applyView();
   $("plot").addEventListener("click", (e) => {
     const r = e.target.getBoundingClientRect();
     if (state.chunks.length) seek(((e.clientX - r.left) / r.width) * duration());
