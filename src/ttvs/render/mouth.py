@@ -452,6 +452,7 @@ class MouthModel:
         self._ut_own = (a_ut * (1.0 - tr)).astype(f32)  # the teeth's own colour shows
         self._ut_lit = (a_ut * (1.0 - tr) * ut_lit * crown).astype(f32)  # ... this bright
         self._gum = (a_gum * (1.0 - a_ut)).astype(f32)
+        self._gum_bottom = float(ut_top.max() + 0.5)  # no gum below this row
         self._rest = ((1.0 - a_ut) * (1.0 - a_gum)).astype(f32)  # what they leave visible
         self._back = (a_ut * tr).astype(f32) + self._rest  # ... and through the edge
         self._line_y, self._dx = line_y.astype(f32), dx.astype(f32)
@@ -690,11 +691,14 @@ class MouthModel:
         rim = ys * k_rim - (top * k_rim - 0.3)
         _clip(rim, 0.0, 1.0, out=rim)  # its outline darker: the surface turning away
         t_lit *= rim
-        a_lt = np.minimum(
-            ys - (lt_top + corner - 0.5), (lt_top + (LOWER_TEETH_HEIGHT * mns + 0.5)) - ys
-        )
-        _clip(a_lt, 0.0, 1.0, out=a_lt)
-        a_lt *= side_l
+        # (elements wholly outside this box are skipped: exactly zero there)
+        lt_edge = lt_top + corner - 0.5
+        if float(ys[-1, 0]) > float(lt_edge.min()):
+            a_lt = np.minimum(ys - lt_edge, (lt_top + (LOWER_TEETH_HEIGHT * mns + 0.5)) - ys)
+            _clip(a_lt, 0.0, 1.0, out=a_lt)
+            a_lt *= side_l
+        else:
+            a_lt = None
         a_wu = wu - dyu
         _clip(a_wu, 0.0, 1.0, out=a_wu)
         a_wl = wl - dyl
@@ -716,11 +720,12 @@ class MouthModel:
         k_lips = 1.0 - a_wu
         w_x = k_lips * (1.0 - a_wl)  # what the inner lips leave visible
         w_own = w_x * self._ut_own[rs, cs]
-        w_gum = w_x * self._gum[rs, cs]
-        w_lt = w_x * self._rest[rs, cs]
-        w_lt *= a_lt
+        gum = float(ys[0, 0]) < self._gum_bottom
         w_b = w_x * self._back[rs, cs]
-        w_b -= w_lt  # cavity + tongue, seen directly or through the edge
+        if a_lt is not None:
+            w_lt = w_x * self._rest[rs, cs]
+            w_lt *= a_lt
+            w_b -= w_lt  # cavity + tongue, seen directly or through the edge
         w_tg = w_b * a_t
         w_cav = w_b - w_tg
         wts = np.empty((len(_PALETTE_KEYS),) + light.shape, dtype=np.float32)
@@ -729,13 +734,18 @@ class MouthModel:
         lit_tg = w_tg * light
         np.multiply(lit_tg, t_lit, out=wts[3])
         np.subtract(lit_tg, wts[3], out=wts[2])
-        teeth = w_lt * lt_lit
-        teeth += w_x * self._ut_lit[rs, cs]
+        teeth = w_x * self._ut_lit[rs, cs]
+        lit_sum = w_own + w_tg
+        if a_lt is not None:
+            teeth += w_lt * lt_lit
+            lit_sum += w_lt
         np.multiply(teeth, light, out=wts[4])
-        np.multiply(w_gum, light, out=wts[5])
-        lit_sum = w_own + w_lt
-        lit_sum += w_gum
-        lit_sum += w_tg
+        if gum:
+            w_gum = w_x * self._gum[rs, cs]
+            np.multiply(w_gum, light, out=wts[5])
+            lit_sum += w_gum
+        else:
+            wts[5] = 0.0
         np.multiply(lit_sum, 1.0 - light, out=wts[6])  # shadows are warm
         a_wu *= wet_u
         a_wl *= wet_l
@@ -745,7 +755,8 @@ class MouthModel:
         rgb = cv2.merge((planes[0], planes[1], planes[2]))
         if layers is not None:
             layers.update(
-                tongue=a_t, lower_teeth=a_lt, gum=self._a_gum[rs, cs],
+                tongue=a_t, lower_teeth=np.zeros_like(a_t) if a_lt is None else a_lt,
+                gum=self._a_gum[rs, cs],
                 upper_teeth=self._a_ut[rs, cs], inner_upper=np.clip(wu - dyu, 0, 1),
                 inner_lower=np.clip(wl - dyl, 0, 1), deep=deep, light=light,
                 translucent=self._tr[rs, cs],
