@@ -141,3 +141,51 @@ def test_the_conversion_is_exact_on_flat_colours():
     cr = (200 - y) / (2 * (1 - kr))
     assert abs(int(yuv[8, 0]) - round(128 + cb * 224 / 255)) <= 1
     assert abs(int(yuv[10, 0]) - round(128 + cr * 224 / 255)) <= 1
+
+
+def _reference_yuv420p(rgb, iterations=3):
+    """The conversion written out at full resolution (the writer's first version): each sharp
+    step upsamples the chroma bilinearly to full size and takes the 2 x 2 means back."""
+    kr, kb = MATRICES["bt709"]
+    kg = 1.0 - kr - kb
+    x = rgb.astype(np.float64)
+    h, w = x.shape[:2]
+
+    def box(c):
+        return c.reshape(h // 2, 2, w // 2, 2).mean(axis=(1, 3))
+
+    def up(c):
+        return cv2.resize(c.astype(np.float32), (w, h), interpolation=cv2.INTER_LINEAR)
+
+    cb_box = box((x[..., 2] - (kr * x[..., 0] + kg * x[..., 1] + kb * x[..., 2])) / (2 * (1 - kb)))
+    cr_box = box((x[..., 0] - (kr * x[..., 0] + kg * x[..., 1] + kb * x[..., 2])) / (2 * (1 - kr)))
+    cb, cr = cb_box, cr_box
+    for _ in range(iterations):
+        cb = cb + (cb_box - box(up(cb)))
+        cr = cr + (cr_box - box(up(cr)))
+    k_b = (2 * (1 - kb) - 2 * kb * (1 - kb) / kg) / 3
+    k_r = (2 * (1 - kr) - 2 * kr * (1 - kr) / kg) / 3
+    luma = x.mean(axis=2) - k_b * up(cb) - k_r * up(cr)
+    y = np.floor(np.clip(luma * 219 / 255 + 16.5, 0, 255))
+    u = np.floor(np.clip(cb * 224 / 255 + 128.5, 0, 255))
+    v = np.floor(np.clip(cr * 224 / 255 + 128.5, 0, 255))
+    return np.concatenate([y.ravel(), u.ravel(), v.ravel()]).reshape(h * 3 // 2, w)
+
+
+@pytest.mark.parametrize("iterations", [0, 3])
+def test_the_fast_conversion_matches_the_full_resolution_reference(lips_frame, iterations):
+    """The half-resolution refinement (one 3 x 3 filter per step) is the full-resolution one:
+    on the lips frame and on noise (every edge sharp), at most one level apart (rounding)."""
+    from ttvs.export.video import rgb_to_yuv420p
+
+    img, _ = lips_frame
+    noise = np.random.default_rng(3).integers(0, 256, (64, 96, 3), dtype=np.uint8)
+    for rgb in (img, noise):
+        ref = _reference_yuv420p(rgb, iterations)
+        if iterations == 0:  # plain BT.709 luma, not the mean of R, G and B
+            kr, kb = MATRICES["bt709"]
+            y = rgb.astype(np.float64) @ np.array([kr, 1 - kr - kb, kb])
+            ref[: rgb.shape[0]] = np.floor(y * 219 / 255 + 16.5)
+        diff = np.abs(rgb_to_yuv420p(rgb, iterations=iterations).astype(int) - ref)
+        assert diff.max() <= 1, diff.max()
+        assert (diff > 0).mean() < 1e-3
