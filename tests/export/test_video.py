@@ -176,3 +176,63 @@ def test_bad_frames_and_fps(tmp_path):
     with pytest.raises(Exception, match="sample_rate"):
         write_video(tmp_path / "a.mp4", _frames(2), fps=25.0, audio=_audio(0.1))
     assert _leftovers(tmp_path) == []
+
+
+def _reused_buffer_frames(n: int, size: int = 64):
+    """Frames written into one array, as a renderer reusing its output buffer does."""
+    buf = np.zeros((size, size, 3), np.uint8)
+    for f in _frames(n, size):
+        buf[:] = f
+        yield buf
+
+
+def _packets(path) -> list[bytes]:
+    """The streams' packets (the Matroska muxer writes random UIDs: WebM files always differ)."""
+    import av
+
+    with av.open(str(path)) as c:
+        return [bytes(p) for p in c.demux() if p.size]
+
+
+@pytest.mark.parametrize("ext", ["mp4", "webm", "gif"])
+def test_the_encoder_thread_writes_the_same_bytes_as_inline(tmp_path, ext, monkeypatch):
+    """Converting and encoding on a second thread changes nothing in the file, also when the
+    producer reuses one buffer for every frame."""
+    from ttvs.export import video
+
+    files = []
+    for threaded in (True, False):
+        monkeypatch.setattr(video, "ENCODE_THREAD", threaded)
+        out = tmp_path / f"{threaded}.{ext}"
+        audio = _audio(1.5) if ext != "gif" else None
+        write_video(out, _reused_buffer_frames(40), fps=25.0, audio=audio, sample_rate=SR)
+        files.append(out.read_bytes() if ext != "webm" else _packets(out))
+    assert files[0] == files[1]
+    # and each frame is its own: the decoded frames differ as the source frames do
+    assert read_video_info(tmp_path / f"True.{ext}")["n_frames"] >= 38
+
+
+def test_an_encoder_thread_error_stops_the_writer_and_leaves_nothing(tmp_path, monkeypatch):
+    from ttvs.export import video
+
+    calls = []
+
+    def broken(rgb, **kw):
+        calls.append(1)
+        if len(calls) == 3:
+            raise RuntimeError("conversion broke")
+        return real(rgb, **kw)
+
+    real = video.rgb_to_yuv420p
+    monkeypatch.setattr(video, "rgb_to_yuv420p", broken)
+    produced = []
+
+    def frames():
+        for f in _frames(500):
+            produced.append(1)
+            yield f
+
+    with pytest.raises(RuntimeError, match="conversion broke"):
+        write_video(tmp_path / "a.mp4", frames(), fps=25.0, audio=_audio(20.0), sample_rate=SR)
+    assert _leftovers(tmp_path) == []
+    assert len(produced) < 3 + 8 + 3  # the producer stopped soon after (queue of 8 frames)

@@ -3,8 +3,8 @@
 The format comes from the path:
 
 ======================  ==================================================================
-``OUT.mp4``             H.264 High (libx264, yuv420p BT.709 limited range, preset veryfast,
-                        CRF 20, chroma QP offset -4) + AAC audio
+``OUT.mp4``             H.264 High (libx264, yuv420p BT.709 limited range, preset superfast
+                        with macroblock-tree rate control, CRF 20, chroma QP offset -4) + AAC
 ``OUT.webm``            VP9 (libvpx-vp9, realtime, yuv420p BT.709) + Opus audio (48 kHz)
 ``OUT.gif``             animated GIF (no audio)
 ``OUT/``, ``OUT``       a folder of ``frame_00000.png`` ... (a directory, a path ending in
@@ -29,6 +29,10 @@ video is exactly as long as the audio within one frame. Every output is written 
 name beside the target and renamed on success; on any error, KeyboardInterrupt included, nothing
 is left behind.
 
+The RGB -> YUV conversion and the encoder run on a second thread while the caller's thread
+produces the next frames (a queue of at most 8 frames between them); the file is the same, byte
+for byte, as when everything runs on one thread.
+
 >>> video_format("out/demo.MP4"), video_format("out/frames/"), video_format("out/frames")
 ('mp4', 'png', 'png')
 """
@@ -38,6 +42,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import queue
 import sys
 import threading
 from collections.abc import Iterable, Iterator
@@ -353,11 +358,7 @@ def _encode(
                     container.mux(astream.encode(out))
                 a_pos = stop
 
-        k = 0
-        for k, arr in enumerate(_chain(first, it)):
-            arr = first if k == 0 else _check_frame(arr, k, first.shape)
-            if pad_h or pad_w:
-                arr = np.pad(arr, ((0, pad_h), (0, pad_w), (0, 0)), mode="edge")
+        def encode_one(k: int, arr: np.ndarray) -> None:
             if fmt == "gif":
                 vf = av.VideoFrame.from_ndarray(arr, format="rgb24").reformat(format="rgb8")
             else:
@@ -367,7 +368,29 @@ def _encode(
             vf.time_base = 1 / rate
             container.mux(vs.encode(vf))
             feed_audio(float((k + 1) / rate))
-            bar.update(1)
+
+        # the conversion and the encoder's calls run on their own thread (OpenCV and PyAV
+        # release the GIL) while this one renders the next frames; the same calls in the same
+        # order as inline, so the file is byte for byte the same
+        worker = _Worker(encode_one) if ENCODE_THREAD else None
+        k = 0
+        try:
+            for k, arr in enumerate(_chain(first, it)):
+                arr = first if k == 0 else _check_frame(arr, k, first.shape)
+                if pad_h or pad_w:
+                    arr = np.pad(arr, ((0, pad_h), (0, pad_w), (0, 0)), mode="edge")
+                elif worker is not None:  # the renderer may reuse its buffer for the next frame
+                    arr = arr.copy()
+                if worker is None:
+                    encode_one(k, arr)
+                else:
+                    worker.put((k, arr))
+                bar.update(1)
+            if worker is not None:
+                worker.finish()
+        finally:
+            if worker is not None:
+                worker.cancel()  # after an error here: stop it before the container is closed
         feed_audio(None)
         container.mux(vs.encode(None))
         if astream is not None:
@@ -390,6 +413,70 @@ def _encode(
                 tmp.unlink()
 
 
+#: Encode on a second thread while the frames are produced (False: inline, for tests).
+ENCODE_THREAD = True
+#: Frames waiting for the encoder thread at most (memory: 0.8 MB each at 512 px).
+_QUEUE_FRAMES = 8
+
+
+class _Worker:
+    """One thread calling ``work(*item)`` on the items put, in order, from a bounded queue.
+
+    An exception in ``work`` stops the thread and is raised by the next :meth:`put` or by
+    :meth:`finish`, so the producer stops too.
+    """
+
+    def __init__(self, work) -> None:
+        self._queue: queue.Queue = queue.Queue(maxsize=_QUEUE_FRAMES)
+        self._error: BaseException | None = None
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, args=(work,), name="ttvs-encode")
+        self._thread.daemon = True
+        self._thread.start()
+
+    def _run(self, work) -> None:
+        try:
+            while not self._stop.is_set():
+                item = self._queue.get()
+                if item is None or self._stop.is_set():
+                    return
+                work(*item)
+        except BaseException as e:  # handed to the producer's thread
+            self._error = e
+
+    def _raise(self) -> None:
+        if self._error is not None:
+            raise self._error
+        if not self._thread.is_alive():
+            raise OutputError("the encoder thread stopped")
+
+    def put(self, item) -> None:
+        while True:
+            self._raise()
+            try:
+                self._queue.put(item, timeout=0.05)
+                return
+            except queue.Full:
+                continue
+
+    def finish(self) -> None:
+        """Wait until every item is done; raise the thread's exception, if any."""
+        self.put(None)
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+
+    def cancel(self) -> None:
+        """Stop after the current item (a no-op once finished)."""
+        self._stop.set()
+        with contextlib.suppress(queue.Empty):
+            while True:
+                self._queue.get_nowait()
+        with contextlib.suppress(queue.Full):
+            self._queue.put_nowait(None)
+        self._thread.join()
+
+
 def _chain(first: np.ndarray, rest: Iterator[np.ndarray]) -> Iterator[np.ndarray]:
     yield first
     yield from rest
@@ -404,12 +491,21 @@ def _tag_bt709(obj) -> None:
     obj.color_trc = 1
 
 
+#: libx264 settings (measured in the README: superfast with veryfast's macroblock-tree rate
+#: control is as small and as good as veryfast for these mostly still frames, 30 % less CPU);
+#: chroma quantized 4 steps finer than luma: the red lips' edge keeps its hue
+_X264_OPTIONS = {
+    "crf": "20",
+    "preset": "superfast",
+    "x264-params": "chroma-qp-offset=-4:mbtree=1:rc-lookahead=10",
+}
+
+
 def _video_stream(container, fmt: str, rate: Fraction, width: int, height: int):
     if fmt == "mp4":
         vs = container.add_stream("libx264", rate=rate)
         vs.pix_fmt = "yuv420p"
-        # chroma quantized 4 steps finer than luma: the red lips' edge keeps its hue
-        vs.options = {"crf": "20", "preset": "veryfast", "x264-params": "chroma-qp-offset=-4"}
+        vs.options = dict(_X264_OPTIONS)
     elif fmt == "webm":
         vs = container.add_stream("libvpx-vp9", rate=rate)
         vs.pix_fmt = "yuv420p"
