@@ -15,7 +15,6 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from ttvs.errors import OutputError
@@ -43,6 +42,8 @@ def compose_sheet(
     ndarray, uint8, shape (H, W, 3)
         RGB.
     """
+    import cv2  # here: 'ttvs pinyin' and the other commands without sheets skip OpenCV
+
     if len(images) == 0:
         raise ValueError("no images for the contact sheet")
     if len(labels) != len(images):
@@ -165,6 +166,8 @@ def write_sheet(
     OutputError
         If the path does not end in ``.png`` or cannot be written.
     """
+    import cv2  # here: 'ttvs pinyin' and the other commands without sheets skip OpenCV
+
     if Path(os.fspath(path)).suffix.lower() != ".png" and not is_special(path):
         raise OutputError(f"contact sheet {os.fspath(path)!r} must be a .png file")
     target = check_writable(path)

@@ -30,14 +30,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cache
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import scipy.sparse as sp
 
 from ttvs import resources
 from ttvs.face.mesh import LIP_RINGS, REGION_NAMES, REGIONS
 from ttvs.types import N_FAPS, Face
+
+if TYPE_CHECKING:  # SciPy is imported when a matrix is built (not for 'ttvs pinyin')
+    import scipy.sparse as sp
 
 
 @cache
@@ -383,6 +385,8 @@ def _brows(acc: _Acc, face: Face, cfg: dict[str, Any]) -> None:
 
 def build_matrix(face: Face) -> sp.csr_matrix:
     """The sparse deformation matrix (2V, 68) of a face, pixels per FAP unit."""
+    import scipy.sparse as sp
+
     rules = _rules()
     acc = _Acc(face)
     _lips(acc, face, rules["lips"])

@@ -26,12 +26,19 @@ from dataclasses import dataclass
 from functools import cache
 
 import numpy as np
-from scipy.ndimage import gaussian_filter1d
 
 from ttvs import resources, timebase
 from ttvs.motion.markup import EXPRESSIONS
 from ttvs.motion.prosody import Prosody, analyze
 from ttvs.types import N_FAPS, Break, Gesture, TextMarks, Timeline
+
+
+def gaussian_filter1d(x: np.ndarray, sigma: float, **kwargs) -> np.ndarray:
+    """SciPy's, imported on first use (SciPy's import costs 0.2 s that 'ttvs pinyin' skips)."""
+    from scipy.ndimage import gaussian_filter1d as filt
+
+    return filt(x, sigma, **kwargs)
+
 
 #: MPEG-4 angle unit: 1e-5 rad.
 AU_PER_DEG = np.pi / 180.0 * 1e5

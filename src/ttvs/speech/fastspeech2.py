@@ -37,7 +37,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
 
 from ttvs import timebase
 from ttvs.errors import EngineError, OutputError
@@ -390,6 +389,8 @@ class FastSpeech2Engine:
         max_len = max(8, min(MAX_SYLLABLES, int(MAX_SYLLABLES * rate)))
         todo = deque(split_pieces(syllables, max_len))
         n = -1
+        from tqdm import tqdm  # here: tqdm's import costs 0.07 s of every start-up
+
         # a progress bar on long texts at an interactive terminal only
         bar = tqdm(
             total=len(syllables),
