@@ -26,12 +26,12 @@ from __future__ import annotations
 
 import logging
 import re
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from functools import cache, lru_cache
 
 from ttvs.errors import DataFileError
 from ttvs.resources import read_text
-from ttvs.text import bilstm
+from ttvs.text import bilstm, lexicon
 from ttvs.text.chars import HANZI_RE
 from ttvs.text.syllable import SYLLABLES, aliases
 
@@ -133,15 +133,22 @@ def to_simplified(text: str) -> str:
 
 @cache
 def _jieba():
-    import jieba
-
+    jieba = lexicon.import_jieba()
     jieba.setLogLevel(logging.WARNING)
-    jieba.initialize()
+    with jieba.dt.lock:
+        cached = None if jieba.dt.initialized else lexicon.jieba_freq()
+        if cached is not None:  # the dictionary read per word from SQLite (ttvs.text.lexicon)
+            jieba.dt.FREQ, jieba.dt.total = cached
+            jieba.dt.initialized = True
+    jieba.initialize()  # a no-op once initialized; else jieba loads its dictionary whole
     return jieba
 
 
 @cache
-def _phrases() -> dict[str, list[list[str]]]:
+def _phrases() -> Mapping[str, list[list[str]]]:
+    cached = lexicon.phrases()  # read per word from SQLite (ttvs.text.lexicon)
+    if cached is not None:
+        return cached
     from pypinyin.phrases_dict import phrases_dict
 
     return phrases_dict
