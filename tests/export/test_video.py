@@ -196,20 +196,36 @@ def _packets(path) -> list[bytes]:
 
 @pytest.mark.parametrize("ext", ["mp4", "webm", "gif"])
 def test_the_encoder_thread_writes_the_same_bytes_as_inline(tmp_path, ext, monkeypatch):
-    """Converting and encoding on a second thread changes nothing in the file, also when the
-    producer reuses one buffer for every frame."""
+    """Converting and encoding on a second thread changes nothing the encoders get, also when
+    the producer reuses one buffer for every frame: the same frames in the same order (MP4:
+    x264 itself can vary a few bits between encodes in one process, with or without the
+    thread, so its inputs are compared), the same bytes (GIF) or packets (WebM)."""
     from ttvs.export import video
 
-    files = []
+    real = video.rgb_to_yuv420p
+    runs = []
     for threaded in (True, False):
         monkeypatch.setattr(video, "ENCODE_THREAD", threaded)
+        seen: list[bytes] = []
+
+        def recording(rgb, seen=seen, **kw):
+            out = real(rgb, **kw)
+            seen.append(out.tobytes())
+            return out
+
+        monkeypatch.setattr(video, "rgb_to_yuv420p", recording)
         out = tmp_path / f"{threaded}.{ext}"
         audio = _audio(1.5) if ext != "gif" else None
         write_video(out, _reused_buffer_frames(40), fps=25.0, audio=audio, sample_rate=SR)
-        files.append(out.read_bytes() if ext != "webm" else _packets(out))
-    assert files[0] == files[1]
-    # and each frame is its own: the decoded frames differ as the source frames do
-    assert read_video_info(tmp_path / f"True.{ext}")["n_frames"] >= 38
+        if ext == "gif":
+            runs.append(out.read_bytes())
+        elif ext == "webm":
+            runs.append(_packets(out))
+        else:
+            runs.append(seen)
+    assert runs[0] == runs[1]
+    if ext == "mp4":  # every frame its own (a shared buffer would repeat the last one)
+        assert len(runs[0]) == 40 and len(set(runs[0])) > 20
 
 
 def test_an_encoder_thread_error_stops_the_writer_and_leaves_nothing(tmp_path, monkeypatch):

@@ -161,7 +161,11 @@ def patch_flex_random_uniform(model: bytes) -> bytes:
 
 
 def default_cache_dir() -> Path:
-    """``platformdirs.user_cache_dir("ttvs")``."""
+    """``platformdirs.user_cache_dir("ttvs")`` (``TTVS_CACHE_DIR`` overrides it)."""
+    import os
+
+    if os.environ.get("TTVS_CACHE_DIR"):
+        return Path(os.environ["TTVS_CACHE_DIR"])
     import platformdirs
 
     return Path(platformdirs.user_cache_dir("ttvs"))

@@ -44,19 +44,33 @@ class Lexicon(MutableMapping):
     """
 
     def __init__(self, path: Path, decode: Callable[[Any], Any] | None = None) -> None:
-        self._db = sqlite3.connect(
-            f"file:{path}?mode=ro&immutable=1", uri=True, check_same_thread=False
-        )
+        self._path = path
         self._decode = decode
-        self._memo: dict[str, Any] = {}
+        self._memo: dict[str, Any] = {}  # answers read from the file (found or _MISSING)
+        self._writes: dict[str, Any] = {}  # set or deleted (_MISSING) in this process
+        self._connect()
+
+    def _connect(self) -> None:
+        self._pid = os.getpid()
+        self._db = sqlite3.connect(
+            f"file:{self._path}?mode=ro&immutable=1", uri=True, check_same_thread=False
+        )
         self._lock = threading.Lock()  # one connection, shared by the server's threads
 
-    def _fetch(self, key: str) -> Any:
-        v = self._memo.get(key, _MISSING)
-        if v is not _MISSING:
-            return v
+    def _query(self, sql: str, args: tuple = ()) -> list[tuple]:
+        if os.getpid() != self._pid:  # a forked worker: SQLite connections do not survive fork
+            self._connect()
         with self._lock:
-            row = self._db.execute("SELECT v FROM t WHERE k = ?", (key,)).fetchone()
+            return self._db.execute(sql, args).fetchall()
+
+    def _fetch(self, key: str) -> Any:
+        if key in self._writes:
+            return self._writes[key]
+        v = self._memo.get(key, self)
+        if v is not self:
+            return v
+        rows = self._query("SELECT v FROM t WHERE k = ?", (key,))
+        row = rows[0] if rows else None
         v = _MISSING if row is None else (self._decode(row[0]) if self._decode else row[0])
         if len(self._memo) >= _MEMO_MAX:
             self._memo = {}
@@ -77,21 +91,21 @@ class Lexicon(MutableMapping):
         return default if v is _MISSING else v
 
     def __setitem__(self, key: str, value: Any) -> None:
-        self._memo[key] = value
+        self._writes[key] = value
 
     def __delitem__(self, key: str) -> None:
         if key not in self:
             raise KeyError(key)
-        self._memo[key] = _MISSING
+        self._writes[key] = _MISSING
 
     def __iter__(self) -> Iterator[str]:
-        with self._lock:
-            keys = [k for (k,) in self._db.execute("SELECT k FROM t")]
+        keys = [k for (k,) in self._query("SELECT k FROM t")]
         for k in keys:
-            if k in self:
+            if self._writes.get(k) is not _MISSING:
                 yield k
-        for k, v in list(self._memo.items()):
-            if v is not _MISSING and k not in keys:
+        stored = set(keys)
+        for k, v in list(self._writes.items()):
+            if v is not _MISSING and k not in stored:
                 yield k
 
     def __len__(self) -> int:
@@ -140,8 +154,7 @@ def _open(name: str, build: Callable[[Path], None], decode=None) -> tuple[Lexico
             log.info("building %s (once)", path)
             build(path)
         lex = Lexicon(path, decode)
-        with lex._lock:
-            meta = {k: json.loads(v) for k, v in lex._db.execute("SELECT k, v FROM meta")}
+        meta = {k: json.loads(v) for k, v in lex._query("SELECT k, v FROM meta")}
         return lex, meta
     except (OSError, sqlite3.Error) as exc:
         log.warning(
