@@ -8,6 +8,7 @@ RTF = seconds of processing / seconds of speech. Printed:
 - **stages** (warm, each run alone and inline): CPU seconds per second of speech of the text
   front end + voice, the animation, the rendering, the RGB -> YUV conversion and the H.264/AAC
   encoder (its own threads included);
+- **start-up**: ``ttvs pinyin 你好``, ``ttvs --help`` and ``ttvs say --help`` as new processes;
 - **overlap**: in the real ``say`` the conversion and the encoder run on a second thread: the
   main thread's CPU time, the whole process's, and the RTF a quiet 2-core machine would give,
   ``max(main thread, all threads / 2)``.
@@ -58,6 +59,19 @@ def cold(text: str, out: Path, duration_s: float) -> None:
         f"cold  `ttvs say` (new process): wall {wall:.2f} s = RTF {wall / duration_s:.3f}; "
         f"CPU {cpu:.2f} s = {cpu / duration_s:.3f} CPU s per speech s"
     )
+
+
+def startup() -> None:
+    """Short commands as new processes: wall clock and CPU time (the best of 3)."""
+    code = "import sys; from ttvs.cli import main; sys.exit(main(sys.argv[1:]))"
+    for args in (["pinyin", "你好"], ["--help"], ["say", "--help"]):
+        best = None
+        for _ in range(3):
+            c0, t0 = _cpu_children(), time.perf_counter()
+            subprocess.run([sys.executable, "-c", code, *args], check=True, capture_output=True)
+            r = (time.perf_counter() - t0, _cpu_children() - c0)
+            best = r if best is None or r[1] < best[1] else best
+        print(f"start `ttvs {' '.join(args)}`: wall {best[0]:.2f} s, CPU {best[1]:.2f} s")
 
 
 def warm(text: str, out: Path, face) -> float:
@@ -192,6 +206,7 @@ def main() -> None:
         stages(args.text, out, face)
         if not args.no_cold:
             cold(args.text, Path(tmp) / "cold.mp4", d)
+            startup()
     left = [t.name for t in threading.enumerate() if t.name == "ttvs-encode"]
     assert not left, "an encoder thread was left running"
 
