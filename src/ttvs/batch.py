@@ -258,11 +258,16 @@ def _attempt(spec: dict, outdir: Path) -> dict:
 
 
 def _warm_up() -> None:
-    """Load what every job needs once: the text front end, the default voice, the face."""
+    """Load what every job needs once: the text front end, the default voice, the face, and
+    what the animation, the renderer and the encoder import on first use (SciPy, OpenCV, PyAV),
+    so that no job's time (and timeout) pays for it."""
     try:
         pipeline.syllables("你好")
-        pipeline.speak("你好", engine=pipeline.DEFAULT_ENGINE)
-        _face(None)
+        sp = pipeline.speak("你好", engine=pipeline.DEFAULT_ENGINE)
+        face_model = _face(None)
+        anim = pipeline.animate(sp)
+        next(pipeline.frames(anim.track, face_model, size=64))
+        import av  # noqa: F401  (the video encoder's)
     except TtvsError as exc:  # a missing voice model: jobs will report it
         _LOGGER.info("warm-up: %s", exc)
 
