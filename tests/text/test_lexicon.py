@@ -96,3 +96,15 @@ def test_writes_stay_in_memory_and_win(tmp_path, monkeypatch):
     del table["新词"]
     assert "新词" not in table
     assert list(tmp_path.glob("*.sqlite"))  # built once in the cache folder
+
+
+def test_the_sqlite_cedict_phrases_are_pypinyin_dicts():
+    pytest.importorskip("pypinyin_dict")
+    from pypinyin_dict.phrase_pinyin_data import cc_cedict
+
+    from ttvs.text.g2p import _cedict_phrases
+
+    table = _cedict_phrases()
+    assert isinstance(table, lexicon.Lexicon)
+    keys = random.Random(2).sample(sorted(cc_cedict.phrases_dict), 3000)
+    assert all(table[k] == cc_cedict.phrases_dict[k] for k in keys)

@@ -165,9 +165,15 @@ def _phrase_reading(word: str) -> tuple[str | None, ...] | None:
 
 
 @cache
-def _cedict_phrases() -> dict[str, list[list[str]]]:
+def _cedict_phrases() -> Mapping[str, list[list[str]]]:
     """CC-CEDICT's words with their pinyin, as PyPI ``pypinyin-dict`` packages them (read
-    directly: its ``load()``, which would rewrite pypinyin's own tables, is never called)."""
+    directly: its ``load()``, which would rewrite pypinyin's own tables, is never called),
+    read per word from SQLite (``ttvs.text.lexicon``: importing it costs 0.8 s)."""
+    cached = lexicon.module_table(
+        "pypinyin_dict.phrase_pinyin_data.cc_cedict", "phrases_dict", "pypinyin-dict"
+    )
+    if cached is not None:
+        return cached
     from pypinyin_dict.phrase_pinyin_data import cc_cedict
 
     return cc_cedict.phrases_dict
