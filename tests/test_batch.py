@@ -18,8 +18,7 @@ from ttvs import batch, cli
 pytestmark = pytest.mark.slow
 
 JOBS = [
-    # the neural voice: deterministic (eSpeak NG's audio varies by a few samples from call to
-    # call within one process, so its files are not byte-comparable)
+    # the neural voice (eSpeak NG is deterministic too since its wavegen statics are reset)
     {"id": "a", "text": "你好，世界。", "outputs": ["fap", "json", "wav", "TextGrid"],
      "alpha": 0.2},
     {"id": "b", "pinyin": "ni3 hao3", "outputs": ["fap", "csv", "arkit.csv", "rhubarb.json"],
@@ -145,6 +144,9 @@ def test_usage_errors(tmp_path):
     with pytest.raises(Exception, match="job file not found"):
         batch.batch(tmp_path / "none.jsonl", tmp_path / "o")
     assert cli.main(["batch", str(tmp_path / "none.jsonl"), "-o", str(tmp_path / "o")]) == 2
+    # a folder or a device exists: it is not "not found" (was: job file not found: /dev/null)
+    with pytest.raises(Exception, match="is not a regular file"):
+        batch.batch("/dev/null", tmp_path / "o")
     jobs = _write_jobs(tmp_path / "j.jsonl", JOBS[:1])
     assert cli.main(["batch", str(jobs), "-o", str(tmp_path / "o"), "--workers", "0"]) == 2
 

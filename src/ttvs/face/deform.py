@@ -298,9 +298,10 @@ def _lid_profile(v: np.ndarray, chain: np.ndarray) -> tuple[np.ndarray, np.ndarr
 def _eyes(acc: _Acc, face: Face, cfg: dict[str, Any]) -> None:
     c = face.contours
     irisd0 = face.fapu["IRISD0"]
-    radius = cfg["eyeball_radius"] * face.fapu["ES0"]
-    # Face's left eye: contours eye_l_*, FAPs 19 (upper), 21 (lower), 23 yaw, 25 pitch.
-    for side, up_fap, lo_fap, yaw, pitch in (("l", 19, 21, 23, 25), ("r", 20, 22, 24, 26)):
+    # Face's left eye: contours eye_l_*, FAPs 19 (upper), 21 (lower).
+    # The eyeball's yaw/pitch (23-26) move no vertex: the renderer draws the iris disc turned
+    # inside the opening (ttvs.render.eyes) instead of warping the eye's skin and sclera.
+    for side, up_fap, lo_fap in (("l", 19, 21), ("r", 20, 22)):
         up = np.asarray(c[f"eye_{side}_upper"])
         lo = np.asarray(c[f"eye_{side}_lower"])
         ux, uy = _lid_profile(acc.v, up)
@@ -331,7 +332,8 @@ def _eyes(acc: _Acc, face: Face, cfg: dict[str, Any]) -> None:
             acc.vector(up_fap, ui, down * acc.dirs[up_fap - 1, 1] / irisd0)
             if lash.size:  # the lash row rides with the lid vertex below it
                 acc.vector(up_fap, lash, down * acc.dirs[up_fap - 1, 1] / irisd0)
-            acc.vector(lo_fap, li, -down * acc.dirs[lo_fap - 1, 1] / irisd0)
+            # (the lower lid closes up toward its partner: ``down`` times the FAP's direction, up)
+            acc.vector(lo_fap, li, down * acc.dirs[lo_fap - 1, 1] / irisd0)
             m = (len(up) - 1) // 2  # the pupil's column
             to_lo = acc.v[[lo[m]]] - acc.v[pupil]
             to_up = acc.v[[up[m]]] - acc.v[pupil]
@@ -358,8 +360,6 @@ def _eyes(acc: _Acc, face: Face, cfg: dict[str, Any]) -> None:
                 continue
             ri = np.asarray(c[f"eye_{side}_{ring}"])
             acc.along(fap, ri, gain * np.nan_to_num(gap_at(acc.v[ri, 0])) / irisd0)
-        acc.along(yaw, pupil, np.full(pupil.size, radius))
-        acc.along(pitch, pupil, np.full(pupil.size, radius))
 
 
 def _brows(acc: _Acc, face: Face, cfg: dict[str, Any]) -> None:
@@ -377,6 +377,17 @@ def _brows(acc: _Acc, face: Face, cfg: dict[str, Any]) -> None:
         share, _ = _idw(acc.v[idx], acc.v[[fp[k] for k in labels]])
         for k, fap in enumerate(faps):
             acc.along(fap, idx, share[:, k])
+        # The skin between the brow and the upper lid (the eye's "above" ring, at the lid's
+        # crease) is pulled up with the brow by a share: the stretch of a raise is spread over
+        # brow -> crease -> lid instead of all of it in the thin band under the brow, which
+        # dragged the brow's hair down into a thick smear. (Above the brow the forehead's
+        # triangles reach the hairline, which stays: the skin's rise fades linearly up to it.)
+        above = c.get(f"eye_{side}_above")
+        if above:
+            ai = np.asarray(above)
+            a_share, _ = _idw(acc.v[ai], acc.v[[fp[k] for k in labels]])
+            for k, fap in enumerate(faps):
+                acc.along(fap, ai, cfg["crease_gain"] * a_share[:, k])
         w = raised_cosine(
             np.hypot(*(acc.v[idx] - acc.v[fp[inner]]).T) / (cfg["squeeze_radius"] * es0)
         )

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 from ttvs.kernel.lazy import lazy_attributes
 
 if TYPE_CHECKING:  # the static view of the names below (linters, import-linter, IDEs)
+    from ttvs.render.eyes import EyeLayer, eye_models, eyes_document
     from ttvs.render.framing import DEFAULT_FRAMING, FRAMINGS, framing_crop
     from ttvs.render.mouth import (
         MouthModel,
@@ -28,6 +29,9 @@ if TYPE_CHECKING:  # the static view of the names below (linters, import-linter,
     from ttvs.render.warp import TriangleWarper, affine_to_source, rasterize
 
 _WHERE = {
+    "EyeLayer": "eyes",
+    "eye_models": "eyes",
+    "eyes_document": "eyes",
     "DEFAULT_FRAMING": "framing",
     "FRAMINGS": "framing",
     "framing_crop": "framing",
@@ -48,6 +52,9 @@ __getattr__ = lazy_attributes(__name__, _WHERE)
 
 __all__ = [
     "Renderer",
+    "EyeLayer",
+    "eye_models",
+    "eyes_document",
     "SideView",
     "side_frames",
     "default_crop",
