@@ -176,3 +176,79 @@ def test_bad_frames_and_fps(tmp_path):
     with pytest.raises(Exception, match="sample_rate"):
         write_video(tmp_path / "a.mp4", _frames(2), fps=25.0, audio=_audio(0.1))
     assert _leftovers(tmp_path) == []
+
+
+def _reused_buffer_frames(n: int, size: int = 64):
+    """Frames written into one array, as a renderer reusing its output buffer does."""
+    buf = np.zeros((size, size, 3), np.uint8)
+    for f in _frames(n, size):
+        buf[:] = f
+        yield buf
+
+
+def _packets(path) -> list[bytes]:
+    """The streams' packets (the Matroska muxer writes random UIDs: WebM files always differ)."""
+    import av
+
+    with av.open(str(path)) as c:
+        return [bytes(p) for p in c.demux() if p.size]
+
+
+@pytest.mark.parametrize("ext", ["mp4", "webm", "gif"])
+def test_the_encoder_thread_writes_the_same_bytes_as_inline(tmp_path, ext, monkeypatch):
+    """Converting and encoding on a second thread changes nothing the encoders get, also when
+    the producer reuses one buffer for every frame: the same frames in the same order (MP4:
+    x264 itself can vary a few bits between encodes in one process, with or without the
+    thread, so its inputs are compared), the same bytes (GIF) or packets (WebM)."""
+    from ttvs.export import video
+
+    real = video.rgb_to_yuv420p
+    runs = []
+    for threaded in (True, False):
+        monkeypatch.setattr(video, "ENCODE_THREAD", threaded)
+        seen: list[bytes] = []
+
+        def recording(rgb, seen=seen, **kw):
+            out = real(rgb, **kw)
+            seen.append(out.tobytes())
+            return out
+
+        monkeypatch.setattr(video, "rgb_to_yuv420p", recording)
+        out = tmp_path / f"{threaded}.{ext}"
+        audio = _audio(1.5) if ext != "gif" else None
+        write_video(out, _reused_buffer_frames(40), fps=25.0, audio=audio, sample_rate=SR)
+        if ext == "gif":
+            runs.append(out.read_bytes())
+        elif ext == "webm":
+            runs.append(_packets(out))
+        else:
+            runs.append(seen)
+    assert runs[0] == runs[1]
+    if ext == "mp4":  # every frame its own (a shared buffer would repeat the last one)
+        assert len(runs[0]) == 40 and len(set(runs[0])) > 20
+
+
+def test_an_encoder_thread_error_stops_the_writer_and_leaves_nothing(tmp_path, monkeypatch):
+    from ttvs.export import video
+
+    calls = []
+
+    def broken(rgb, **kw):
+        calls.append(1)
+        if len(calls) == 3:
+            raise RuntimeError("conversion broke")
+        return real(rgb, **kw)
+
+    real = video.rgb_to_yuv420p
+    monkeypatch.setattr(video, "rgb_to_yuv420p", broken)
+    produced = []
+
+    def frames():
+        for f in _frames(500):
+            produced.append(1)
+            yield f
+
+    with pytest.raises(RuntimeError, match="conversion broke"):
+        write_video(tmp_path / "a.mp4", frames(), fps=25.0, audio=_audio(20.0), sample_rate=SR)
+    assert _leftovers(tmp_path) == []
+    assert len(produced) < 3 + 8 + 3  # the producer stopped soon after (queue of 8 frames)
