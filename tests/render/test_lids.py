@@ -139,3 +139,53 @@ def test_the_lid_edge_is_smooth(face, size):
     errors = np.abs(np.array(errors))
     # A hard (aliased) edge is off by 0.25 px on average and up to 0.5 px.
     assert errors.mean() < 0.1 and errors.max() < 0.3, (errors.mean(), errors.max())
+
+
+def test_the_lid_edge_stays_smooth_while_the_head_turns():
+    """With the head turned (one backward map for the whole frame) the moved lids are still drawn
+    as their own anti-aliased layer: on the synthetic photo of the test above, the sub-pixel row
+    of the white-to-black lid edge in each column lies on a smooth curve. In the one map it was a
+    staircase: 0.08 px from the curve on average, up to 0.5 px."""
+    from ttvs.face import head_rig
+    from ttvs.kernel.headpose import HEAD_COLUMNS
+
+    face = load_face()
+    img = np.array(face.image, copy=True)
+    rest = np.asarray(face.vertices)
+    ys = np.arange(img.shape[0])[:, None]
+    xs = np.arange(img.shape[1])[None, :]
+    for side in ("r", "l"):
+        lid = rest[list(face.contours[f"eye_{side}_upper"])]
+        lid = lid[np.argsort(lid[:, 0])]
+        line = np.interp(xs[0], lid[:, 0], lid[:, 1])
+        inside = (
+            (xs >= lid[0, 0]) & (xs <= lid[-1, 0]) & (np.abs(ys - line) < 0.6 * face.fapu["ES0"])
+        )
+        img[inside & (ys < line + 4)] = 255
+        img[inside & (ys >= line + 4)] = 0
+    r = Renderer(dataclasses.replace(face, image=img), size=512, head=head_rig(face))
+    values = blink(0.4)
+    values[HEAD_COLUMNS] = [3000.0, 4000.0, 5000.0]  # pitch, yaw, roll (1e-5 rad): 2-3 degrees
+    frame = r.frame(deformer(face)(values), values)[..., 0].astype(float) / 255.0
+    v = r.to_output(deformer(face)(values))
+    off = []
+    for side in ("r", "l"):
+        lid = v[list(face.contours[f"eye_{side}_upper"])]
+        lid = lid[np.argsort(lid[:, 0])]
+        x0, x1 = lid[0, 0], lid[-1, 0]
+        cols, edges = [], []
+        for x in range(int(np.ceil(x0 + 0.25 * (x1 - x0))), int(x0 + 0.75 * (x1 - x0))):
+            # (the window is wide: the head turn moves the edge off the unturned lash line)
+            top = int(np.floor(np.interp(x, lid[:, 0], lid[:, 1]))) - 12
+            col = frame[top : top + 25, x]
+            if not (col[0] > 0.9 and col[-1] < 0.1):
+                continue  # the turn moved this column's edge out of the window
+            k = int(np.argmax(col < 0.5))
+            lo = max(k - 3, 0)
+            cols.append(x)
+            edges.append(top + lo - 0.5 + col[lo : k + 4].sum())
+        assert len(cols) >= 10
+        fit_ = np.polyval(np.polyfit(cols, edges, 4), cols)
+        off.extend(np.abs(np.array(edges) - fit_))
+    off = np.array(off)
+    assert off.mean() < 0.04 and off.max() < 0.15, (off.mean(), off.max())

@@ -290,6 +290,10 @@ class Renderer:
             : kernels.moving_triangles(vertices, self.neutral_photo, self._tris, self._tri_buf)
         ]
         warper = self._warper
+        # as in a still frame, the moved lids are drawn last as their own anti-aliased layer
+        # (in the one map their edge was stair-stepped); the map keeps the eye open under them
+        lid = self.lids.is_lid[tris]
+        lid_tris, tris = tris[lid], tris[~lid]
         got = head.source_map(angles, (v_fin, warper.neutral, warper.triangles, tris))
         if got is not None:
             m1, m2, (x0, y0, x1, y1) = got
@@ -310,7 +314,8 @@ class Renderer:
             out[:] = self.image
             if tris.size:
                 warper.warp(v_fin, out, tris)
-        self.eyes.draw(out, v_fin, f)
+        self.eyes.draw(out, v_fin, f, under_lid_px=1.0)
+        self.lids.draw(warper, out, v_fin, lid_tris)
         if self.mouth is not None:
             dx, dy = (int(min(max(round(c), -pad), pad)) for c in shift)
             self._draw_mouth_shifted(buf, margin, out, v_fin - (dx, dy), dx, dy, f)
