@@ -20,6 +20,9 @@ log = logging.getLogger(__name__)
 
 __all__ = ["Renderer", "default_crop"]
 
+#: FAPs 19-22 (close_t_l_eyelid ... close_b_r_eyelid) as columns of a FAP frame
+_LID_COLUMNS = slice(18, 22)
+
 #: Margin (output px) around the frame buffer of a turned head: the mouth is drawn in a view
 #: shifted by the head's displacement at the mouth, which stays well inside it.
 _PAD_PX = 64
@@ -290,10 +293,14 @@ class Renderer:
             : kernels.moving_triangles(vertices, self.neutral_photo, self._tris, self._tri_buf)
         ]
         warper = self._warper
-        # as in a still frame, the moved lids are drawn last as their own anti-aliased layer
-        # (in the one map their edge was stair-stepped); the map keeps the eye open under them
-        lid = self.lids.is_lid[tris]
-        lid_tris, tris = tris[lid], tris[~lid]
+        # while the lids close (FAPs 19-22), as in a still frame, they are drawn last as their
+        # own anti-aliased layer (in the one map their sliding edge was stair-stepped); the map
+        # keeps the eye open under them. Otherwise they stay in the map (cheaper: no layer).
+        if np.any(f[_LID_COLUMNS]):
+            lid = self.lids.is_lid[tris]
+            lid_tris, tris = tris[lid], tris[~lid]
+        else:
+            lid_tris = tris[:0]
         got = head.source_map(angles, (v_fin, warper.neutral, warper.triangles, tris))
         if got is not None:
             m1, m2, (x0, y0, x1, y1) = got
