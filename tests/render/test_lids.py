@@ -102,10 +102,8 @@ def test_lash_alpha_is_the_pixel_coverage():
     )
 
 
-@pytest.mark.parametrize("size", [512, 1024])
-def test_the_lid_edge_is_smooth(face, size):
-    """On a synthetic photo (white above each upper lash line, black below) the rendered lid edge
-    sits where the deformed lash line is, to a small fraction of a pixel, in every column."""
+def _lid_edge_photo(face):
+    """``face`` with a synthetic photo: white above each upper lash line, black below it."""
     img = np.array(face.image, copy=True)
     rest = np.asarray(face.vertices)
     ys = np.arange(img.shape[0])[:, None]
@@ -119,8 +117,14 @@ def test_the_lid_edge_is_smooth(face, size):
         )
         img[inside & (ys < line + 4)] = 255  # (4 px: the lid texture is white to its very edge)
         img[inside & (ys >= line + 4)] = 0
-    synthetic = dataclasses.replace(face, image=img)
-    r = Renderer(synthetic, size=size)
+    return dataclasses.replace(face, image=img)
+
+
+@pytest.mark.parametrize("size", [512, 1024])
+def test_the_lid_edge_is_smooth(face, size):
+    """On a synthetic photo (white above each upper lash line, black below) the rendered lid edge
+    sits where the deformed lash line is, to a small fraction of a pixel, in every column."""
+    r = Renderer(_lid_edge_photo(face), size=size)
     values = blink(0.4)
     v = r.to_output(deformer(face)(values))
     frame = r.frame(deformer(face)(values), values)[..., 0].astype(float) / 255.0
@@ -150,20 +154,7 @@ def test_the_lid_edge_stays_smooth_while_the_head_turns():
     from ttvs.kernel.headpose import HEAD_COLUMNS
 
     face = load_face()
-    img = np.array(face.image, copy=True)
-    rest = np.asarray(face.vertices)
-    ys = np.arange(img.shape[0])[:, None]
-    xs = np.arange(img.shape[1])[None, :]
-    for side in ("r", "l"):
-        lid = rest[list(face.contours[f"eye_{side}_upper"])]
-        lid = lid[np.argsort(lid[:, 0])]
-        line = np.interp(xs[0], lid[:, 0], lid[:, 1])
-        inside = (
-            (xs >= lid[0, 0]) & (xs <= lid[-1, 0]) & (np.abs(ys - line) < 0.6 * face.fapu["ES0"])
-        )
-        img[inside & (ys < line + 4)] = 255
-        img[inside & (ys >= line + 4)] = 0
-    r = Renderer(dataclasses.replace(face, image=img), size=512, head=head_rig(face))
+    r = Renderer(_lid_edge_photo(face), size=512, head=head_rig(face))
     values = blink(0.4)
     values[HEAD_COLUMNS] = [3000.0, 4000.0, 5000.0]  # pitch, yaw, roll (1e-5 rad): 2-3 degrees
     frame = r.frame(deformer(face)(values), values)[..., 0].astype(float) / 255.0

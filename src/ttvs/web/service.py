@@ -274,6 +274,16 @@ class Service:
 
     # -- files -------------------------------------------------------------------------------
 
+    def _check_video_length(self, res: Result) -> None:
+        """A 422 for a result longer than the app's video limit."""
+        duration_s = res.anim.speech.timeline.duration_s
+        if duration_s > self.limits.max_video_s:
+            raise ApiError(
+                422,
+                f"the speech lasts {duration_s:.1f} s; videos are limited to"
+                f" {self.limits.max_video_s:g} s",
+            )
+
     def write_file(
         self,
         res: Result,
@@ -303,12 +313,7 @@ class Service:
                 doc = json.loads(res.doc)
                 tmp.write_text(json.dumps(doc, ensure_ascii=False, indent=1), encoding="utf-8")
             elif ext in ("mp4", "webm"):
-                if anim.speech.timeline.duration_s > self.limits.max_video_s:
-                    raise ApiError(
-                        422,
-                        f"the speech lasts {anim.speech.timeline.duration_s:.1f}"
-                        f" s; videos are limited to {self.limits.max_video_s:g} s",
-                    )
+                self._check_video_length(res)
                 pipeline.write_video(
                     anim, self.face(face_id), tmp, size=size, progress=False, framing=framing
                 )
@@ -330,12 +335,7 @@ class Service:
         framing: str = pipeline.DEFAULT_FRAMING,
     ) -> Path:
         if ext in ("mp4", "webm"):
-            if res.anim.speech.timeline.duration_s > self.limits.max_video_s:
-                raise ApiError(
-                    422,
-                    f"the speech lasts {res.anim.speech.timeline.duration_s:.1f} "
-                    f"s; videos are limited to {self.limits.max_video_s:g} s",
-                )
+            self._check_video_length(res)
             key = f"file:{res.id}:{ext}:{face_id}:{size}:{framing}"
             return await self.run(
                 key,

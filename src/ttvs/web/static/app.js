@@ -343,15 +343,24 @@ function turnHead(ctx, s) {
   ctx.setTransform(1, 0, 0, 1, 0, 0);
 }
 
-/* One triangle of the canvas-sized layer (s*, canvas px) onto the canvas (d*, canvas px). */
-function layerTriangle(ctx, src, s0x, s0y, s1x, s1y, s2x, s2y, d0x, d0y, d1x, d1y, d2x, d2y) {
+/* The affine map [a, b, c, d, e, f] (canvas setTransform order) taking the source triangle (s*)
+   onto the destination one (d*); null for a degenerate source. */
+function triangleAffine(s0x, s0y, s1x, s1y, s2x, s2y, d0x, d0y, d1x, d1y, d2x, d2y) {
   const dx1 = s1x - s0x, dy1 = s1y - s0y, dx2 = s2x - s0x, dy2 = s2y - s0y;
   const den = dx1 * dy2 - dx2 * dy1;
-  if (Math.abs(den) < 1e-9) return;
+  if (Math.abs(den) < 1e-9) return null;
   const D1x = d1x - d0x, D1y = d1y - d0y, D2x = d2x - d0x, D2y = d2y - d0y;
   const a = (D1x * dy2 - D2x * dy1) / den, c = (dx1 * D2x - dx2 * D1x) / den;
   const b = (D1y * dy2 - D2y * dy1) / den, d = (dx1 * D2y - dx2 * D1y) / den;
   const e = d0x - a * s0x - c * s0y, f = d0y - b * s0x - d * s0y;
+  return [a, b, c, d, e, f];
+}
+
+/* One triangle of the canvas-sized layer (s*, canvas px) onto the canvas (d*, canvas px). */
+function layerTriangle(ctx, src, s0x, s0y, s1x, s1y, s2x, s2y, d0x, d0y, d1x, d1y, d2x, d2y) {
+  const m = triangleAffine(s0x, s0y, s1x, s1y, s2x, s2y, d0x, d0y, d1x, d1y, d2x, d2y);
+  if (m === null) return;
+  const [a, b, c, d, e, f] = m;
   const cx = (d0x + d1x + d2x) / 3, cy = (d0y + d1y + d2y) / 3;
   const g = (x, y) => {  // grown by ~0.7 px around the centroid to hide seams
     const vx = x - cx, vy = y - cy, L = Math.hypot(vx, vy) || 1, k = (L + 0.7) / L;
@@ -376,13 +385,9 @@ function layerTriangle(ctx, src, s0x, s0y, s1x, s1y, s2x, s2y, d0x, d0y, d1x, d1
 
 /* Draw the photo's triangle (s*) onto the deformed triangle (d*), in photo pixels times s. */
 function warpTriangle(ctx, img, s, s0x, s0y, s1x, s1y, s2x, s2y, d0x, d0y, d1x, d1y, d2x, d2y) {
-  const dx1 = s1x - s0x, dy1 = s1y - s0y, dx2 = s2x - s0x, dy2 = s2y - s0y;
-  const den = dx1 * dy2 - dx2 * dy1;
-  if (Math.abs(den) < 1e-9) return;
-  const D1x = d1x - d0x, D1y = d1y - d0y, D2x = d2x - d0x, D2y = d2y - d0y;
-  const a = (D1x * dy2 - D2x * dy1) / den, c = (dx1 * D2x - dx2 * D1x) / den;
-  const b = (D1y * dy2 - D2y * dy1) / den, d = (dx1 * D2y - dx2 * D1y) / den;
-  const e = d0x - a * s0x - c * s0y, f = d0y - b * s0x - d * s0y;
+  const m = triangleAffine(s0x, s0y, s1x, s1y, s2x, s2y, d0x, d0y, d1x, d1y, d2x, d2y);
+  if (m === null) return;
+  const [a, b, c, d, e, f] = m;
   // clip to the destination triangle, grown by ~0.7 px around its centroid to hide seams
   const cx = (d0x + d1x + d2x) / 3, cy = (d0y + d1y + d2y) / 3;
   const g = (x, y) => {
