@@ -398,3 +398,27 @@ def test_current_syllable_stays_visible_in_the_strip_on_a_phone(server, page):
     page.wait_for_function("!window.ttvs.playing", timeout=60000)
     assert not warnings, warnings
     assert not page.errors, page.errors
+
+
+_TEXT_LINES = """(sel) => {
+  // the number of lines the element's own text takes (one client rect per line box fragment)
+  const el = document.querySelector(sel), r = document.createRange();
+  const node = [...el.childNodes].find((n) => n.nodeType === 3 && n.textContent.trim());
+  r.selectNodeContents(node);
+  return new Set([...r.getClientRects()].map((q) => Math.round(q.top))).size;
+}"""
+
+
+def test_labels_do_not_wrap_word_by_word_on_a_phone(server, page):
+    # On a 390 px phone the recording's label used to be squeezed beside its file input into a
+    # column one word wide (7 lines), and the header's "API docs" link broke in two (QA).
+    page.set_viewport_size({"width": 390, "height": 844})
+    page.goto(server + "/")
+    page.wait_for_function("window.ttvs && window.ttvs.ready && window.ttvs.face", timeout=30000)
+    assert page.evaluate(_TEXT_LINES, "#recording-row label") <= 2
+    assert page.evaluate(_TEXT_LINES, "header nav a") == 1
+    # the file input stays inside the page's width (nothing scrolls sideways)
+    assert page.evaluate("document.documentElement.scrollWidth") <= 390
+    box = page.locator("#recording").bounding_box()
+    assert box["x"] + box["width"] <= 390
+    assert not page.errors, page.errors
