@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import os
 import subprocess
 import sys
@@ -273,3 +274,29 @@ def test_paper_and_lead_ms_on_fap_speak_say_render(tmp_path, capsys):
         assert code == 2, bad
         assert_one_line_error(err)
         assert "lead" in err
+
+
+def _sub_actions(command: str) -> dict[str, argparse.Action]:
+    sub = next(a for a in get_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    return {o: a for a in sub.choices[command]._actions for o in a.option_strings}
+
+
+@pytest.mark.parametrize("command", ["say", "render", "visemes"])
+def test_size_help_says_the_range_and_that_both_views_double_the_width(command):
+    # --size used to read "output width and height in px", which --view both contradicts (QA)
+    h = _sub_actions(command)["--size"].help
+    assert ("64-2048" if command != "visemes" else "64-1024") in h
+    assert "twice as wide with --view both" in h
+    assert "twice as wide" in _sub_actions(command)["--view"].help
+    assert "side view is not framed" in _sub_actions(command)["--framing"].help
+
+
+@pytest.mark.parametrize("command", ["fap", "speak", "say", "render", "batch", "serve"])
+def test_every_numeric_option_states_its_range(command):
+    # a number a user types has its limits in --help (QA: beta0s, --seed, render --fps and the
+    # batch options had none)
+    import re
+
+    for flag, a in _sub_actions(command).items():
+        if a.type in (int, float) or getattr(a.type, "__name__", "") == "_port":
+            assert re.search(r"\d+-\d+|in [\[(]|> 0|any integer", a.help), (flag, a.help)

@@ -119,9 +119,9 @@ def _anim_args(p: argparse.ArgumentParser, *, title: str = "animation") -> None:
         help=f"interpolation between keyframes (default {d.interp})",
     )
     numeric = {
-        "beta0": "quadratic split point for other transitions",
-        "beta0_if": "split point for initial -> final transitions",
-        "beta0_fi": "split point for final -> initial transitions",
+        "beta0": "quadratic split point for other transitions, in (0, 1)",
+        "beta0_if": "split point for initial -> final transitions, in (0, 1)",
+        "beta0_fi": "split point for final -> initial transitions, in (0, 1)",
         "alpha": "coarticulation strength in [0, 0.5)",
     }
     for name, what in numeric.items():
@@ -148,13 +148,16 @@ def _motion_args(g: argparse._ArgumentGroup, d: pipeline.AnimationParams | None)
         metavar="NAME[:I]",
         default=None if d is None else d.expression,
         help="joy, sadness, anger, fear, disgust, surprise or neutral, intensity 0-2 "
-        "(default neutral); [joy]...[/joy] in the text changes it for a span",
+        + ("(default the file's)" if d is None else "(default neutral)")
+        + "; [joy]...[/joy] in the text changes it for a span",
     )
     g.add_argument(
         "--seed",
         type=int,
         default=None if d is None else d.seed,
-        help="seed of the blinks and the head motion (default 0): same text + seed, same motion",
+        help="seed of the blinks and the head motion, any integer (default "
+        + ("the file's" if d is None else f"{d.seed}")
+        + "): same text + seed, same motion",
     )
 
 
@@ -190,7 +193,10 @@ def _face_args(
     p: argparse.ArgumentParser,
     *,
     size: int = 512,
-    size_help: str = "output width and height in px",
+    size_help: str = (
+        "frame height in px, 64-2048; the frame is square, twice as wide with --view both "
+        "(512 gives 1024 x 512); MP4 and WebM pad an odd size by 1 px (4:2:0 needs even sizes)"
+    ),
     framing: str = pipeline.DEFAULT_FRAMING,
 ) -> None:
     g = p.add_argument_group("face")
@@ -205,15 +211,18 @@ def _face_args(
         "--framing",
         default=framing,
         choices=pipeline.FRAMINGS,
-        help="how much of the photo to show: portrait (head and shoulders), photo (the whole "
-        f"photo) or mouth (the lower face, for lip-reading) (default {framing})",
+        help="the square of the photo the face view shows: portrait (head and shoulders, "
+        "mouth at least 100 px wide at 512), photo (the whole fitted photo) or mouth (nose to "
+        "chin, 2.6 mouth widths across, head kept still: for lip-reading); the side view is "
+        f"not framed (default {framing})",
     )
     g.add_argument(
         "--view",
         default="front",
         choices=pipeline.VIEWS,
-        help="front (the face), side (a midsagittal drawing of lips, teeth, tongue and velum) or "
-        "both side by side in one frame, twice as wide (default front)",
+        help="front (the face), side (a midsagittal drawing of lips, teeth, jaw, tongue, palate "
+        "and velum; needs a text or timeline, not a .fap) or both: face left, side view right, "
+        "at the same instant, in one frame twice as wide as --size (default front)",
     )
 
 
@@ -317,7 +326,7 @@ def get_parser() -> argparse.ArgumentParser:
     )
     _face_args(p)
     g = p.add_argument_group("animation (timeline JSON input only)")
-    g.add_argument("--fps", type=float, default=None, help="frame rate (default: the file's)")
+    g.add_argument("--fps", type=float, default=None, help="frame rate 1-240 (default: the file's)")
     g.add_argument(
         "--interp",
         default=None,
@@ -349,7 +358,11 @@ def get_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--pinyin", metavar="PINYIN", help="with --sheet: like --text, from pinyin")
     _face_args(
-        p, size=256, size_help="size of one sheet cell in px", framing=pipeline.SHEET_FRAMING
+        p,
+        size=256,
+        size_help=f"height of one sheet cell in px, {MIN_CELL}-{MAX_CELL}; cells are square, "
+        "twice as wide with --view both",
+        framing=pipeline.SHEET_FRAMING,
     )
     p.set_defaults(func=cmd_visemes)
 
@@ -399,7 +412,7 @@ def get_parser() -> argparse.ArgumentParser:
     p.add_argument("jobs", metavar="JOBS.jsonl", help="the job file (UTF-8 JSON Lines)")
     p.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="output folder")
     p.add_argument(
-        "--workers", type=int, default=1, help="worker processes (or Ray actors), default 1"
+        "--workers", type=int, default=1, help="worker processes (or Ray actors), 1-256 (default 1)"
     )
     p.add_argument(
         "--ray",
@@ -408,7 +421,7 @@ def get_parser() -> argparse.ArgumentParser:
         "joins a running one (ray start --head); files come back to OUTDIR as bytes",
     )
     p.add_argument(
-        "--timeout", type=float, default=600.0, help="per-job limit in seconds (default 600)"
+        "--timeout", type=float, default=600.0, help="per-job limit in seconds, > 0 (default 600)"
     )
     p.set_defaults(func=cmd_batch)
     return parser

@@ -824,7 +824,8 @@ def _write_side_sheet(path, anim, face_model, *, size, columns, framing, view) -
         images = [np.concatenate([f, s], axis=1) for f, s in zip(fronts, images, strict=True)]
         columns = max(1, columns // 2)
     pinyin = " ".join(s.pinyin for s in tl.syllables)
-    export.write_sheet(path, images, labels, columns=columns, title=f"ttvs side view: {pinyin}")
+    title = "front and side view" if view == "both" else "side view"
+    export.write_sheet(path, images, labels, columns=columns, title=f"ttvs {title}: {pinyin}")
 
 
 def _file_params(raw: Mapping, path: Path) -> dict:
