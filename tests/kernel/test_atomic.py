@@ -96,6 +96,19 @@ def test_atomic_folder_new_and_update(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["frames"]
 
 
+def test_a_new_folder_gets_the_mode_of_mkdir(tmp_path):
+    # a frames/ folder was left 0700 (mkdtemp's mode) whatever the umask (QA)
+    old = os.umask(0o022)
+    try:
+        with atomic_folder(tmp_path / "frames") as tmp:
+            (tmp / "frame_00000.png").write_bytes(b"a")
+        os.mkdir(tmp_path / "plain")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE((tmp_path / "frames").stat().st_mode) == 0o755
+    assert stat.S_IMODE((tmp_path / "plain").stat().st_mode) == 0o755
+
+
 def test_a_loop_of_symlinks_is_refused_not_replaced(tmp_path):
     (tmp_path / "a.fap").symlink_to(tmp_path / "b.fap")
     (tmp_path / "b.fap").symlink_to(tmp_path / "a.fap")

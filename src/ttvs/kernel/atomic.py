@@ -151,19 +151,20 @@ def temp_prefix(target: Path, suffix: str, stem: str | None = None) -> str:
     return f".{stem}{TMP_MARK}"
 
 
-def _default_mode() -> int:
-    """File mode a plain ``open(path, "w")`` would give: ``0o666`` minus the umask."""
+def _default_mode(base: int = 0o666) -> int:
+    """File mode a plain ``open(path, "w")`` would give: ``0o666`` minus the umask (``base``
+    0o777: the mode of a plain ``os.mkdir``)."""
     # /proc avoids the set-and-restore dance of os.umask(), which is not thread-safe.
     try:
         with open("/proc/self/status", encoding="ascii") as f:
             for line in f:
                 if line.startswith("Umask:"):
-                    return 0o666 & ~int(line.split()[1], 8)
+                    return base & ~int(line.split()[1], 8)
     except (OSError, ValueError, IndexError):
         pass
     mask = os.umask(0o022)
     os.umask(mask)
-    return 0o666 & ~mask
+    return base & ~mask
 
 
 def _as_output_error(e: BaseException, target: Path) -> BaseException:
@@ -271,6 +272,8 @@ def atomic_folder(path: str | os.PathLike[str], stale: str = "*") -> Iterator[Pa
                 os.replace(f, target / f.name)
             tmp.rmdir()
         else:
+            # mkdtemp creates 0700: a new folder gets the mode os.mkdir would give it
+            os.chmod(tmp, _default_mode(0o777))
             os.replace(tmp, target)
     except BaseException as e:
         shutil.rmtree(tmp, ignore_errors=True)
