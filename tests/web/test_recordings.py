@@ -68,6 +68,10 @@ def test_recording_errors_are_4xx(client, recording):
     assert r.status_code == 422 and "alpha" in r.json()["error"]
     r = client.post(URL, json={"text": TEXT})
     assert r.status_code == 415
+    # a request-wide error reads like /speak's, once (it was "request: request: Value error, ...")
+    r = _post(client, audio, {})
+    assert r.status_code == 422
+    assert r.json()["error"] == "request: give exactly one of 'text' or 'pinyin'", r.json()
 
 
 def test_recording_limits(make_client, recording):

@@ -43,8 +43,9 @@ def router(svc: Service, models: Models) -> APIRouter:
             req = models.speak.model_validate_json(request)
         except ValidationError as exc:
             err = exc.errors()[0]
-            where = ".".join(str(x) for x in err.get("loc", ())) or "request"
-            raise ApiError(422, f"request: {where}: {err.get('msg', 'invalid')}") from None
+            msg = str(err.get("msg", "invalid")).removeprefix("Value error, ")
+            where = ".".join(str(x) for x in err.get("loc", ()))
+            raise ApiError(422, f"request: {where}: {msg}" if where else f"request: {msg}") from None
         svc.check_length(req, lim.max_text_chars)
         tmp = svc.upload_path()
         hasher = svc.ids.hasher("recording")
