@@ -294,3 +294,27 @@ def test_missing_and_binary_files(tmp_path):
         read_fap(tmp_path / "b.fap")
     with pytest.raises(DataFileError, match="directory"):
         read_fap(tmp_path)
+
+
+def test_the_masks_the_readme_lists(tmp_path):
+    # README's .fap row said "the 28 viseme FAPs plus the eyelids 19-22", but the default mode
+    # also writes the motion stage's FAPs (QA): the row now lists them; this keeps it true.
+    from ttvs import pipeline
+
+    sp = pipeline.speak("你好世界", engine="silent")
+    viseme = set(range(3, 15)) | {16, 17} | set(range(44, 48)) | set(range(51, 61))
+    assert len(viseme) == 28
+    cases = {
+        "default": (
+            pipeline.AnimationParams(),
+            viseme | set(range(19, 27)) | set(range(31, 43)) | {48, 49, 50},
+        ),  # fmt: skip
+        "still": (pipeline.AnimationParams(still=True), viseme | set(range(19, 23))),
+        "paper": (pipeline.AnimationParams(paper=True), viseme | set(range(19, 23))),
+        "still, no blink": (pipeline.AnimationParams(still=True, blink=False), viseme),
+    }
+    for what, (params, want) in cases.items():
+        out = tmp_path / "m.fap"
+        pipeline.write_outputs(pipeline.animate(sp, params), fap=out)
+        flags = out.read_text().splitlines()[1].split()
+        assert {i + 1 for i, f in enumerate(flags) if f == "1"} == want, what
