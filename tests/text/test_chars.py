@@ -178,6 +178,14 @@ def test_other_characters_are_skipped_with_a_warning(
         analyze(other)
 
 
+def test_the_warning_quotes_the_skipped_words_as_typed(caplog: pytest.LogCaptureFixture) -> None:
+    # it quoted the distinct letters run together: "such as 'iPhoner'" for iPhone ... Pro (QA)
+    with caplog.at_level(logging.WARNING):
+        assert pinyin("iPhone 15 Pro 很贵") == "shi2 wu3 hen3 gui4"
+    (msg,) = [r.getMessage() for r in caplog.records]
+    assert "skipped 9 non-Chinese character(s) such as 'iPhone', 'Pro':" in msg, msg
+
+
 # --- the same through the CLI and the web (issue 9 repros) -------------------------------------
 
 

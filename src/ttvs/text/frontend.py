@@ -129,6 +129,8 @@ def analyze(text: str) -> tuple[Syllable, ...]:
     out: list[Syllable] = []
     strength: Break | None = None  # the pending break after out[-1]
     skipped: list[str] = []
+    runs: list[str] = []  # the skipped characters as the runs the user typed ("iPhone", "Pro")
+    last_skipped = False
     no_reading: list[str] = []
 
     def flush(brk: Break) -> None:
@@ -137,6 +139,7 @@ def analyze(text: str) -> tuple[Syllable, ...]:
 
     pending: tuple[str, str, bool] | None = None
     for ch, reading, word_end in _readings(norm):
+        was_skipped, last_skipped = last_skipped, False
         if HANZI_RE.fullmatch(ch) and reading is not None:
             if pending is not None:
                 out.append(_syllable(pending[0], pending[1], strength or Break.NONE))
@@ -147,7 +150,15 @@ def analyze(text: str) -> tuple[Syllable, ...]:
         else:
             brk = _mark_strength(ch)
         if brk is None:
-            (no_reading if HANZI_RE.fullmatch(ch) else skipped).append(ch)
+            if HANZI_RE.fullmatch(ch):
+                no_reading.append(ch)
+            else:
+                skipped.append(ch)
+                if was_skipped:
+                    runs[-1] += ch
+                else:
+                    runs.append(ch)
+                last_skipped = True
             brk = Break.WORD
         if pending is not None:
             flush(brk)
@@ -155,9 +166,9 @@ def analyze(text: str) -> tuple[Syllable, ...]:
         out.append(_syllable(pending[0], pending[1], strength or Break.WORD))
     if skipped:
         log.warning(
-            "skipped %d non-Chinese character(s) such as %r: Latin letters and other scripts "
+            "skipped %d non-Chinese character(s) such as %s: Latin letters and other scripts "
             "are not read",
-            len(skipped), "".join(dict.fromkeys(skipped))[:20],
+            len(skipped), ", ".join(repr(r[:20]) for r in list(dict.fromkeys(runs))[:3]),
         )  # fmt: skip
     if no_reading:
         log.warning(
