@@ -7,6 +7,7 @@ A screenshot goes to ``out/web-e2e.png``.
 
 from __future__ import annotations
 
+import os
 import socket
 import threading
 import time
@@ -76,6 +77,9 @@ def page(tmp_path):
         )
         try:
             pg = ctx.new_page()
+            throttle = float(os.environ.get("TTVS_BROWSER_THROTTLE", "0"))
+            if throttle > 1:  # reproduce a loaded machine: the page's CPU this many times slower
+                ctx.new_cdp_session(pg).send("Emulation.setCPUThrottlingRate", {"rate": throttle})
             errors: list[str] = []
             pg.on("pageerror", lambda e: errors.append(str(e)))
             pg.errors = errors
@@ -100,15 +104,23 @@ def page(tmp_path):
             ctx.close()
 
 
-# Samples the mouth region and the highlighted syllable every 60 ms while the page plays.
+# Waits for the playback to start, then samples the mouth region and the highlighted syllable on
+# every frame the page draws while it plays (at least 4 samples). Run it through
+# ``speak_and_watch`` (armed before the click): evaluated after the playback started, it used to
+# miss most of a short utterance on a loaded machine (the page's clock is the wall clock), and a
+# sample every 60 ms of a timer saw fewer frames than the page drew.
 _WATCH = """async () => {
   const st = window.ttvs, cv = document.getElementById('face');
   const ctx = cv.getContext('2d');
+  const w0 = performance.now();
+  while (!st.playing && !st.error && performance.now() - w0 < 180000) {
+    await new Promise(r => setTimeout(r, 4));
+  }
   const [x, y, w, h] = st.mouthRect.map(Math.round);
   const out = {sums: [], syl: [], clock: [], t: []};
   const t0 = performance.now();
-  while (performance.now() - t0 < 20000) {
-    await new Promise(r => setTimeout(r, 60));
+  while (performance.now() - t0 < 60000) {
+    await new Promise(r => requestAnimationFrame(r));
     const d = ctx.getImageData(x, y, w, h).data;
     let s = 0;
     for (let i = 0; i < d.length; i += 4) s += d[i] + d[i + 1] + d[i + 2];
@@ -124,6 +136,13 @@ _WATCH = """async () => {
 }"""
 
 
+def speak_and_watch(page, button: str = "#speak") -> dict:
+    """Click ``button`` with the watcher already waiting in the page; its observations."""
+    page.evaluate(f"() => {{ window.__watch = ({_WATCH})(); }}")
+    page.click(button)
+    return page.evaluate("() => window.__watch")
+
+
 def test_page_speaks_in_the_browser(server, page):
     page.goto(server + "/")
     page.wait_for_function("window.ttvs && window.ttvs.ready && window.ttvs.face", timeout=30000)
@@ -131,11 +150,7 @@ def test_page_speaks_in_the_browser(server, page):
     engines = page.eval_on_selector_all("#engine option", "els => els.map(e => e.value)")
     assert "silent" in engines
     page.fill("#text", SENTENCE)
-    page.click("#speak")
-    page.wait_for_function("window.ttvs.playing || window.ttvs.error", timeout=60000)
-    assert page.evaluate("window.ttvs.error") is None
-    obs = page.evaluate(_WATCH)
-
+    obs = speak_and_watch(page)
     assert obs["error"] is None
     # the mouth region changes during playback (several distinct pictures, a real difference)
     sums = obs["sums"]
@@ -270,14 +285,14 @@ def test_page_clock_falls_back_when_audio_cannot_play(server, page):
     page.goto(server + "/")
     page.wait_for_function("window.ttvs && window.ttvs.ready && window.ttvs.face", timeout=30000)
     page.select_option("#engine", "fastspeech2")
-    page.select_option("#speed", "0.5")
+    # a quarter speed: on a loaded machine the page draws a frame every few hundred ms of its
+    # wall clock, and at 0.5x this utterance was over in a handful of frames
+    page.select_option("#speed", "0.25")
     page.fill("#text", "你好，世界。")
-    page.click("#speak")
-    page.wait_for_function("window.ttvs.playing", timeout=60000)
-    obs = page.evaluate(_WATCH)
+    obs = speak_and_watch(page)
     assert obs["error"] is None
     assert set(obs["clock"]) == {"timer"}
-    assert page.evaluate("document.getElementById('audio').playbackRate") == 0.5
+    assert page.evaluate("document.getElementById('audio').playbackRate") == 0.25
     assert "timed by the page" in page.text_content("#clock-note")
     seen = [i for i in obs["syl"] if i >= 0]
     assert len(set(seen)) >= 3 and seen == sorted(seen), obs["syl"]
@@ -336,11 +351,11 @@ def test_page_works_under_its_content_security_policy(server, page):
     assert "script-src 'self'" in csp and "frame-ancestors 'none'" in csp
     page.wait_for_function("window.ttvs && window.ttvs.ready && window.ttvs.face", timeout=30000)
     # the neural voice: its audio is played from a blob: URL
-    page.fill("#text", "你好。")
-    page.click("#speak")
-    page.wait_for_function("window.ttvs.playing || window.ttvs.error", timeout=60000)
-    assert page.evaluate("window.ttvs.error") is None
-    obs = page.evaluate(_WATCH)
+    # a sentence at a quarter speed, so that a loaded machine still draws it in many frames
+    # (你好。 at 1x was over in two or three)
+    page.fill("#text", SENTENCE)
+    page.select_option("#speed", "0.25")
+    obs = speak_and_watch(page)
     assert obs["error"] is None and len({round(s, 1) for s in obs["sums"]}) >= 3
     # a streamed text, and the offline API reader
     page.select_option("#engine", "silent")
@@ -353,10 +368,13 @@ def test_page_works_under_its_content_security_policy(server, page):
     assert not page.errors, page.errors
     # and the policy is enforced: an inline script is refused
     page.goto(server + "/")
-    page.evaluate(
-        """() => { const s = document.createElement('script');
-                   s.textContent = 'window.inlineRan = true'; document.body.appendChild(s); }"""
-    )
+    # the violation's console message comes after the evaluate's answer: wait for it (it was
+    # looked for at once, and missed on a loaded machine)
+    with page.expect_console_message(lambda m: "Content Security Policy" in m.text, timeout=30000):
+        page.evaluate(
+            """() => { const s = document.createElement('script');
+                       s.textContent = 'window.inlineRan = true'; document.body.appendChild(s); }"""
+        )
     assert page.evaluate("window.inlineRan") is None
     assert page.csp_violations
 
@@ -421,4 +439,63 @@ def test_labels_do_not_wrap_word_by_word_on_a_phone(server, page):
     assert page.evaluate("document.documentElement.scrollWidth") <= 390
     box = page.locator("#recording").bounding_box()
     assert box["x"] + box["width"] <= 390
+    assert not page.errors, page.errors
+
+
+def test_page_timer_starts_at_the_first_drawn_frame(server, page):
+    # Without audio the page's timer clock started when Speak's answer arrived; on a loaded
+    # machine the page then took seconds to lay out and draw its first frame, and the animation
+    # began seconds into the utterance (QA: the flaky clock and CSP tests saw the end only).
+    # A stall of 1.5 s before the first frame is simulated in requestAnimationFrame.
+    page.add_init_script(
+        """(() => {
+          const raf = window.requestAnimationFrame.bind(window);
+          window.__stallMs = 0;
+          window.requestAnimationFrame = (cb) => raf((ts) => {
+            if (window.__stallMs && window.ttvs && window.ttvs.playing) {
+              const end = performance.now() + window.__stallMs;
+              window.__stallMs = 0;
+              while (performance.now() < end) {}
+            }
+            cb(ts);
+          });
+        })()"""
+    )
+    page.goto(server + "/")
+    page.wait_for_function("window.ttvs && window.ttvs.ready && window.ttvs.face", timeout=30000)
+    page.select_option("#engine", "silent")
+    page.fill("#text", SENTENCE)
+    page.evaluate(
+        """() => { window.__first = (async () => {
+          const st = window.ttvs, n0 = st.frameCount;
+          window.__stallMs = 1500;  // in the first animation frame once it plays
+          while (st.frameCount === n0) await new Promise((r) => setTimeout(r, 2));
+          const t1 = st.t, p1 = performance.now();
+          while (st.frameCount < n0 + 2) await new Promise((r) => setTimeout(r, 2));
+          return [t1, st.t, (performance.now() - p1) / 1000];
+        })(); }"""
+    )
+    page.click("#speak")
+    first, second, wall_s = page.evaluate("() => window.__first")
+    assert first < 0.1, first  # the first frame shows the start (was 1.5 s in)
+    assert second <= first + wall_s + 0.05, (first, second, wall_s)  # then it runs on time
+    assert not page.errors, page.errors
+
+
+def test_mp4_download_follows_the_view(server, page):
+    # the MP4 link was the face alone whatever the page showed (QA)
+    page.goto(server + "/")
+    page.wait_for_function("window.ttvs && window.ttvs.ready && window.ttvs.face", timeout=30000)
+    page.select_option("#engine", "silent")
+    page.fill("#text", "你好")
+    page.click("#speak")
+    page.wait_for_function("window.ttvs.chunks.length === 1", timeout=60000)
+    assert "view=" not in page.get_attribute("#dl-mp4", "href")
+    page.select_option("#view", "both")
+    assert "view=both" in page.get_attribute("#dl-mp4", "href")
+    page.select_option("#view", "side")
+    href = page.get_attribute("#dl-mp4", "href")
+    assert "view=side" in href and "download=true" in href
+    page.select_option("#view", "front")
+    assert "view=" not in page.get_attribute("#dl-mp4", "href")
     assert not page.errors, page.errors

@@ -7,7 +7,7 @@ import soundfile as sf
 from ttvs import pipeline, speech
 from ttvs.types import SpeechOptions
 
-from .test_browser import _WATCH, page, pytestmark, server  # noqa: F401 (fixtures)
+from .test_browser import page, pytestmark, server, speak_and_watch  # noqa: F401 (fixtures)
 
 TEXT = "你好，欢迎你。"
 
@@ -22,16 +22,13 @@ def test_page_speaks_a_recording(server, page, tmp_path):  # noqa: F811
     page.wait_for_function("window.ttvs && window.ttvs.ready && window.ttvs.face", timeout=30000)
     page.fill("#text", TEXT)
     page.set_input_files("#recording", str(rec))
-    page.click("#speak-recording")
-    page.wait_for_function("window.ttvs.playing || window.ttvs.error", timeout=60000)
-    assert page.evaluate("window.ttvs.error") is None
+    obs = speak_and_watch(page, "#speak-recording")
+    assert obs["error"] is None
     assert page.evaluate("window.ttvs.result.engine") == "aligned"
     n = page.evaluate("window.ttvs.result.syllables.length")
     assert n == len(pipeline.syllables(TEXT))
     conf = page.evaluate("window.ttvs.result.syllables.map(s => s.confidence)")
     assert all(0 <= c <= 1 for c in conf)
-    obs = page.evaluate(_WATCH)
-    assert obs["error"] is None
     assert max(obs["sums"]) - min(obs["sums"]) > 2.0, obs["sums"]  # the mouth moves
     # the page plays the recording itself: the result's WAV
     assert page.evaluate("window.ttvs.result.audio_url").endswith(".wav")

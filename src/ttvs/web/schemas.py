@@ -223,7 +223,7 @@ def build_models(limits: Limits) -> Models:
     video = create_model(
         "VideoRequest",
         __base__=speak,
-        __doc__="A SpeakRequest plus the video's container, size, face and framing.",
+        __doc__="A SpeakRequest plus the video's container, size, face, framing and view.",
         __module__=__name__,
         format=(
             Literal["mp4", "webm"],
@@ -243,6 +243,15 @@ def build_models(limits: Limits) -> Models:
                 pipeline.DEFAULT_FRAMING,
                 description="How much of the photo the video shows: portrait (head and "
                 "shoulders), photo (the whole photo) or mouth (the lower face).",
+            ),
+        ),
+        view=(
+            Literal[pipeline.VIEWS],  # type: ignore[valid-type]
+            Field(
+                "front",
+                description="front (the face), side (the midsagittal drawing of lips, teeth, "
+                "tongue, palate and velum) or both side by side: the frame is then twice as "
+                "wide as size.",
             ),
         ),
     )

@@ -291,14 +291,17 @@ class Service:
         face_id: str | None = None,
         size: int = 512,
         framing: str = pipeline.DEFAULT_FRAMING,
+        view: str = "front",
     ) -> Path:
         """Write one result file (runs in a worker for video)."""
         key = {"id": res.id, "face": face_id, "size": size}
         if framing != pipeline.DEFAULT_FRAMING:
             key["framing"] = framing
+        if view != "front":
+            key["view"] = view
         name = (
             f"{res.id}.{ext}"
-            if face_id is None and size == 512 and framing == pipeline.DEFAULT_FRAMING
+            if face_id is None and size == 512 and key.keys() == {"id", "face", "size"}
             else f"{self.ids.of('video', key)}.{ext}"
         )
         final = self.files.path(name)
@@ -315,7 +318,13 @@ class Service:
             elif ext in ("mp4", "webm"):
                 self._check_video_length(res)
                 pipeline.write_video(
-                    anim, self.face(face_id), tmp, size=size, progress=False, framing=framing
+                    anim,
+                    self.face(face_id),
+                    tmp,
+                    size=size,
+                    progress=False,
+                    framing=framing,
+                    view=view,
                 )
             else:  # every other registered format, through its exporter
                 try:
@@ -333,13 +342,14 @@ class Service:
         face_id: str | None = None,
         size: int = 512,
         framing: str = pipeline.DEFAULT_FRAMING,
+        view: str = "front",
     ) -> Path:
         if ext in ("mp4", "webm"):
             self._check_video_length(res)
-            key = f"file:{res.id}:{ext}:{face_id}:{size}:{framing}"
+            key = f"file:{res.id}:{ext}:{face_id}:{size}:{framing}:{view}"
             return await self.run(
                 key,
-                lambda: self.write_file(res, ext, face_id, size, framing),
+                lambda: self.write_file(res, ext, face_id, size, framing, view),
                 self.limits.video_timeout_s,
             )
         return await asyncio.to_thread(self.write_file, res, ext)

@@ -45,7 +45,7 @@ def router(svc: Service, models: Models) -> APIRouter:
             err = exc.errors()[0]
             msg = str(err.get("msg", "invalid")).removeprefix("Value error, ")
             where = ".".join(str(x) for x in err.get("loc", ()))
-            raise ApiError(422, f"request: {where}: {msg}" if where else f"request: {msg}") from None
+            raise ApiError(422, f"request: {where + ': ' if where else ''}{msg}") from None
         svc.check_length(req, lim.max_text_chars)
         tmp = svc.upload_path()
         hasher = svc.ids.hasher("recording")

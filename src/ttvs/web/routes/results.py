@@ -33,6 +33,11 @@ def router(svc: Service, models: Models) -> APIRouter:
             pipeline.DEFAULT_FRAMING,
             description="videos: portrait (head and shoulders), photo or mouth (lower face)",
         ),
+        view: Literal[pipeline.VIEWS] = Query(  # type: ignore[valid-type]
+            "front",
+            description="videos: front (the face), side (the midsagittal drawing) or both "
+            "side by side (twice as wide)",
+        ),
     ) -> FileResponse:
         media = media_types()  # the registry's formats now, incl. any registered after import
         m = result_re().fullmatch(name)
@@ -47,6 +52,7 @@ def router(svc: Service, models: Models) -> APIRouter:
             m["ext"],
             face_id if video else None,
             framing=framing if video else pipeline.DEFAULT_FRAMING,
+            view=view if video else "front",
         )
         return FileResponse(
             path,

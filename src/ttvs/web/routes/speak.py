@@ -120,7 +120,7 @@ def router(svc: Service, models: Models) -> APIRouter:
         if req.face_id is not None:
             svc.check_face(req.face_id)  # 404 now rather than after synthesis
         res = await svc.result(req.key_body())
-        path = await svc.result_file(res, req.format, req.face_id, req.size, req.framing)
+        path = await svc.result_file(res, req.format, req.face_id, req.size, req.framing, req.view)
         return FileResponse(
             path, media_type=MEDIA_TYPES[req.format], filename=f"ttvs-{res.id}.{req.format}"
         )

@@ -32,7 +32,7 @@ const state = {
   cur: -1,           // the chunk whose audio is playing
   streamDone: false,
   playing: false,
-  clock: { mode: "none", t0: 0, lastAudioT: -1, lastAudioChange: 0 },
+  clock: { mode: "none", t0: 0, lastAudioT: -1, lastAudioChange: 0, startAt: null },
   frameCount: 0,
   framing: null,     // the framing shown (see applyFraming): canvas = photo * scale + (ox, oy)
   scale: 1, ox: 0, oy: 0, viewOffset: [0, 0],
@@ -1394,6 +1394,12 @@ async function startChunk(i, local) {
 
 function tick() {
   if (!state.playing) return;
+  // The timer starts with the first frame drawn, not when play() was called: laying out a new
+  // answer and drawing its first frame can take seconds on a loaded machine or a slow phone,
+  // and the animation then began that far into the utterance (the audio clock, once it runs,
+  // takes over from the timer anyway).
+  const c = state.clock, first = c.startAt !== null;
+  if (first && c.mode === "timer") anchor(c.startAt);
   let t = now();
   const ch = state.chunks[state.cur];
   if (ch && t >= ch.offset + ch.duration) {
@@ -1413,6 +1419,10 @@ function tick() {
   highlight(t);
   drawCursors(t);
   state.t = t;
+  if (first) {
+    if (c.mode === "timer") anchor(t);  // the next frame follows on from this one
+    c.startAt = null;
+  }
   if (state.playing) requestAnimationFrame(tick);
   else { $("replay").disabled = false; audio.pause(); }
 }
@@ -1422,6 +1432,7 @@ function play(from = 0) {
   const wasPlaying = state.playing;
   state.playing = true;
   const ch = chunkAt(from);
+  if (!wasPlaying) state.clock.startAt = from;
   startChunk(ch.index, Math.max(0, from - ch.offset));
   if (!wasPlaying) requestAnimationFrame(tick);
 }
@@ -1480,6 +1491,10 @@ function setDownloads(r, sentence = -1) {
   let mp4 = own && r.video_url ? `${r.video_url}?face_id=${state.face.id}` : r.video_url;
   if (mp4 && state.framing && state.framing !== state.face.defaultFraming) {
     mp4 += (mp4.includes("?") ? "&" : "?") + `framing=${state.framing}`;
+  }
+  // the MP4 shows what the page shows: the side view, or both side by side
+  if (mp4 && viewMode() !== "front") {
+    mp4 += (mp4.includes("?") ? "&" : "?") + `view=${viewMode()}`;
   }
   const links = { "dl-mp4": mp4, "dl-wav": r.audio_url, "dl-fap": r.fap_url,
                   "dl-json": r.json_url, "dl-textgrid": r.textgrid_url };
@@ -1663,6 +1678,7 @@ async function init() {
     $(id).addEventListener("change", () => {
       applyView();
       if (!state.playing && state.chunks.length) drawViews(state.t || 0);
+      refreshDownloads();
     });
   }
   applyView();
