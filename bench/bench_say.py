@@ -145,48 +145,116 @@ def _ssim(a: np.ndarray, b: np.ndarray) -> float:
     return float(s.mean())
 
 
+def _mouth_box(face, size: int) -> tuple[slice, slice]:
+    """Rows and columns of the lips' box (+ 24 px: the head moves) in the portrait frame."""
+    from ttvs import face as face_mod
+    from ttvs import render
+
+    r = render.Renderer(face, size=size, crop=pipeline.framing_crop(face, "portrait"))
+    v = r.to_output(face_mod.deformer(face)(np.zeros(68)))
+    lips = v[np.concatenate([r.mouth.lips.upper, r.mouth.lips.lower])]
+    (x0, y0), (x1, y1) = lips.min(axis=0) - 24, lips.max(axis=0) + 24
+    y0, x0 = max(int(y0) // 2 * 2, 0), max(int(x0) // 2 * 2, 0)
+    return slice(y0, int(y1) // 2 * 2 + 2), slice(x0, int(x1) // 2 * 2 + 2)
+
+
+def _psnr(a: np.ndarray, b: np.ndarray) -> float:
+    mse = np.mean((a.astype(np.float64) - b.astype(np.float64)) ** 2)
+    return float(10 * np.log10(255**2 / max(mse, 1e-10)))
+
+
+#: libx264 settings compared: name, preset, ``x264-params`` after the shared chroma offset, CRF
+ENCODER_CONFIGS = (
+    ("superfast + mbtree (before)", "superfast", "mbtree=1:rc-lookahead=10", 20),
+    ("superfast + mbtree, no B (default)", "superfast", "mbtree=1:rc-lookahead=10:bframes=0", 20),
+    ("the same, CRF 21", "superfast", "mbtree=1:rc-lookahead=10:bframes=0", 21),
+    ("the same, 1 thread", "superfast", "mbtree=1:rc-lookahead=10:bframes=0:threads=1", 20),
+    ("superfast", "superfast", "", 20),
+    ("ultrafast + mbtree", "ultrafast", "mbtree=1:rc-lookahead=10", 20),
+    ("ultrafast", "ultrafast", "", 20),
+    ("veryfast", "veryfast", "", 20),
+    ("veryfast, no B", "veryfast", "bframes=0", 20),
+    ("superfast + mbtree, no B, fastdecode", "superfast",
+     "mbtree=1:rc-lookahead=10:bframes=0:no-cabac=1:no-deblock=1", 20),
+)  # fmt: skip
+
+
+def _encode_yuv(path: Path, yuv: list[np.ndarray], preset: str, params: str, crf: int) -> float:
+    """CPU seconds (all threads) to encode ``yuv`` with libx264."""
+    import av
+
+    h, w = yuv[0].shape[0] * 2 // 3, yuv[0].shape[1]
+    with av.open(str(path), "w", format="mp4") as c:
+        vs = c.add_stream("libx264", rate=25)
+        vs.pix_fmt, vs.width, vs.height = "yuv420p", w, h
+        x264 = ":".join(p for p in ("chroma-qp-offset=-4", params) if p)
+        vs.options = {"crf": str(crf), "preset": preset, "x264-params": x264}
+        c0 = time.process_time()
+        for k, y in enumerate(yuv):
+            vf = av.VideoFrame.from_ndarray(y, format="yuv420p")
+            vf.pts, vf.time_base = k, Fraction(1, 25)
+            c.mux(vs.encode(vf))
+        c.mux(vs.encode(None))
+        return time.process_time() - c0
+
+
 def encoders(text: str, out: Path, face) -> None:
+    """libx264 settings on the paragraph's frames: CPU, size, quality (whole frame and mouth),
+    and whether two encodes of the same frames in this process give the same bytes."""
     import av
 
     anim = pipeline.animate(pipeline.speak(text))
-    frames = list(pipeline.view_frames(anim, face, size=512))[:200]
+    frames = list(pipeline.view_frames(anim, face, size=512))
     yuv = [video.rgb_to_yuv420p(f) for f in frames]
     h, w = frames[0].shape[:2]
-    q = "chroma-qp-offset=-4"
-    configs = [
-        ("veryfast (the old default)", {"preset": "veryfast", "x264-params": q}),
-        ("superfast", {"preset": "superfast", "x264-params": q}),
-        ("superfast + mbtree (default)", dict(video._X264_OPTIONS)),
-        ("ultrafast", {"preset": "ultrafast", "x264-params": q}),
-        ("ultrafast + mbtree", {"preset": "ultrafast", "x264-params": q + ":mbtree=1"}),
-        ("faster", {"preset": "faster", "x264-params": q}),
-        ("medium", {"preset": "medium", "x264-params": q}),
-        ("veryfast tune=animation", {"preset": "veryfast", "tune": "animation", "x264-params": q}),
-    ]
-    print(f"libx264 on {len(yuv)} frames of {w} x {h} (CRF 20), decoded luma vs the input:")
-    for name, opts in configs:
-        opts = {"crf": "20", **opts}
-        with av.open(str(out), "w", format="mp4") as c:
-            vs = c.add_stream("libx264", rate=25)
-            vs.pix_fmt, vs.width, vs.height, vs.options = "yuv420p", w, h, opts
-            c0 = time.process_time()
-            for k, y in enumerate(yuv):
-                vf = av.VideoFrame.from_ndarray(y, format="yuv420p")
-                vf.pts, vf.time_base = k, Fraction(1, 25)
-                c.mux(vs.encode(vf))
-            c.mux(vs.encode(None))
-            t = time.process_time() - c0
+    rows, cols = _mouth_box(face, 512)
+    tiny = [video.rgb_to_yuv420p(np.ascontiguousarray(f[rows, cols][:64, :64])) for f in frames]
+    print(
+        f"libx264 on {len(yuv)} frames of {w} x {h}, CRF 20 unless said, chroma QP offset -4; "
+        f"quality of the decoded planes against the encoder's input, over every 5th frame; "
+        f"mouth: rows {rows.start}-{rows.stop}, columns {cols.start}-{cols.stop}; "
+        f"same bytes: 6 encodes of 64 x 64 mouth crops in one process"
+    )
+    print(
+        f"      {'':36s} {'CPU ms/frame':>12s} {'kbit/s':>7s} {'PSNR-Y':>7s} {'SSIM-Y':>7s} "
+        f"{'mouth Y':>7s} {'mouth UV':>8s} {'same bytes':>10s}"
+    )
+    for name, preset, params, crf in ENCODER_CONFIGS:
+        t = min(_encode_yuv(out, yuv, preset, params, crf) for _ in range(2))
         kbps = os.path.getsize(out) * 8 / 1000 / (len(yuv) / 25)
         with av.open(str(out)) as c:
-            dec = [f.to_ndarray()[:h].astype(np.float64) for f in c.decode(video=0)]
-        ref = [y[:h].astype(np.float64) for y in yuv]
-        idx = range(0, len(dec), 10)
-        psnr = np.mean([10 * np.log10(255**2 / np.mean((dec[k] - ref[k]) ** 2)) for k in idx])
-        ssim = np.mean([_ssim(dec[k], ref[k]) for k in idx])
+            dec = [f.to_ndarray() for f in c.decode(video=0)]
+        idx = range(0, len(dec), 5)
+        y_ = [(dec[k][:h], yuv[k][:h]) for k in idx]
+        psnr = np.mean([_psnr(a, b) for a, b in y_])
+        ssim = np.mean([_ssim(a.astype(np.float64), b.astype(np.float64)) for a, b in y_])
+        m_y = np.mean([_psnr(a[rows, cols], b[rows, cols]) for a, b in y_])
+        cr, cc = slice(rows.start // 2, rows.stop // 2), slice(cols.start // 2, cols.stop // 2)
+
+        def uv(a, cr=cr, cc=cc):
+            p = a[h:].reshape(2, h // 2, w // 2)
+            return p[:, cr, cc]
+
+        m_uv = np.mean([_psnr(uv(dec[k]), uv(yuv[k])) for k in idx])
+        tiny_out = out.with_suffix(".tiny.mp4")
+        digests = set()
+        for _ in range(6):
+            _encode_yuv(tiny_out, tiny, preset, params, crf)
+            digests.add(tiny_out.read_bytes())
         print(
-            f"      {name:30s} {1e3 * t / len(yuv):5.2f} ms CPU/frame  {kbps:5.0f} kbit/s  "
-            f"PSNR-Y {psnr:.2f} dB  SSIM-Y {ssim:.4f}"
+            f"      {name:36s} {1e3 * t / len(yuv):12.2f} {kbps:7.0f} {psnr:7.2f} {ssim:7.4f} "
+            f"{m_y:7.2f} {m_uv:8.2f} {'yes' if len(digests) == 1 else f'no ({len(digests)})':>10s}"
         )
+
+
+def aac(text: str, out: Path) -> None:
+    """CPU of the AAC encoder alone (the audio of the paragraph)."""
+    sp = pipeline.speak(text)
+    c0 = time.process_time()
+    video.write_video(out.with_suffix(".wav.mp4"), [np.zeros((16, 16, 3), np.uint8)], fps=25,
+                      audio=sp.audio, sample_rate=sp.sample_rate, progress=False)  # fmt: skip
+    print(f"AAC + one tiny frame: {time.process_time() - c0:.3f} CPU s for "
+          f"{sp.timeline.duration_s:.2f} s of audio")  # fmt: skip
 
 
 def main() -> None:
@@ -201,6 +269,7 @@ def main() -> None:
         out = Path(tmp) / "say.mp4"
         if args.encoders:
             encoders(args.text, out, face)
+            aac(args.text, out)
             return
         d = warm(args.text, out, face)
         stages(args.text, out, face)

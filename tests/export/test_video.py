@@ -197,9 +197,8 @@ def _packets(path) -> list[bytes]:
 @pytest.mark.parametrize("ext", ["mp4", "webm", "gif"])
 def test_the_encoder_thread_writes_the_same_bytes_as_inline(tmp_path, ext, monkeypatch):
     """Converting and encoding on a second thread changes nothing the encoders get, also when
-    the producer reuses one buffer for every frame: the same frames in the same order (MP4:
-    x264 itself can vary a few bits between encodes in one process, with or without the
-    thread, so its inputs are compared), the same bytes (GIF) or packets (WebM)."""
+    the producer reuses one buffer for every frame: the same frames in the same order and the
+    same bytes (MP4: its inputs are compared too, GIF), the same packets (WebM)."""
     from ttvs.export import video
 
     real = video.rgb_to_yuv420p
@@ -222,10 +221,29 @@ def test_the_encoder_thread_writes_the_same_bytes_as_inline(tmp_path, ext, monke
         elif ext == "webm":
             runs.append(_packets(out))
         else:
-            runs.append(seen)
+            runs.append((seen, out.read_bytes()))
     assert runs[0] == runs[1]
     if ext == "mp4":  # every frame its own (a shared buffer would repeat the last one)
-        assert len(runs[0]) == 40 and len(set(runs[0])) > 20
+        assert len(runs[0][0]) == 40 and len(set(runs[0][0])) > 20
+
+
+def test_the_same_frames_give_the_same_mp4_bytes_every_time(tmp_path):
+    """Encodes of the same frames in one process are byte-identical (batch outputs are compared
+    with single commands' byte for byte). With B-frames and mbtree x264 read memory it had not
+    written: 64 px frames gave 2-4 different files in 10 encodes (1 in 40 at 144 x 64)."""
+    from ttvs.export import video
+
+    frames = list(_frames(40))
+    files = set()
+    for k in range(10):
+        video.ENCODE_THREAD = bool(k % 2)  # threaded or not: the same bytes
+        try:
+            out = write_video(tmp_path / f"{k}.mp4", frames, fps=25.0, audio=_audio(1.5),
+                              sample_rate=SR, progress=False)  # fmt: skip
+        finally:
+            video.ENCODE_THREAD = True
+        files.add(out.read_bytes())
+    assert len(files) == 1
 
 
 def test_an_encoder_thread_error_stops_the_writer_and_leaves_nothing(tmp_path, monkeypatch):

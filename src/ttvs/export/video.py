@@ -4,7 +4,8 @@ The format comes from the path:
 
 ======================  ==================================================================
 ``OUT.mp4``             H.264 High (libx264, yuv420p BT.709 limited range, preset superfast
-                        with macroblock-tree rate control, CRF 20, chroma QP offset -4) + AAC
+                        with macroblock-tree rate control, no B-frames, CRF 20, chroma QP
+                        offset -4) + AAC (FFmpeg's "fast" coder)
 ``OUT.webm``            VP9 (libvpx-vp9, realtime, yuv420p BT.709) + Opus audio (48 kHz)
 ``OUT.gif``             animated GIF (no audio)
 ``OUT/``, ``OUT``       a folder of ``frame_00000.png`` ... (a directory, a path ending in
@@ -31,7 +32,7 @@ is left behind.
 
 The RGB -> YUV conversion and the encoder run on a second thread while the caller's thread
 produces the next frames (a queue of at most 8 frames between them); the file is the same, byte
-for byte, as when everything runs on one thread.
+for byte, as when everything runs on one thread, and the same frames always give the same file.
 
 >>> video_format("out/demo.MP4"), video_format("out/frames/"), video_format("out/frames")
 ('mp4', 'png', 'png')
@@ -123,6 +124,7 @@ _CHROMA_M = (np.stack([_CB, _CR, 0.0 * _CR]) * _C_SCALE).astype(np.float32)
 _K_B = (2.0 * (1.0 - _KB) - 2.0 * _KB * (1.0 - _KB) / _KG) / 3.0
 _K_R = (2.0 * (1.0 - _KR) - 2.0 * _KR * (1.0 - _KR) / _KG) / 3.0
 _LUMA_MEAN = np.array([[_Y_SCALE / 3.0] * 3 + [16.0]], np.float32)  # (1, 4): weights + offset
+_K_SCALE = _Y_SCALE / _C_SCALE  # cb, cr are in chroma units, the correction in luma units
 _LUMA_PLAIN = np.array([[_KR * _Y_SCALE, _KG * _Y_SCALE, _KB * _Y_SCALE, 16.0]], np.float32)
 # a decoder's centre-sited bilinear 2x chroma upsampling followed by the 2 x 2 mean is, per axis,
 # the filter [1/8, 3/4, 1/8] with the edge pixel repeated (cv2's INTER_LINEAR clamps the same
@@ -146,9 +148,9 @@ def _buffers(h: int, w: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def rgb_to_yuv420p(rgb: np.ndarray, *, iterations: int = _SHARP_ITERATIONS) -> np.ndarray:
     """RGB -> planar 4:2:0 YUV, BT.709 limited range, with sharp-YUV chroma and luma.
 
-    Float32 OpenCV passes, the refinement at half resolution: about 1.5 ms per 512 x 512 frame
-    (the earlier full-resolution refinement took 2.7 ms; the results differ by at most one
-    level, from rounding).
+    One compiled pass (:mod:`ttvs.export.yuv`, numba, the GIL released), the refinement at
+    half resolution: about 0.3 ms per 512 x 512 frame (the OpenCV float32 passes it replaced
+    took 2.0-2.4 ms; the results differ by at most one level, from rounding).
 
     Parameters
     ----------
@@ -170,6 +172,23 @@ def rgb_to_yuv420p(rgb: np.ndarray, *, iterations: int = _SHARP_ITERATIONS) -> n
     >>> out.shape, int(out[0, 0]), int(out[4, 0]), int(out[5, 0])
     ((6, 4), 126, 128, 128)
     """
+    from . import yuv
+
+    x = np.ascontiguousarray(rgb, dtype=np.uint8)
+    h, w = x.shape[:2]
+    if x.ndim != 3 or x.shape[2] != 3 or h % 2 or w % 2:
+        raise ValueError(f"rgb has shape {x.shape}; expected (even height, even width, 3)")
+    bufs = getattr(_scratch, "half", None)
+    if bufs is None or bufs.shape[1:] != (h // 2, w // 2):
+        bufs = _scratch.half = np.empty((6, h // 2, w // 2), np.float32)
+    it = int(iterations)
+    luma = _LUMA_MEAN if it > 0 else _LUMA_PLAIN
+    return yuv.convert(x, _CHROMA_M[:2], luma[0], _K_B * _K_SCALE, _K_R * _K_SCALE, it, bufs)
+
+
+def _rgb_to_yuv420p_cv(rgb: np.ndarray, *, iterations: int = _SHARP_ITERATIONS) -> np.ndarray:
+    """The OpenCV float32 passes :func:`rgb_to_yuv420p` replaced (2.0-2.4 ms per 512 px
+    frame): the same arithmetic, for the benchmark and the tests."""
     import cv2
 
     x = np.asarray(rgb)
@@ -491,14 +510,22 @@ def _tag_bt709(obj) -> None:
     obj.color_trc = 1
 
 
-#: libx264 settings (measured in the README: superfast with veryfast's macroblock-tree rate
-#: control is as small and as good as veryfast for these mostly still frames, 30 % less CPU);
-#: chroma quantized 4 steps finer than luma: the red lips' edge keeps its hue
+#: libx264 settings (measured in the README with ``bench_say.py --encoders``): superfast with
+#: veryfast's macroblock-tree rate control is as small and as good as veryfast for these mostly
+#: still frames at 40 % less CPU; no B-frames: with them x264 reads memory it has not written
+#: (with mbtree), so two encodes of the same frames in one process could differ in a few bits
+#: (about 1 in 4 at 64 px, 1 in 40 at 144 x 64; never in 40 runs without B-frames, nor with
+#: glibc's MALLOC_PERTURB_ set); chroma quantized 4 steps finer than luma: the red lips' edge
+#: keeps its hue
 _X264_OPTIONS = {
     "crf": "20",
     "preset": "superfast",
-    "x264-params": "chroma-qp-offset=-4:mbtree=1:rc-lookahead=10",
+    "x264-params": "chroma-qp-offset=-4:mbtree=1:rc-lookahead=10:bframes=0",
 }
+#: FFmpeg's AAC encoder: the "fast" coder takes a third of the default's ("twoloop") CPU time
+#: for speech (0.06 against 0.18 s for 13.6 s at 24 kHz) with a closer waveform (27.5 against
+#: 24.6 dB SNR) at the same bit rate
+_AAC_OPTIONS = {"aac_coder": "fast"}
 
 
 def _video_stream(container, fmt: str, rate: Fraction, width: int, height: int):
@@ -561,6 +588,7 @@ def _audio_stream(container, fmt: str, sample_rate: int):
 
     if fmt == "mp4":
         astream = container.add_stream("aac", rate=sample_rate, layout="mono")
+        astream.options = dict(_AAC_OPTIONS)
         resampler = av.AudioResampler(format="fltp", layout="mono", rate=sample_rate)
     else:  # webm: Opus runs at 48 kHz
         astream = container.add_stream("libopus", rate=48000, layout="mono")
