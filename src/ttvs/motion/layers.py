@@ -33,11 +33,41 @@ from ttvs.motion.prosody import Prosody, analyze
 from ttvs.types import N_FAPS, Break, Gesture, TextMarks, Timeline
 
 
-def gaussian_filter1d(x: np.ndarray, sigma: float, **kwargs) -> np.ndarray:
-    """SciPy's, imported on first use (SciPy's import costs 0.2 s that 'ttvs pinyin' skips)."""
-    from scipy.ndimage import gaussian_filter1d as filt
+def gaussian_filter1d(x: np.ndarray, sigma: float, mode: str = "reflect") -> np.ndarray:
+    """SciPy's ``scipy.ndimage.gaussian_filter1d`` (truncate 4, ``reflect``), bit for bit.
 
-    return filt(x, sigma, **kwargs)
+    The same weights and the same sums in the same order as SciPy's C loop for a symmetric
+    filter (the farthest pair of samples first), in numpy: importing ``scipy.ndimage`` costs
+    0.3-0.4 s of CPU (it parses the docstrings of its functions), a fifth of a cold ``ttvs say``'s
+    start-up. ``tests/motion/test_gaussian.py`` compares the two.
+
+    Parameters
+    ----------
+    x : ndarray, shape (n,)
+    sigma : float
+        Standard deviation, samples (> 0).
+    mode : str
+        Only ``"reflect"`` (d c b a | a b c d | d c b a), SciPy's default.
+
+    Returns
+    -------
+    ndarray, float64, shape (n,)
+    """
+    if mode != "reflect":
+        raise ValueError(f"mode {mode!r}: only 'reflect' is implemented")
+    x = np.asarray(x, dtype=np.float64)
+    r = int(4.0 * float(sigma) + 0.5)
+    k = np.arange(-r, r + 1)
+    phi = np.exp(-0.5 / (sigma * sigma) * k**2)
+    w = (phi / phi.sum())[::-1]
+    if r == 0 or x.size == 0:
+        return x * w[0]
+    xp = np.pad(x, r, mode="symmetric")  # numpy's "symmetric" is SciPy's "reflect"
+    n = x.size
+    out = xp[r : r + n] * w[r]
+    for j in range(r, 0, -1):
+        out += (xp[r - j : r - j + n] + xp[r + j : r + j + n]) * w[r - j]
+    return out
 
 
 #: MPEG-4 angle unit: 1e-5 rad.
