@@ -116,3 +116,27 @@ def test_open_jaw_follows_the_audio_envelope(tmp_path):
     jaw = anim.track.values[:, 2]
     r = np.corrcoef(jaw, env_db)[0, 1]
     assert r > 0.35, r
+
+
+def test_the_video_warm_up_changes_no_byte(tmp_path, monkeypatch):
+    """``say`` loads PyAV and the kernels on a second thread during the synthesis (a new
+    process's first video): the file is the one written without it, and the thread is gone."""
+    import threading
+
+    from ttvs import pipeline
+
+    files = []
+    for warm in (True, False):
+        monkeypatch.setattr(pipeline.VideoWarmup, "_done", not warm)
+        started = []
+        real = pipeline.VideoWarmup._run
+        monkeypatch.setattr(
+            pipeline.VideoWarmup, "_run", staticmethod(lambda *a: (started.append(1), real(*a)))
+        )
+        out = tmp_path / f"{warm}.mp4"
+        ttvs.say("你好，欢迎你。", out, engine="espeak", size=128)
+        assert len(started) == int(warm)
+        files.append(out.read_bytes())
+    assert files[0] == files[1]
+    assert not [t for t in threading.enumerate() if t.name == "ttvs-warmup"]
+    assert pipeline.VideoWarmup._done  # the next video skips it

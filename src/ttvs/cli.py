@@ -636,7 +636,12 @@ def cmd_say(args: argparse.Namespace) -> int:
     _check_outputs(*_side_paths(args))
     face_model = pipeline.load_face(args.face)
     _check_face_photo(args, face_model)
-    anim = _animation(args)
+    # PyAV, the kernels and the renderer's tables load on a second core during the synthesis
+    warm = pipeline.VideoWarmup(face_model, size=args.size, framing=args.framing, view=args.view)
+    try:
+        anim = _animation(args)
+    finally:
+        warm.wait()
     _write_video(args, anim, face_model)
     # after the video: a failed run leaves no side files
     _write_side_outputs(args, anim, sound_file=args.output)

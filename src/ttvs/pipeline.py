@@ -23,6 +23,7 @@ from ttvs.errors import (
 )
 from ttvs.kernel.paths import check_distinct
 from ttvs.types import (
+    N_FAPS,
     VISEME_COLUMNS,
     VISEME_FAPS,
     ArticulatorTrack,
@@ -699,6 +700,63 @@ def write_video(
         sample_rate=sp.sample_rate,
         progress=progress,
     )
+    VideoWarmup._done = True  # everything is loaded now
+
+
+class VideoWarmup:
+    """Loads what a video needs on a second thread while the caller synthesizes the speech.
+
+    A new process pays about 0.6-0.9 s of CPU before its first frame: PyAV, SciPy's sparse
+    matrices (the deformer), numba and its cached kernels, the renderer's tables. None of it
+    depends on the speech, so :func:`say` (and ``ttvs say``) start it here first; the speech
+    engine's model calls release the GIL, so the two overlap on a second core. The thread
+    renders one throw-away face frame (an open mouth, turned head, half-closed lids) with its
+    own renderer and converts it, so every kernel a video uses is loaded; the real frames are
+    computed as without it (the same bytes). In a process that has already written a video it
+    does nothing. :meth:`wait` joins it; its errors are ignored (the real call raises them where
+    they belong).
+    """
+
+    _done = False  #: set once a warm-up or a video has loaded everything in this process
+
+    def __init__(self, face_model: Face, *, size: int, framing: str, view: str) -> None:
+        self._thread = None
+        if VideoWarmup._done or not (MIN_SIZE <= size <= MAX_SIZE):
+            return
+        import threading
+
+        args = (face_model, size, framing)
+        self._thread = threading.Thread(
+            target=self._run, args=args, name="ttvs-warmup", daemon=True
+        )
+        self._thread.start()
+
+    @staticmethod
+    def _run(face_model: Face, size: int, framing: str) -> None:
+        try:
+            import av  # noqa: F401
+
+            from ttvs.export import video as video_mod  # PyAV with it
+
+            f = np.zeros(N_FAPS)
+            f[VISEME_COLUMNS] = viseme.load_visemes()["F_a"]
+            f[47:50] = (3000.0, 3000.0, 1000.0)  # FAPs 48-50: a turned head (1e-5 rad)
+            f[18:22] = 300.0  # FAPs 19-22: lids half closed
+            mask = np.zeros(N_FAPS, dtype=bool)
+            mask[47:50] = True
+            track = FapTrack(fps=25.0, values=f[None], mask=mask)
+            even = size // 2 * 2
+            for frame in frames(track, face_model, size=size, framing=framing):
+                video_mod.rgb_to_yuv420p(np.ascontiguousarray(frame[:even, :even]))
+            VideoWarmup._done = True
+        except Exception as exc:  # noqa: BLE001 - only a head start; the real call reports
+            _LOGGER.debug("video warm-up failed: %s", exc)
+
+    def wait(self) -> None:
+        """Until the thread has finished (at once without one)."""
+        if self._thread is not None:
+            self._thread.join()
+            self._thread = None
 
 
 def say(
@@ -734,7 +792,11 @@ def say(
             "alignment": opts.alignment_path,
         },
     )
-    anim = animate(speak(text_in, pinyin=pinyin, engine=engine, options=options), params)
+    warm = VideoWarmup(face_model, size=size, framing=framing, view=view)
+    try:
+        anim = animate(speak(text_in, pinyin=pinyin, engine=engine, options=options), params)
+    finally:
+        warm.wait()
     write_video(anim, face_model, output, size=size, progress=progress, framing=framing, view=view)
     return anim
 
