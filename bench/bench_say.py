@@ -3,19 +3,23 @@
 RTF = seconds of processing / seconds of speech. Printed:
 
 - **cold**: ``ttvs say`` as a new process (interpreter start, imports, the voice and the face
-  loaded, then the work), wall clock and CPU time of the child;
+  loaded, then the work), wall clock and CPU time of the child, with and without the warm-up
+  thread (``pipeline.VideoWarmup``); then a new process by stage, CPU of the whole process and of
+  its main thread (the difference ran on the voice's, the warm-up's and the encoder's threads);
 - **warm**: a second ``ttvs.say`` call in this process (what a batch worker or the server pays);
 - **stages** (warm, each run alone and inline): CPU seconds per second of speech of the text
-  front end + voice, the animation, the rendering, the RGB -> YUV conversion and the H.264/AAC
-  encoder (its own threads included);
+  front end + voice, the animation, the rendering, the RGB -> YUV conversion (and the OpenCV
+  passes it replaced), x264 and AAC (their own threads included), and the 2-core critical path
+  they give;
 - **start-up**: ``ttvs pinyin 你好``, ``ttvs --help`` and ``ttvs say --help`` as new processes;
 - **overlap**: in the real ``say`` the conversion and the encoder run on a second thread: the
   main thread's CPU time, the whole process's, and the RTF a quiet 2-core machine would give,
   ``max(main thread, all threads / 2)``.
 
 On a shared, loaded machine the wall-clock figures are meaningless; the CPU-time ones hold.
-``--encoders`` measures libx264 presets instead (CPU per frame, size, PSNR / SSIM of the decoded
-luma against the encoder's input).
+``--encoders`` measures libx264 settings instead (CPU per frame, size, PSNR / SSIM of the decoded
+planes against the encoder's input, also on the mouth, and whether two encodes in one process
+give the same bytes) and the AAC encoder's CPU.
 
 Run: ``.venv/bin/python bench/bench_say.py [--encoders]``.
 """
@@ -50,25 +54,55 @@ def _cpu_children() -> float:
     return ru.ru_utime + ru.ru_stime
 
 
+_CLI = "import sys; from ttvs.cli import main; sys.exit(main(sys.argv[1:]))"
+_NO_WARMUP = "from ttvs import pipeline; pipeline.VideoWarmup._done = True; "
+
+#: A new process doing what ``ttvs say`` does, printing CPU seconds per stage: the whole process
+#: and its main thread (the rest ran on other threads: the voice's, the warm-up, the encoder)
+_COLD_STAGES = """
+import sys, time
+marks = [(time.process_time(), time.thread_time(), time.perf_counter())]
+def mark(name):
+    marks.append((time.process_time(), time.thread_time(), time.perf_counter()))
+    (p0, t0, w0), (p1, t1, w1) = marks[-2:]
+    print(f"      {name:34s} {p1 - p0:6.3f} {t1 - t0:6.3f}   {w1 - w0:6.2f}")
+from ttvs import pipeline
+mark("imports")
+face = pipeline.load_face(None)
+mark("face")
+warm = pipeline.VideoWarmup(face, size=512, framing="portrait", view="front")
+sp = pipeline.speak(sys.argv[1])
+mark("text + voice (+ warm-up thread)")
+anim = pipeline.animate(sp)
+warm.wait()
+mark("animation (+ warm-up's end)")
+pipeline.write_video(anim, face, sys.argv[2], progress=False)
+mark("render + encode")
+"""
+
+
 def cold(text: str, out: Path, duration_s: float) -> None:
-    code = "import sys; from ttvs.cli import main; sys.exit(main(sys.argv[1:]))"
-    c0, t0 = _cpu_children(), time.perf_counter()
-    subprocess.run([sys.executable, "-c", code, "say", text, "-o", str(out)], check=True)
-    wall, cpu = time.perf_counter() - t0, _cpu_children() - c0
-    print(
-        f"cold  `ttvs say` (new process): wall {wall:.2f} s = RTF {wall / duration_s:.3f}; "
-        f"CPU {cpu:.2f} s = {cpu / duration_s:.3f} CPU s per speech s"
-    )
+    """``ttvs say`` as a new process, with and without the warm-up thread; then by stage."""
+    for name, pre in (("", ""), (" without the warm-up", _NO_WARMUP)):
+        c0, t0 = _cpu_children(), time.perf_counter()
+        subprocess.run([sys.executable, "-c", pre + _CLI, "say", text, "-o", str(out)], check=True)
+        wall, cpu = time.perf_counter() - t0, _cpu_children() - c0
+        print(
+            f"cold  `ttvs say` (new process){name}: wall {wall:.2f} s = RTF "
+            f"{wall / duration_s:.3f}; CPU {cpu:.2f} s = {cpu / duration_s:.3f} CPU s per speech s"
+        )
+    print("      a new process by stage:           CPU s: process, main thread; wall s")
+    sys.stdout.flush()
+    subprocess.run([sys.executable, "-c", _COLD_STAGES, text, str(out)], check=True)
 
 
 def startup() -> None:
     """Short commands as new processes: wall clock and CPU time (the best of 3)."""
-    code = "import sys; from ttvs.cli import main; sys.exit(main(sys.argv[1:]))"
     for args in (["pinyin", "你好"], ["--help"], ["say", "--help"]):
         best = None
         for _ in range(3):
             c0, t0 = _cpu_children(), time.perf_counter()
-            subprocess.run([sys.executable, "-c", code, *args], check=True, capture_output=True)
+            subprocess.run([sys.executable, "-c", _CLI, *args], check=True, capture_output=True)
             r = (time.perf_counter() - t0, _cpu_children() - c0)
             best = r if best is None or r[1] < best[1] else best
         print(f"start `ttvs {' '.join(args)}`: wall {best[0]:.2f} s, CPU {best[1]:.2f} s")
@@ -102,30 +136,45 @@ def stages(text: str, out: Path, face) -> None:
     anim, t_anim = cpu(lambda: pipeline.animate(sp))
     frames, t_render = cpu(lambda: list(pipeline.view_frames(anim, face, size=512)))
     _, t_yuv = cpu(lambda: [video.rgb_to_yuv420p(f) for f in frames])
-    video.ENCODE_THREAD = False
-    try:
-        _, t_enc = cpu(
-            lambda: video.write_video(
-                out, frames, fps=anim.track.fps, audio=sp.audio, sample_rate=sp.sample_rate,
-                progress=False,
-            )
-        )  # fmt: skip
-    finally:
-        video.ENCODE_THREAD = True
+    _, t_yuv_cv = cpu(lambda: [video._rgb_to_yuv420p_cv(f) for f in frames])
+    fps = anim.track.fps
     d = sp.timeline.duration_s
     n = len(frames)
+    video.ENCODE_THREAD = False
+    try:
+        _, t_video = cpu(lambda: video.write_video(out, frames, fps=fps, progress=False))
+        tiny = [np.zeros((16, 16, 3), np.uint8)] * n  # the audio alone, beside 16 px frames
+        _, t_aac = cpu(
+            lambda: video.write_video(
+                out, tiny, fps=fps, audio=sp.audio, sample_rate=sp.sample_rate, progress=False
+            )
+        )
+    finally:
+        video.ENCODE_THREAD = True
     rows = [
         ("text + voice", t_speak),
         ("animation", t_anim),
         ("render", t_render),
         ("RGB -> YUV", t_yuv),
-        ("x264 + AAC + mux", t_enc - t_yuv),
+        ("x264 + mux", t_video - t_yuv),
+        ("AAC (+ 16 px video)", t_aac),
     ]
     print("stages (warm, inline), CPU s per speech s [ms per frame]:")
     for name, t in rows:
-        print(f"      {name:18s} {t / d:.3f}  [{1e3 * t / n:.2f}]")
+        print(f"      {name:20s} {t / d:.3f}  [{1e3 * t / n:.2f}]")
     total = sum(t for _, t in rows)
-    print(f"      {'sum':18s} {total / d:.3f}")
+    print(f"      {'sum':20s} {total / d:.3f}  [{1e3 * total / n:.2f}]")
+    print(f"      (RGB -> YUV with the OpenCV passes before: [{1e3 * t_yuv_cv / n:.2f}])")
+    # a quiet 2-core machine: the voice first (its main thread is the longest part), then the
+    # renderer on this thread and the conversion + encoders on the other
+    enc = t_video + t_aac
+    print(
+        f"      2-core critical path: text + voice + animation, then max(render, convert + "
+        f"encode, all / 2) = {t_speak + t_anim:.2f} + "
+        f"{max(t_render, enc, (t_render + enc) / 2):.2f} s = RTF "
+        f"{(t_speak + t_anim + max(t_render, enc, (t_render + enc) / 2)) / d:.3f} "
+        f"(the voice's CPU counted as if on one core)"
+    )
 
 
 # --- encoder settings ---------------------------------------------------------------------
