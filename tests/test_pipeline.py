@@ -126,13 +126,14 @@ def test_the_video_warm_up_changes_no_byte(tmp_path, monkeypatch):
     from ttvs import pipeline
 
     files = []
+    real = pipeline.VideoWarmup._run
+    started: list[int] = []
+    monkeypatch.setattr(
+        pipeline.VideoWarmup, "_run", staticmethod(lambda *a: (started.append(1), real(*a)))
+    )
     for warm in (True, False):
         monkeypatch.setattr(pipeline.VideoWarmup, "_done", not warm)
-        started = []
-        real = pipeline.VideoWarmup._run
-        monkeypatch.setattr(
-            pipeline.VideoWarmup, "_run", staticmethod(lambda *a: (started.append(1), real(*a)))
-        )
+        started.clear()
         out = tmp_path / f"{warm}.mp4"
         ttvs.say("你好，欢迎你。", out, engine="espeak", size=128)
         assert len(started) == int(warm)
