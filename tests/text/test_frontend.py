@@ -182,3 +182,19 @@ def test_traditional_characters_read_like_simplified():
     simp = analyze("银行行长在长城上。头发很长。")
     assert [s.pinyin for s in trad] == [s.pinyin for s in simp]
     assert trad[0].text == "銀"  # the syllables keep the characters as written
+
+
+@pytest.mark.parametrize(
+    ("sentence", "expected"),
+    [
+        ("你去哪儿", "ni3 qu4 na3 er5"),  # 儿化: toneless suffix
+        ("差一点儿", "cha4 yi1 dian3 er5"),  # through CC-CEDICT's 一点儿
+        ("今儿个", "jin1 er5 ge4"),  # inside a word
+        ("小孩儿喜欢玩儿", "xiao3 hai2 er5 xi3 huan1 wan2 er5"),
+        ("我的女儿", "wo3 de5 nv3 er2"),  # a full syllable
+        ("婴儿", "ying1 er2"),
+        ("儿子", "er2 zi5"),
+    ],
+)
+def test_rhotic_suffix_is_told_from_a_full_er(sentence, expected):
+    assert " ".join(s.pinyin for s in analyze(sentence)) == expected

@@ -243,6 +243,13 @@ class Frontend:
         last = len(syllables) - 1
         for k, (s, tone) in enumerate(zip(syllables, tones, strict=True)):
             i = offset + k
+            if k and joins_as_erhua(syllables[k - 1], s):
+                # the rhotic suffix 儿 (哪儿 na3 er5): the model's own erhua, as for "nar3" --
+                # the final, then er5, no break between -- but kept as the 儿 syllable's phone
+                out[-1] = _Token(sid["er5"], "final", i)
+                if k < last:
+                    out.append(_Token(sid[_BREAK_SYMBOL[Break(s.break_after)]], "break", None))
+                continue
             ini, fin, erhua = self.spelling(s)
             # the zero initial "^" is part of the final's span (no initial phone)
             out.append(_Token(sid[ini], "initial" if s.initial else "final", i))
@@ -254,6 +261,19 @@ class Frontend:
         out.append(_Token(sid["sil"], "sil", None))
         out.append(_Token(sid["eos"], "eos", None))
         return out
+
+
+def joins_as_erhua(before: Syllable, s: Syllable) -> bool:
+    """Whether ``s`` is the rhotic suffix of ``before``: a toneless ``er5`` inside a word (the text
+    stage reads 哪儿, 一点儿 so; a full 儿 as in 女儿 is ``er2``).
+
+    >>> from ttvs.speech.pinyin import syllable
+    >>> joins_as_erhua(syllable("na3"), syllable("er5"))
+    True
+    >>> joins_as_erhua(syllable("nv3"), syllable("er2"))
+    False
+    """
+    return s.pinyin == "er5" and before.break_after == Break.NONE
 
 
 def split_pieces(syllables: Sequence[Syllable], max_len: int = MAX_SYLLABLES) -> list[range]:

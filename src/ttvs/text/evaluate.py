@@ -43,6 +43,7 @@ class Evidence:
     hint: str | None  # the phrase-dictionary reading
     default: str | None  # the per-character default of polyphone_rules.txt
     probs: dict[str, float]  # the BiLSTM's probability of each reading
+    erhua: bool = False  # the rhotic suffix 儿 (g2p step 4): er5 whatever the rest says
 
 
 def load_cpp(folder: Path) -> tuple[list[str], list[int], list[str]]:
@@ -119,6 +120,7 @@ def gather(texts: Sequence[str], idx: Sequence[int], gold: Sequence[str]) -> lis
             if any(mm.start() == i and mm.end() == i + 1 for mm in pat.finditer(text))
         )
         e = {"gold": g, "own": own, "rules": ruled, "hint": None, "default": None, "probs": {}}
+        e["erhua"] = i - ws in g2p.erhua_positions(text[ws:we])
         if ch in m.candidates and ch not in g2p._CITATION:
             e["hint"] = g2p._phrase_hint(text, i, text[ws:we], i - ws, span)
             e["default"] = defaults.get(ch)
@@ -144,6 +146,8 @@ def decide(
 ) -> str:
     """The reading :mod:`ttvs.text.g2p` gives with only the ``own`` phrases and ``rules``
     (None: all of them) and the BiLSTM threshold ``threshold``."""
+    if e.erhua:
+        return "er5"
     table = g2p.own_phrases()
     hits = [(w, o) for w, o in e.own if own is None or w in own]
     if hits:

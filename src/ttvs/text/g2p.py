@@ -17,6 +17,9 @@ How a character's reading is chosen (measured on the CPP dev split, see ``bench/
    dev figure because most own phrases were found on dev sentences.)
 3. A character with one reading: its word's phrase reading (lexical neutral tones such as
    ``peng2 you5``), else CC-CEDICT's reading, else pypinyin's first reading.
+4. 儿 ending a word that CC-CEDICT reads with the rhotic suffix (哪儿, 一点儿, 玩儿: see
+   :func:`erhua_positions`) is ``er5`` whatever the steps above chose; a full 儿 (女儿, 婴儿) keeps
+   ``er2``. The speech engines join such an ``er5`` to the syllable before it (nǎr).
 
 Traditional characters are read through their simplified forms (OpenCC ``t2s``). Readings are
 dictionary tones: the tone sandhi of 一 and 不 that pypinyin's phrases carry is
@@ -339,6 +342,34 @@ def _phrase_hint(
     return found.pop() if len(found) == 1 else None
 
 
+@lru_cache(maxsize=4096)
+def erhua_positions(word: str) -> tuple[int, ...]:
+    """Offsets of the 儿 in ``word`` that are the rhotic suffix (儿化: 哪儿 nǎr, 一点儿, 玩儿,
+    今儿个), not a syllable of their own (女儿 nǚ'ér, 婴儿, 儿子).
+
+    CC-CEDICT writes the suffix ``r5`` (哪儿 na3 r5, 女儿 nu:3 er2). Its reading of ``word``
+    decides; for a word it lacks, its reading of the longest listed suffix ending in 儿 (差一点儿
+    through 一点儿), then pypinyin's phrases (asked second: they write most suffixes er2).
+
+    >>> [erhua_positions(w) for w in ("哪儿", "差一点儿", "今儿个", "女儿", "婴儿", "儿")]
+    [(1,), (3,), (1,), (), (), ()]
+    """
+    if len(word) < 2 or "儿" not in word[1:]:
+        return ()
+    r = _cedict_reading(word)
+    if r is not None:
+        return tuple(j for j in range(1, len(word)) if word[j] == "儿" and r[j] == "er5")
+    if word[-1] != "儿":
+        return ()
+    for start in range(1, len(word) - 1):
+        for lookup in (_cedict_reading, _phrase_reading):
+            r = lookup(word[start:])
+            if r is not None:
+                return (len(word) - 1,) if r[-1] == "er5" else ()
+    r = _phrase_reading(word)
+    return (len(word) - 1,) if r is not None and r[-1] == "er5" else ()
+
+
 def _window(k: int, n: int) -> tuple[int, int]:
     """Span ``(start, end)`` of model window ``k`` over ``n`` characters, with its context."""
     return max(0, k * _WINDOW - _CONTEXT), min(n, (k + 1) * _WINDOW + _CONTEXT)
@@ -388,6 +419,7 @@ def sentences_pinyin_words(
     ends: list[list[bool]] = []
     pending: list[tuple[int, int, str | None]] = []  # (sentence, position, phrase hint)
     jobs: list[tuple[str, list[int], int, int]] = []  # (window text, targets, sentence, offset)
+    erhua: list[tuple[int, int]] = []  # (sentence, position) of a rhotic-suffix 儿
     for si, text in enumerate(sentences):
         out: list[str | None] = [None] * len(text)
         results.append(out)
@@ -428,6 +460,7 @@ def sentences_pinyin_words(
                     out[i] = r if r is not None and ch not in _CITATION else char_reading(ch)
             pos += len(word)
             word_end[pos - 1] = True
+            erhua += [(si, pos - len(word) + j) for j in erhua_positions(word)]
         by_window: dict[int, list[int]] = {}
         for i in poly:
             by_window.setdefault(i // _WINDOW, []).append(i)
@@ -449,4 +482,6 @@ def sentences_pinyin_words(
         results[si][i] = _digit_reading(hint if use_hint else best) or char_reading(
             sentences[si][i]
         )
+    for si, i in erhua:  # the suffix is toneless (er5); the voice joins it to its syllable
+        results[si][i] = "er5"
     return list(zip(results, ends, strict=False))
