@@ -56,7 +56,9 @@ def load_cpp(folder: Path) -> tuple[list[str], list[int], list[str]]:
         i = s.index(MARK)
         texts.append(s.replace(MARK, ""))
         idx.append(len("".join(s[:i].split())))
-    return texts, idx, [g.strip().replace("u:", "v") for g in gold]
+    # CPP spells the rhotic suffix as CC-CEDICT does (r5): the reading the front end writes er5
+    gold = [g.strip().replace("u:", "v") for g in gold]
+    return texts, idx, ["er5" if g == "r5" else g for g in gold]
 
 
 def accuracy(
