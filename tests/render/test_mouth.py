@@ -69,14 +69,14 @@ def test_a_face_without_eyes_falls_back_to_the_table(setup, syn_face):
 
 
 @pytest.mark.parametrize(
-    "name, lo, hi",
-    [("F_a", 0.80, 1.05), ("F_ai", 0.80, 1.05), ("F_i", 0.70, 1.0), ("F_u", 0.45, 0.8)],
+    "name, lo, hi", [("F_a", 0.80, 1.05), ("F_ai", 0.80, 1.05), ("F_i", 0.70, 1.0)]
 )
 def test_teeth_are_lit_like_the_photos_eye_whites(setup, name, lo, hi):
     """The brightest tenth of the visible upper teeth against the eye whites lit as the mouth
     is (the sclera's luma times the photo's light at the mouth over its light at the eyes): an
-    open vowel's incisors nearly as bright as the eye whites; a rounded, protruded mouth
-    dimmer (before this model: a fixed grey, 72-146 against ~150-190)."""
+    open vowel's incisors nearly as bright as the eye whites (before this model: a fixed grey,
+    72-146 against ~150-190). A rounded, protruded mouth: see
+    test_a_protruded_opening_is_dark_with_lit_incisal_edges."""
     _, deform, r, table = setup
     *_, rgb, layers, inside = _model_view(r, deform, _faps(table, name))
     teeth = (layers["upper_teeth"] > 0.95) & (layers["inner_upper"] < 0.05) & inside
@@ -84,6 +84,121 @@ def test_teeth_are_lit_like_the_photos_eye_whites(setup, name, lo, hi):
     assert r.mouth.white_luma == pytest.approx(r.mouth.sclera_luma * r.mouth.light_ratio)
     ratio = np.percentile(_luma(rgb[teeth]), 90) / r.mouth.white_luma
     assert lo <= ratio <= hi, ratio
+
+
+def _centre_profile(r, deform, f):
+    """Down the middle 5 columns (the central incisors): luma of the rendered frame per row of
+    the model's view, with the rows' layers (upper/lower teeth, inner lips) there."""
+    m = r.mouth
+    xs, ys, yu, yl, rgb, layers, inside = _model_view(r, deform, f)
+    cols = np.flatnonzero(np.abs(xs - m.center_x) <= 2.0)
+    lum = _luma(rgb[:, cols]).mean(axis=1)
+    lay = {k: layers[k][:, cols].mean(axis=1) for k in layers}
+    return lum, lay, inside[:, cols].all(axis=1)
+
+
+@pytest.mark.parametrize("which", ["default", "man"])
+@pytest.mark.parametrize("name", ["F_u", "F_o", "F_v"])
+def test_a_protruded_opening_is_dark_with_lit_incisal_edges(setup, man_setup, which, name):
+    """u, o, ü: the lips held ahead of the teeth let little light in (data/render/mouth.toml
+    [tube]): behind the small round opening the mouth is dark, the crowns in the upper lip's
+    shadow, the incisal edges the lit part of the teeth, the gap under them dark.
+
+    Measured (default face; man-047 within 0.02): behind the inner lips the opening's mean luma
+    is 0.14 (u), 0.20 (o), 0.29 (ü) of the eye whites (before: 0.48, 0.48, 0.57: the flat
+    grey-beige disc); the brightest tenth of the teeth 0.24, 0.35, 0.42 of the eye whites
+    (before 0.54-0.63, all over the disc), and those pixels are the eye whites' colour times the
+    light the model lets reach them (0.90-1.01; F_a: 0.98): the teeth are still lit like the
+    photo, by less light. Down the central incisors the brightest teeth row is in the lower half
+    of the visible crowns (the edges; their upper third at most 0.65 of it: 0.46-0.59)
+    and the row under the edge is at most 0.4 of it (0.2-0.3)."""
+    _, deform, r, table = setup if which == "default" else man_setup
+    m = r.mouth
+    f = _faps(table, name)
+    *_, rgb, layers, inside = _model_view(r, deform, f)
+    lum = _luma(rgb)
+    behind = inside & (layers["inner_upper"] < 0.05) & (layers["inner_lower"] < 0.05)
+    mean_max = {"F_u": 0.2, "F_o": 0.27, "F_v": 0.37}[name]
+    assert lum[behind].mean() / m.white_luma <= mean_max
+    teeth = (layers["upper_teeth"] > 0.95) & (layers["inner_upper"] < 0.05) & inside
+    assert teeth.sum() > 30
+    bright = lum[teeth] >= np.percentile(lum[teeth], 90)
+    p90 = np.percentile(lum[teeth], 90) / m.white_luma
+    assert 0.2 <= p90 <= 0.5, p90
+    lit_like_eyes = lum[teeth][bright] / (m.white_luma * layers["light"][teeth][bright])
+    assert 0.8 <= np.median(lit_like_eyes) <= 1.1, np.median(lit_like_eyes)
+    # down the middle: dark crowns, lit edges, dark gap
+    prof, lay, ok = _centre_profile(r, deform, f)
+    crown = np.flatnonzero(ok & (lay["upper_teeth"] > 0.95) & (lay["inner_upper"] < 0.05))
+    assert crown.size >= 4, name
+    top, bottom = crown[: max(crown.size // 3, 1)], crown[crown.size // 2 :]
+    edge = prof[bottom].max()
+    assert prof[top].max() <= 0.65 * edge, (prof[crown].round(0), name)
+    under = prof[crown[-1] + 1 : crown[-1] + 3]  # the edge's last rows, the gap (1-3 px)
+    assert lay["lower_teeth"][crown[-1] + 1 : crown[-1] + 3].max() < 0.05
+    assert under.min() <= 0.4 * edge, (prof[crown[0] : crown[-1] + 4].round(0), name)
+
+
+def test_the_gap_between_the_incisors_is_dark_when_the_jaw_is_open(setup):
+    """The jaw (FAP 3) carries the lower incisors down from their overlap under the upper ones:
+    wherever it opens further than the overbite (teeth_overlap, 0.06 MNS0), the middle columns
+    show a band free of teeth between the upper incisal edge and the lower teeth, as tall as
+    the jaw's drop less the overbite (within 1.5 px), darker than the incisors by at least 1.7x
+    (measured 10x at a and ai, where the cavity shows; 2.0x at e, where the lit tongue fills
+    it); with the jaw closed (FAP 3 = 0 under F_a's open
+    lips: teeth together, lips apart) no such band."""
+    _, deform, r, table = setup
+    m = r.mouth
+    for name, jaw in (("F_a", None), ("F_e", None), ("F_ai", None), ("F_a", 0.0)):
+        f = _faps(table, name)
+        if jaw is not None:
+            f[2] = jaw
+        prof, lay, ok = _centre_profile(r, deform, f)
+        upper = np.flatnonzero(ok & (lay["upper_teeth"] > 0.5))
+        lower = np.flatnonzero(ok & (lay["lower_teeth"] > 0.5))
+        assert upper.size and lower.size, name
+        free = (lay["upper_teeth"] < 0.05) & (lay["lower_teeth"] < 0.05) & ok
+        between = np.arange(upper.max() + 1, lower.min())
+        band = between[free[between]]
+        gap_px = (max(float(f[2]), 0.0) / 1024.0 - 0.06) * m.mns
+        if gap_px <= 0:
+            assert band.size == 0, (name, band)
+            continue
+        assert abs(band.size - gap_px) <= 1.5, (name, band.size, gap_px)
+        incisors = prof[upper[(lay["inner_upper"][upper] < 0.05)]].max()
+        assert np.median(prof[band]) * 1.7 <= incisors, (name, prof[band].round(0), incisors)
+
+
+def _behind_lips_mean(r, deform, f):
+    *_, rgb, layers, inside = _model_view(r, deform, f)
+    behind = inside & (layers["inner_upper"] < 0.05) & (layers["inner_lower"] < 0.05)
+    return _luma(rgb[behind]).mean()
+
+
+def test_the_mouth_is_darker_behind_a_protruded_opening_of_the_same_size(setup):
+    """Per unit of opening, u's mouth is darker than a's: F_a scaled down to F_u's opening area
+    (to within 2 %) shows the teeth and the cavity in the opening's plane, F_u the same area at
+    the end of its lips' tube. Measured: behind the inner lips F_u's mean luma is 0.29x the
+    small a's (29 against 98; before this model 101 against 98); and the darkness grows with
+    the protrusion: F_u's FAPs 16/17 at 0, 0.5, 1 x give 139, 76, 29."""
+    _, deform, r, table = setup
+    m = r.mouth
+    fu = _faps(table, "F_u")
+    target = m.opening(r.to_output(deform(fu)))
+    lo, hi = 0.05, 1.0
+    for _ in range(30):  # bisect the scale of F_a that opens as much as F_u
+        s = 0.5 * (lo + hi)
+        area = m.opening(r.to_output(deform(_faps(table, "F_a", s))))
+        lo, hi = (s, hi) if area < target else (lo, s)
+    fa = _faps(table, "F_a", 0.5 * (lo + hi))
+    assert m.opening(r.to_output(deform(fa))) == pytest.approx(target, rel=0.02)
+    assert _behind_lips_mean(r, deform, fu) <= 0.5 * _behind_lips_mean(r, deform, fa)
+    means = []
+    for k in (0.0, 0.5, 1.0):
+        f = fu.copy()
+        f[[15, 16]] *= k  # FAPs 16, 17
+        means.append(_behind_lips_mean(r, deform, f))
+    assert means[0] > 1.3 * means[1] > 1.3 * 1.3 * means[2], means
 
 
 POINTS = Path(__file__).resolve().parents[1] / "data" / "face" / "man-047-points.json"

@@ -33,7 +33,7 @@ pytestmark = [
     pytest.mark.skipif(not CHROMIUM.exists(), reason="Debian chromium is not installed"),
 ]
 
-VISEMES = ("F_a", "F_ai", "F_i", "F_u", "I_dtn", "I_zcs", "I_bpm", "da")
+VISEMES = ("F_a", "F_ai", "F_i", "F_u", "F_o", "I_dtn", "I_zcs", "I_bpm", "da")
 TONGUE_COLUMNS = [43, 44, 45, 46]  # FAPs 44-47
 
 

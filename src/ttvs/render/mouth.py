@@ -56,6 +56,7 @@ _G = _P["geometry"]
 _L = _P["light"]
 _T = _P["teeth"]
 _W = _P["inner_lip"]
+_U = _P["tube"]
 
 _PALETTE_KEYS = (
     "cavity_edge", "cavity_deep", "tongue_dark", "tongue", "teeth", "gum", "shadow", "inner_lip",
@@ -495,6 +496,65 @@ class MouthModel:
         tooth = np.interp(np.abs(dx), bounds, np.arange(bounds.size, dtype=np.float64))
         return 1.0 - float(_T["tooth_shade"]) * (0.5 + 0.5 * np.cos(2.0 * np.pi * tooth))
 
+    def tube(
+        self, protrusion: float, upper_push: float, open_h_px: float, half_width_px: float
+    ) -> tuple[float, float, float, float]:
+        """The light a protruded opening lets in (data table ``[tube]``).
+
+        The lips held ahead of the teeth make a tube. Its diffuse light reaches what lies at
+        depth ``d`` behind an opening of half height ``a`` and half width ``b`` as the view
+        factor ``sky = a / hypot(a, d) * b / hypot(b, d)``; the key light, from above, reaches
+        the teeth fully but only below the upper lip's shadow, ``shadow_length`` x the lip's
+        push (FAP 17) long. Everything is as without the tube when ``protrusion`` is 0.
+
+        Parameters
+        ----------
+        protrusion : float
+            FAP16+ + FAP17+ (FAP units, MNS).
+        upper_push : float
+            FAP17+ (the upper lip's push, MNS).
+        open_h_px, half_width_px : float
+            The opening's height and half width, output px.
+
+        Returns
+        -------
+        sky : float
+            The view factor, 0..1.
+        lit : float
+            The light on the teeth outside the upper lip's shadow, 0..1.
+        lip_shadow : float
+            How much darker the teeth are in the upper lip's shadow (the light there is
+            ``lit x (1 - lip_shadow)``).
+        shadow_px : float
+            The shadow's full length below the lip's edge, px (it then fades over the table's
+            ``light.lip_shadow_len``).
+        """
+        if protrusion <= 0.0:
+            return 1.0, 1.0, float(_L["lip_shadow"]), 0.0
+        fapu_mns = self.mns / 1024.0
+        d = float(_U["depth"]) * 0.5 * protrusion * fapu_mns
+        a, b = max(0.5 * open_h_px, 0.5), max(half_width_px, 0.5)
+        sky = a / float(np.hypot(a, d)) * b / float(np.hypot(b, d))
+        amb = float(_U["ambient"])
+        lit = 1.0 - amb * (1.0 - sky)  # the key light, + the diffuse light the tube lets in
+        # the upper lip's shadow deepens by the view factor (its light: (1 - lip_shadow) x lit
+        # without the tube, x sky with it)
+        lip_shadow = 1.0 - (1.0 - float(_L["lip_shadow"])) * sky
+        shadow_px = float(_U["shadow_length"]) * upper_push * fapu_mns
+        return sky, lit, lip_shadow, shadow_px
+
+    def _tube_palette(self, sky: float) -> np.ndarray:
+        """The palette (3, n) behind a protruded opening: the cavity's walls near the lips and
+        the tongue lit by the diffuse light the tube lets in: the key light that reaches the
+        teeth's edge falls on the upper teeth's back, not on them (the rest is lit per pixel)."""
+        pal = self._palette.copy()
+        deep = pal[1]
+        k = np.float32(sky)
+        pal[0] = deep + (pal[0] - deep) * k  # cavity_edge toward cavity_deep
+        pal[2:4] *= k  # tongue_dark, tongue
+        pal[6] *= k  # shadow: the warm bounce off the lips' inner walls, of the light let in
+        return np.ascontiguousarray(pal.T)
+
     def opening(self, vertices: np.ndarray) -> float:
         """Area of the lips' opening in px^2 for deformed output-pixel ``vertices``."""
         return opening_area(vertices[self.lips.upper], vertices[self.lips.lower])
@@ -609,7 +669,13 @@ class MouthModel:
         open_h = float(h_loc.max())
         protrusion = max(float(f[15]), 0.0) + max(float(f[16]), 0.0)  # FAPs 16, 17 forward
         exposure = min(max(_L["base"] + _L["per_opening"] * open_h / mns, _L["base"]), _L["max"])
-        exposure *= 1.0 - _L["protrusion_drop"] * min(protrusion / _L["protrusion_full"], 1.0)
+        half_span = max(0.5 * float(xs[-1] - xs[0]), 1.0)
+        # protruded lips: less light, the upper lip's shadow longer and deeper (1 and 0 without)
+        sky, lit, lip_shadow, shadow_px = self.tube(
+            protrusion, max(float(f[16]), 0.0), open_h, half_span
+        )
+        exposure *= lit
+        corner_dark = 1.0 - (1.0 - _L["corner_dark"]) * sky
 
         # --- per column (1-D) ---
         line_y, ut_edge0, corner = self._line_y[cs], self._ut_edge0[cs], self._corner[cs]
@@ -617,11 +683,12 @@ class MouthModel:
             jc = {k: v[cs] for k, v in self._jaw0.items()}
         else:
             jc = {k: v[cs] for k, v in self._jaw_columns(self._dx, jaw_dx).items()}
-        half_span = max(0.5 * float(xs[-1] - xs[0]), 1.0)
         ox = np.minimum(np.abs((xs - 0.5 * float(xs[0] + xs[-1])) / half_span), 1.0)
         # light on everything behind the lips: aperture, dark corners (x), the upper lip's
         # shadow (y, below)
-        light_x = exposure * (1.0 - _L["corner_dark"] * ox**3)
+        light_x = exposure * (1.0 - corner_dark * ox**3)
+        if sky < 1.0:  # the tube's side walls shade the teeth and the mouth beside the middle
+            light_x *= 1.0 - (1.0 - sky) * ox**2
         corner_dist = _L["corner_depth"] * half_span * (1.0 - ox)
 
         # lower teeth: with the jaw
@@ -667,10 +734,11 @@ class MouthModel:
         # --- per pixel (2-D) ---
         dyu = ys - yu
         dyl = yl - ys
-        e = np.maximum(dyu, 0.0)
+        e = ys - (yu + shadow_px)  # the shadow, fully dark down to shadow_px below the lip
+        np.maximum(e, 0.0, out=e)
         e *= -1.0 / (_L["lip_shadow_len"] * mns)
         np.exp(e, out=e)
-        e *= -_L["lip_shadow"]
+        e *= -lip_shadow
         e += 1.0
         light = e
         light *= light_x
@@ -751,7 +819,8 @@ class MouthModel:
         a_wl *= wet_l
         a_wl *= k_lips
         np.add(a_wu, a_wl, out=wts[7])
-        planes = (self._palette_t @ wts.reshape(wts.shape[0], -1)).reshape((3,) + light.shape)
+        pal = self._palette_t if sky == 1.0 else self._tube_palette(sky)
+        planes = (pal @ wts.reshape(wts.shape[0], -1)).reshape((3,) + light.shape)
         rgb = cv2.merge((planes[0], planes[1], planes[2]))
         if layers is not None:
             layers.update(

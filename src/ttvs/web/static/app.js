@@ -679,6 +679,21 @@ function mouthInto(ctx, m, pos) {
   return true;
 }
 
+/* MouthModel.tube: the light a protruded opening lets in (mouth.toml [tube]): the view factor
+ * of an opening of half height a and half width b from depth d, the key light's level, the
+ * upper lip's shadow (depth and length). All neutral without protrusion. */
+function mouthTube(M, mns, prot, upperPush, openH, halfWidth) {
+  const U = M.tube, lipShadow = M.light.lip_shadow;
+  if (!U || !(prot > 0)) return { sky: 1, lit: 1, lipShadow, shadowPx: 0 };
+  const fm = mns / 1024, d = U.depth * 0.5 * prot * fm;
+  const a = Math.max(0.5 * openH, 0.5), b = Math.max(halfWidth, 0.5);
+  const sky = a / Math.hypot(a, d) * b / Math.hypot(b, d);
+  return {
+    sky, lit: 1 - U.ambient * (1 - sky), lipShadow: 1 - (1 - lipShadow) * sky,
+    shadowPx: U.shadow_length * upperPush * fm,
+  };
+}
+
 /* MouthModel.shade, pixel by pixel: cavity, tongue, lower teeth, gum, upper teeth, inner lips,
  * composed front to back into the weights of the palette (the same order and formulas). */
 function shadeMouth(m, x0, y0, w, h, yuA, ylA, fap, put) {
@@ -690,9 +705,12 @@ function shadeMouth(m, x0, y0, w, h, yuA, ylA, fap, put) {
   for (let i = 0; i < w; i++) openH = Math.max(openH, Math.max(ylA[i] - yuA[i], 0));
   const prot = Math.max(F(16), 0) + Math.max(F(17), 0);
   let exposure = Math.min(Math.max(Lt.base + Lt.per_opening * openH / mns, Lt.base), Lt.max);
-  exposure *= 1 - Lt.protrusion_drop * Math.min(prot / Lt.protrusion_full, 1);
-  const everted = Wl.everted * mns * Math.min(prot / Lt.protrusion_full, 1);
   const halfSpan = Math.max(0.5 * (w - 1), 1), midX = x0 + 0.5 * (w - 1);
+  // protruded lips: less light, the upper lip's shadow longer and deeper (MouthModel.tube)
+  const tb = mouthTube(M, mns, prot, Math.max(F(17), 0), openH, halfSpan);
+  exposure *= tb.lit;
+  const cornerDark = 1 - (1 - Lt.corner_dark) * tb.sky;
+  const everted = Wl.everted * mns * Math.min(prot / Lt.protrusion_full, 1);
   const UTE = G.upper_teeth_edge, OV = G.teeth_overlap;
   const thrust = clamp(F(45) / 600, -1, 1), roll = F(47) / 512;
   const tipW = G.tip_half_width / G.tongue_half_width * (1 + 0.25 * thrust);
@@ -715,6 +733,11 @@ function shadeMouth(m, x0, y0, w, h, yuA, ylA, fap, put) {
   }
   const rgb = [0, 0, 0], wts = new Float64Array(8);
   const pal = [C.cavity_edge, C.cavity_deep, C.tongue_dark, C.tongue, m.teeth, C.gum, C.shadow, m.innerLip];
+  if (tb.sky < 1) {  // MouthModel._tube_palette: what lies behind the teeth, by the view factor
+    const k = tb.sky;
+    pal[0] = C.cavity_edge.map((v, c) => C.cavity_deep[c] + (v - C.cavity_deep[c]) * k);
+    for (const j of [2, 3, 6]) pal[j] = pal[j].map((v) => v * k);
+  }
   for (let i = 0; i < w; i++) {
     const x = x0 + i, yu = yuA[i], yl = ylA[i], lineY = lineA[i], dx = x - m.centerX;
     // fixed to the skull: the arch, the teeth one by one, the gum
@@ -740,7 +763,8 @@ function shadeMouth(m, x0, y0, w, h, yuA, ylA, fap, put) {
     const aSide = clamp((1 - Math.abs(tx)) * G.tongue_side_soft, 0, 1);
     const tRef = Math.max(top, utEdge0);
     const ox = Math.min(Math.abs((x - midX) / halfSpan), 1);
-    const lightX = exposure * (1 - Lt.corner_dark * ox ** 3);
+    let lightX = exposure * (1 - cornerDark * ox ** 3);
+    if (tb.sky < 1) lightX *= 1 - (1 - tb.sky) * ox * ox;  // the tube's side walls
     const cornerDist = Lt.corner_depth * halfSpan * (1 - ox);
     const hLoc = Math.max(yl - yu, 0);
     const wu = Math.min(Wl.upper_max * mns, Wl.frac * hLoc) + (0.3 + everted);
@@ -754,7 +778,7 @@ function shadeMouth(m, x0, y0, w, h, yuA, ylA, fap, put) {
       const tr = T.translucency * clamp(1 - (utEdge - y) / (T.translucent_len * mns), 0, 1);
       const utOwn = aUt * (1 - tr), utLitW = utOwn * utLit * crown;
       const gum = aGum * (1 - aUt), restV = (1 - aUt) * (1 - aGum), back = aUt * tr + restV;
-      const light = (1 - Lt.lip_shadow * Math.exp(-Math.max(dyu, 0) / (Lt.lip_shadow_len * mns))) * lightX;
+      const light = (1 - tb.lipShadow * Math.exp(-Math.max(dyu - tb.shadowPx, 0) / (Lt.lip_shadow_len * mns))) * lightX;
       const deep = 1 - Math.exp(-Math.max(Math.min(dyu, dyl, cornerDist), 0) / (Lt.cavity_depth * mns));
       const aT = clamp((y - top) * soft + 0.5, 0, 1) * aSide;
       const tLit = (1 - clamp((y - tRef) * (2 / mns), 0, 1)) * tX * clamp((y - top) * kRim + 0.3, 0, 1);
