@@ -497,22 +497,21 @@ class MouthModel:
         return 1.0 - float(_T["tooth_shade"]) * (0.5 + 0.5 * np.cos(2.0 * np.pi * tooth))
 
     def tube(
-        self, protrusion: float, upper_push: float, open_h_px: float, half_width_px: float
+        self, protrusion: float, open_h_px: float, half_width_px: float
     ) -> tuple[float, float, float, float]:
         """The light a protruded opening lets in (data table ``[tube]``).
 
-        The lips held ahead of the teeth make a tube. Its diffuse light reaches what lies at
-        depth ``d`` behind an opening of half height ``a`` and half width ``b`` as the view
-        factor ``sky = a / hypot(a, d) * b / hypot(b, d)``; the key light, from above, reaches
-        the teeth fully but only below the upper lip's shadow, ``shadow_length`` x the lip's
-        push (FAP 17) long. Everything is as without the tube when ``protrusion`` is 0.
+        The lips pushed ahead of the teeth beyond the slight push of unrounded speech
+        (``rest_push``) make a tube, ``depth`` x that excess deep. Its diffuse light reaches
+        what lies at depth ``d`` behind an opening of half height ``a`` and half width ``b`` as
+        the view factor ``sky = a / hypot(a, d) * b / hypot(b, d)``; the key light, from above,
+        reaches the teeth fully but only below the upper lip's shadow, ``shadow_length`` x the
+        excess long. Everything is as without the tube when there is no excess.
 
         Parameters
         ----------
         protrusion : float
             FAP16+ + FAP17+ (FAP units, MNS).
-        upper_push : float
-            FAP17+ (the upper lip's push, MNS).
         open_h_px, half_width_px : float
             The opening's height and half width, output px.
 
@@ -529,30 +528,34 @@ class MouthModel:
             The shadow's full length below the lip's edge, px (it then fades over the table's
             ``light.lip_shadow_len``).
         """
-        if protrusion <= 0.0:
+        rounded = 0.5 * protrusion - float(_U["rest_push"])  # FAP units
+        if rounded <= 0.0:
             return 1.0, 1.0, float(_L["lip_shadow"]), 0.0
         fapu_mns = self.mns / 1024.0
-        d = float(_U["depth"]) * 0.5 * protrusion * fapu_mns
+        d = float(_U["depth"]) * rounded * fapu_mns
         a, b = max(0.5 * open_h_px, 0.5), max(half_width_px, 0.5)
         sky = a / float(np.hypot(a, d)) * b / float(np.hypot(b, d))
         amb = float(_U["ambient"])
         lit = 1.0 - amb * (1.0 - sky)  # the key light, + the diffuse light the tube lets in
-        # the upper lip's shadow deepens by the view factor (its light: (1 - lip_shadow) x lit
-        # without the tube, x sky with it)
-        lip_shadow = 1.0 - (1.0 - float(_L["lip_shadow"])) * sky
-        shadow_px = float(_U["shadow_length"]) * upper_push * fapu_mns
+        # the upper lip's shadow deepens with the tube: the crowns under the protruded lip see
+        # the opening past its overhang (its light: (1 - lip_shadow) x lit without the tube,
+        # x sky^2 with it)
+        lip_shadow = 1.0 - (1.0 - float(_L["lip_shadow"])) * sky * sky
+        shadow_px = float(_U["shadow_length"]) * rounded * fapu_mns
         return sky, lit, lip_shadow, shadow_px
 
     def _tube_palette(self, sky: float) -> np.ndarray:
         """The palette (3, n) behind a protruded opening: the cavity's walls near the lips and
         the tongue lit by the diffuse light the tube lets in: the key light that reaches the
-        teeth's edge falls on the upper teeth's back, not on them (the rest is lit per pixel)."""
+        teeth's edge falls on the upper teeth's back, not on them (the rest is lit per pixel).
+        The warm bounce (``shadow``) stays: the lips' red inner walls surround what is in the
+        tube, and it keeps the shadowed crowns a warm dark, which 4:2:0 video's shared chroma
+        beside the red lips does not turn green (a neutral dark did: a* -6 after decoding)."""
         pal = self._palette.copy()
         deep = pal[1]
         k = np.float32(sky)
         pal[0] = deep + (pal[0] - deep) * k  # cavity_edge toward cavity_deep
         pal[2:4] *= k  # tongue_dark, tongue
-        pal[6] *= k  # shadow: the warm bounce off the lips' inner walls, of the light let in
         return np.ascontiguousarray(pal.T)
 
     def opening(self, vertices: np.ndarray) -> float:
@@ -669,11 +672,11 @@ class MouthModel:
         open_h = float(h_loc.max())
         protrusion = max(float(f[15]), 0.0) + max(float(f[16]), 0.0)  # FAPs 16, 17 forward
         exposure = min(max(_L["base"] + _L["per_opening"] * open_h / mns, _L["base"]), _L["max"])
+        slight = min(protrusion, 2.0 * float(_U["rest_push"]))  # the push of unrounded speech
+        exposure *= 1.0 - _L["protrusion_drop"] * slight / _L["protrusion_full"]
         half_span = max(0.5 * float(xs[-1] - xs[0]), 1.0)
         # protruded lips: less light, the upper lip's shadow longer and deeper (1 and 0 without)
-        sky, lit, lip_shadow, shadow_px = self.tube(
-            protrusion, max(float(f[16]), 0.0), open_h, half_span
-        )
+        sky, lit, lip_shadow, shadow_px = self.tube(protrusion, open_h, half_span)
         exposure *= lit
         corner_dark = 1.0 - (1.0 - _L["corner_dark"]) * sky
 

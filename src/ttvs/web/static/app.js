@@ -682,15 +682,16 @@ function mouthInto(ctx, m, pos) {
 /* MouthModel.tube: the light a protruded opening lets in (mouth.toml [tube]): the view factor
  * of an opening of half height a and half width b from depth d, the key light's level, the
  * upper lip's shadow (depth and length). All neutral without protrusion. */
-function mouthTube(M, mns, prot, upperPush, openH, halfWidth) {
+function mouthTube(M, mns, prot, openH, halfWidth) {
   const U = M.tube, lipShadow = M.light.lip_shadow;
-  if (!U || !(prot > 0)) return { sky: 1, lit: 1, lipShadow, shadowPx: 0 };
-  const fm = mns / 1024, d = U.depth * 0.5 * prot * fm;
+  const rounded = U ? 0.5 * prot - U.rest_push : 0;  // FAP units beyond unrounded speech's push
+  if (!(rounded > 0)) return { sky: 1, lit: 1, lipShadow, shadowPx: 0 };
+  const fm = mns / 1024, d = U.depth * rounded * fm;
   const a = Math.max(0.5 * openH, 0.5), b = Math.max(halfWidth, 0.5);
   const sky = a / Math.hypot(a, d) * b / Math.hypot(b, d);
   return {
-    sky, lit: 1 - U.ambient * (1 - sky), lipShadow: 1 - (1 - lipShadow) * sky,
-    shadowPx: U.shadow_length * upperPush * fm,
+    sky, lit: 1 - U.ambient * (1 - sky), lipShadow: 1 - (1 - lipShadow) * sky * sky,
+    shadowPx: U.shadow_length * rounded * fm,
   };
 }
 
@@ -705,9 +706,11 @@ function shadeMouth(m, x0, y0, w, h, yuA, ylA, fap, put) {
   for (let i = 0; i < w; i++) openH = Math.max(openH, Math.max(ylA[i] - yuA[i], 0));
   const prot = Math.max(F(16), 0) + Math.max(F(17), 0);
   let exposure = Math.min(Math.max(Lt.base + Lt.per_opening * openH / mns, Lt.base), Lt.max);
+  const slight = Math.min(prot, 2 * ((M.tube || {}).rest_push || 0));  // unrounded speech's push
+  exposure *= 1 - Lt.protrusion_drop * slight / Lt.protrusion_full;
   const halfSpan = Math.max(0.5 * (w - 1), 1), midX = x0 + 0.5 * (w - 1);
   // protruded lips: less light, the upper lip's shadow longer and deeper (MouthModel.tube)
-  const tb = mouthTube(M, mns, prot, Math.max(F(17), 0), openH, halfSpan);
+  const tb = mouthTube(M, mns, prot, openH, halfSpan);
   exposure *= tb.lit;
   const cornerDark = 1 - (1 - Lt.corner_dark) * tb.sky;
   const everted = Wl.everted * mns * Math.min(prot / Lt.protrusion_full, 1);
@@ -736,7 +739,7 @@ function shadeMouth(m, x0, y0, w, h, yuA, ylA, fap, put) {
   if (tb.sky < 1) {  // MouthModel._tube_palette: what lies behind the teeth, by the view factor
     const k = tb.sky;
     pal[0] = C.cavity_edge.map((v, c) => C.cavity_deep[c] + (v - C.cavity_deep[c]) * k);
-    for (const j of [2, 3, 6]) pal[j] = pal[j].map((v) => v * k);
+    for (const j of [2, 3]) pal[j] = pal[j].map((v) => v * k);
   }
   for (let i = 0; i < w; i++) {
     const x = x0 + i, yu = yuA[i], yl = ylA[i], lineY = lineA[i], dx = x - m.centerX;
