@@ -9,8 +9,11 @@ of the lower ones as the lips part.
 
 Light is the photo's: the teeth are the sclera's colour (sampled in the eye contours when the
 face is loaded, :func:`face_colors`) times the enamel's albedo and tint, dimmed by the mouth's
-aperture, the upper lip's shadow, the arch turning away and lip protrusion; the inner lip is the
-photo's lip colour, darker and wetter. Teeth are shaded one by one (a smooth convex profile and
+aperture, the upper lip's shadow, the arch turning away and lip protrusion; rounded, protruded
+lips hold the opening ahead of the teeth like a short tube (:meth:`MouthModel.tube`): the light
+let in falls with the opening's view factor from the teeth, the crowns lie in the upper lip's
+longer shadow, only the incisal edges stay lit and the gap under them dark. The inner lip is
+the photo's lip colour, darker and wetter. Teeth are shaded one by one (a smooth convex profile and
 rounded biting corners), never outlined.
 
 Everything is clipped to the opening, with an exact per-column vertical coverage as anti-aliasing:
