@@ -251,14 +251,16 @@ def test_teeth_are_neutral_ivory(setup, man_setup, which, name):
 def test_no_green_around_the_teeth_in_a_decoded_mp4(setup, tmp_path):
     """H.264 keeps colour at half resolution (4:2:0): beside the red lips the teeth must not
     turn green. Every pixel of the opening (and 2 px around it) of the decoded frames keeps a
-    CIELab a* >= -1 (green is a* < 0; a just noticeable difference is ~1-2), 99 % >= 0."""
+    CIELab a* >= -1 (green is a* < 0; a just noticeable difference is ~1-2), 99 % >= 0. Also
+    behind u's and o's protruded openings, whose dark shadowed teeth stay warm for it (a
+    neutral dark decoded to a* -6 at u's corners; measured now: min 6.0 and 5.3)."""
     import av
 
     from ttvs.export import write_video
 
     face, deform, r, table = setup
     m = r.mouth
-    names = ["F_a", "F_i", "F_e"]
+    names = ["F_a", "F_i", "F_e", "F_u", "F_o"]
     fs = [_faps(table, n) for n in names]
     frames = [r.frame(deform(f), f) for f in fs]
     path = write_video(
