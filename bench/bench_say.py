@@ -132,7 +132,9 @@ def stages(text: str, out: Path, face) -> None:
         r = fn()
         return r, time.process_time() - c0
 
+    main0 = time.thread_time()
     sp, t_speak = cpu(lambda: pipeline.speak(text))
+    t_speak_main = time.thread_time() - main0  # the voice's second thread does 30 % of it
     anim, t_anim = cpu(lambda: pipeline.animate(sp))
     frames, t_render = cpu(lambda: list(pipeline.view_frames(anim, face, size=512)))
     _, t_yuv = cpu(lambda: [video.rgb_to_yuv420p(f) for f in frames])
@@ -168,12 +170,11 @@ def stages(text: str, out: Path, face) -> None:
     # a quiet 2-core machine: the voice first (its main thread is the longest part), then the
     # renderer on this thread and the conversion + encoders on the other
     enc = t_video + t_aac
+    video_s = max(t_render, enc, (t_render + enc) / 2)
     print(
-        f"      2-core critical path: text + voice + animation, then max(render, convert + "
-        f"encode, all / 2) = {t_speak + t_anim:.2f} + "
-        f"{max(t_render, enc, (t_render + enc) / 2):.2f} s = RTF "
-        f"{(t_speak + t_anim + max(t_render, enc, (t_render + enc) / 2)) / d:.3f} "
-        f"(the voice's CPU counted as if on one core)"
+        f"      2-core critical path: text + voice (main thread) + animation, then "
+        f"max(render, convert + encode, both / 2) = {t_speak_main + t_anim:.2f} + "
+        f"{video_s:.2f} s = RTF {(t_speak_main + t_anim + video_s) / d:.3f}"
     )
 
 
