@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from ttvs import batch, cli
+from ttvs.errors import UsageError
 
 pytestmark = pytest.mark.slow
 
@@ -171,3 +172,16 @@ def test_remove_temporaries_knows_the_atomic_writers_names(tmp_path):
         (tmp_path / n).write_bytes(b"x")
     batch._remove_temporaries(tmp_path)
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(kept)
+
+
+def test_a_job_takes_the_view(tmp_path):
+    # the job file had no "view" (unknown job key), though `ttvs say --view` has it (QA)
+    job = {"id": "both", "text": "你好", "outputs": ["mp4"], "engine": "silent", "size": 64,
+           "view": "both"}  # fmt: skip
+    assert batch.run_job(job, tmp_path) == ["both.mp4"]
+    assert cli.main(["say", "你好", "--engine", "silent", "--size", "64", "--view", "both",
+                     "-o", str(tmp_path / "say.mp4")]) == 0  # fmt: skip
+    assert (tmp_path / "both.mp4").read_bytes() == (tmp_path / "say.mp4").read_bytes()
+    with pytest.raises(UsageError, match="view"):
+        batch.run_job({**job, "id": "bad", "view": "top"}, tmp_path)
+    assert not (tmp_path / "bad.mp4").exists()

@@ -6,10 +6,11 @@ A job file is JSON Lines, one job per line::
 
 with the animation and speech options of the web API's body under the same names (every field of
 :class:`~ttvs.pipeline.AnimationParams`, ``engine``, ``rate``, ``pitch``, ``energy``) plus
-``face`` (a face JSON or photo path; default face when absent), ``size`` and ``framing`` for
-videos. Outputs go to ``OUTDIR/<id>.<ext>`` and are byte-identical to what the single commands
-write for the same options (``ttvs say``, ``speak``, ``fap``); ``OUTDIR/results.jsonl`` gets one
-line per job: ``{"id", "status": "ok"|"error", "outputs", "error", "seconds", "job"}``.
+``face`` (a face JSON or photo path; default face when absent), ``size``, ``framing`` and
+``view`` (front, side or both, as ``ttvs say --view``) for videos. Outputs go to
+``OUTDIR/<id>.<ext>`` and are byte-identical to what the single commands write for the same
+options (``ttvs say``, ``speak``, ``fap``); ``OUTDIR/results.jsonl`` gets one line per job:
+``{"id", "status": "ok"|"error", "outputs", "error", "seconds", "job"}``.
 
 Robustness: a bad job is reported and the others go on; a rerun skips jobs whose line is
 unchanged (``job`` is a hash of it) and whose outputs are all there, and redoes failed or
@@ -73,7 +74,7 @@ def output_kinds() -> tuple[str, ...]:
 #: Job keys besides the AnimationParams fields.
 JOB_KEYS = frozenset(
     {"id", "text", "pinyin", "outputs", "face", "engine", "rate", "pitch", "energy", "size",
-     "framing"}
+     "framing", "view"}
 )  # fmt: skip
 #: Safe output names: letters, digits, ``.``, ``_``, ``-``; not starting with a dot.
 ID_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9._-]{0,99}")
@@ -219,16 +220,18 @@ def run_job(spec: dict, outdir: Path) -> list[str]:
     video = next((o for o in outs if o in VIDEO_OUTPUTS), None)
     size = int(spec.get("size", 512))
     framing = spec.get("framing", pipeline.DEFAULT_FRAMING)
+    view = spec.get("view", "front")
     path = {o: outdir / f"{spec['id']}.{o}" for o in outs}
     if video:
         pipeline.check_video_output(path[video], fps=params.fps, size=size)
         pipeline.check_framing(framing)
+        pipeline.check_view(view)
         face_model = _face(spec.get("face"))
     sp = pipeline.speak(spec.get("text"), pinyin=spec.get("pinyin"), engine=engine, options=options)
     anim = pipeline.animate(sp, params)
     if video:
         pipeline.write_video(anim, face_model, path[video], size=size, progress=False,
-                             framing=framing)  # fmt: skip
+                             framing=framing, view=view)  # fmt: skip
     if "wav" in path:
         if sp.audio is None:
             raise UsageError(f"the {engine} engine makes no audio; drop 'wav' from the outputs")

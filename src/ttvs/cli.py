@@ -405,8 +405,9 @@ def get_parser() -> argparse.ArgumentParser:
         description="Run every job of JOBS.jsonl into OUTDIR (OUTDIR/<id>.<ext>, byte-identical "
         "to the single commands' files) with workers that load the voice and faces once. One job "
         'per line: {"id": "l1", "text": "你好", "outputs": ["mp4", "fap", "json", "wav", '
-        '"TextGrid", "csv", "png"], "engine": ..., "face": ..., "size": ..., "framing": ..., and '
-        "every animation option of the web API}. OUTDIR/results.jsonl gets a line per job; a "
+        '"TextGrid", "csv", "png"], "engine": ..., "face": ..., "size": ..., "framing": ..., '
+        '"view": ..., and every animation option of the web API}. OUTDIR/results.jsonl gets a '
+        "line per job; a "
         "rerun skips unchanged finished jobs. Exit 0 when all succeeded, 1 when some failed.",
     )
     p.add_argument("jobs", metavar="JOBS.jsonl", help="the job file (UTF-8 JSON Lines)")

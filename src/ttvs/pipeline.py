@@ -189,7 +189,34 @@ DEFAULT_ENGINE: str = speech.DEFAULT_ENGINE
 
 
 def syllables(text_in: str | None = None, *, pinyin: str | None = None) -> tuple[Syllable, ...]:
-    """Chinese text (or pinyin with tone digits) -> syllables."""
+    """Chinese text (or pinyin with tone digits) -> syllables.
+
+    Parameters
+    ----------
+    text_in : str, optional
+        Chinese text, simplified or traditional, up to ``ttvs.text.MAX_TEXT_CHARS`` (100,000)
+        characters; digits, dates and numbered signs are read, Latin letters and emoji skipped
+        with a warning.
+    pinyin : str, optional
+        Instead of ``text_in``: pinyin with tone digits (``"ni3 hao3, lv4 se4"``; tone 5 or
+        none = neutral; punctuation between syllables makes a pause).
+
+    Returns
+    -------
+    tuple of Syllable
+        One per syllable, with ``pinyin`` (dictionary tone), ``initial``, ``final``, ``tone``
+        and the ``break_after`` strength.
+
+    Raises
+    ------
+    InputError
+        Empty text, no Chinese, unknown pinyin. :class:`UsageError` for both or neither input.
+
+    Examples
+    --------
+    >>> [s.pinyin for s in syllables("银行行长")]
+    ['yin2', 'hang2', 'hang2', 'zhang3']
+    """
     if text_in is not None and pinyin is not None:
         raise UsageError("give either TEXT or --pinyin, not both")
     if pinyin is not None:
@@ -228,6 +255,26 @@ def speak(
 
     With an engine that does not need text (``aligned``) and no text, the alignment file's own
     syllables are used.
+
+    Parameters
+    ----------
+    text_in, pinyin : str, optional
+        As :func:`syllables`; the text may hold expression tags (``[joy]...[/joy]``), which are
+        not spoken.
+    engine : str
+        ``fastspeech2`` (the neural voice, 24 kHz; non-commercial licence), ``espeak``
+        (eSpeak NG, 22.05 kHz), ``silent`` (timing only, no audio) or ``aligned`` (your
+        recording: ``options.audio_path``, optionally ``options.alignment_path``);
+        :func:`engine_names` lists them.
+    options : SpeechOptions, optional
+        ``rate``, ``pitch``, ``energy`` (scales, 0.25-4, > 1 faster / higher / louder) and the
+        ``aligned`` engine's files.
+
+    Returns
+    -------
+    Speech
+        ``timeline`` (syllables and contiguous timed phones, seconds), ``audio`` (float32
+        mono, shape ``(n_samples,)``, or None for ``silent``) and ``sample_rate`` (Hz).
     """
     options = options or SpeechOptions()
     marks: tuple[motion.Mark, ...] = ()
@@ -283,7 +330,25 @@ def _text_marks(
 
 
 def animate(sp: Speech, params: AnimationParams | None = None) -> Animation:
-    """Speech -> keyframes -> coarticulated keyframes -> FAP track at ``params.fps``."""
+    """Speech -> keyframes -> coarticulated keyframes -> FAP track at ``params.fps``.
+
+    Parameters
+    ----------
+    sp : Speech
+        From :func:`speak`.
+    params : AnimationParams, optional
+        fps (1-240), interpolation, beta0s, alpha, profile, blinks, motion, ``paper`` and
+        ``lead_ms``; checked (:class:`UsageError` out of range).
+
+    Returns
+    -------
+    Animation
+        ``track`` (:class:`FapTrack`: ``values`` float, shape ``(n_frames, 68)``, FAP k in
+        column k - 1, FAP units; ``mask`` which FAPs are animated; ``fps``), ``keyframes``
+        (after coarticulation, at the engine's timing), ``gestures`` (nods, blinks, ...),
+        ``articulators`` (the side view's track) and the ``speech`` itself. Write it with
+        :func:`write_outputs` or :func:`write_video`.
+    """
     params = (params or AnimationParams()).validate()
     table = viseme.load_visemes(params.profile)
     raw = viseme.keyframes(sp.timeline, table)
@@ -519,7 +584,24 @@ def read_fap(path: str | Path) -> FapTrack:
 
 
 def load_face(spec: str | Path | None = None) -> Face:
-    """The default face (None), a face JSON, or a photo fitted on the fly."""
+    """The default face (None), a face JSON, or a photo fitted on the fly.
+
+    Parameters
+    ----------
+    spec : str or Path, optional
+        None for the bundled face; a face JSON written by ``ttvs fit``; or a frontal photo
+        (JPEG/PNG, up to 40 megapixels), fitted now (needs the ``[fit]`` extra).
+
+    Returns
+    -------
+    Face
+        The mesh over the photo: vertices (photo px), triangles, feature points and FAPUs.
+
+    Raises
+    ------
+    FaceError
+        A missing or unreadable file, or a photo without a face.
+    """
     return face.load_face(spec)
 
 
@@ -590,7 +672,25 @@ def framing_crop(face_model: Face, framing: str = DEFAULT_FRAMING) -> tuple[int,
 def frames(
     track: FapTrack, face_model: Face, *, size: int = 512, framing: str = DEFAULT_FRAMING
 ) -> Iterator[np.ndarray]:
-    """FAP track -> RGB frames, uint8 ``(size, size, 3)``, one per track frame."""
+    """FAP track -> RGB frames, uint8 ``(size, size, 3)``, one per track frame.
+
+    Parameters
+    ----------
+    track : FapTrack
+        ``anim.track``, or one read by :func:`read_fap`.
+    face_model : Face
+        From :func:`load_face`.
+    size : int
+        Frame side in px, 64-2048.
+    framing : str
+        ``portrait`` (head and shoulders), ``photo`` (the whole photo) or ``mouth`` (the lower
+        face, head kept still). For the side view or both views use :func:`view_frames`.
+
+    Yields
+    ------
+    ndarray, uint8, shape (size, size, 3)
+        RGB, lazily: a long track is never held in memory.
+    """
     _check_size(size)
     deformer = face.deformer(face_model)
     # the lip-reader's close-up keeps the head still: the crop would cut through the turning
@@ -717,9 +817,40 @@ def say(
 ) -> Animation:
     """Text -> speech -> animation -> video at ``output`` (.mp4, .webm, .gif or a PNG folder/).
 
-    ``framing``: ``portrait`` (head and shoulders, the default), ``photo`` (the whole photo) or
-    ``mouth`` (the lower face). Returns the :class:`Animation`, so its track and timeline can be
-    written too. An ``output`` naming one of the inputs is a :class:`UsageError`.
+    What ``ttvs say`` does. Returns the :class:`Animation`, so its track and timeline can be
+    written too (:func:`write_outputs`). An ``output`` naming one of the inputs is a
+    :class:`UsageError`; the file appears whole or not at all.
+
+    Parameters
+    ----------
+    text_in, pinyin, engine, options
+        As :func:`speak`.
+    output : str or Path
+        ``.mp4`` (H.264 + AAC), ``.webm`` (VP9 + Opus), ``.gif``, or a folder (``frames/``) of
+        PNG frames.
+    params : AnimationParams, optional
+        As :func:`animate` (fps, interpolation, alpha, ``paper``, ...).
+    face : str, Path or Face, optional
+        As :func:`load_face`; default: the bundled face.
+    size : int
+        Frame height in px, 64-2048; the frame is square, twice as wide with ``view="both"``.
+        MP4 and WebM pad an odd size by 1 px.
+    progress : bool
+        Show a progress bar on stderr.
+    framing : str
+        ``portrait`` (head and shoulders, the default), ``photo`` (the whole photo) or
+        ``mouth`` (the lower face, head kept still: for lip-reading).
+    view : str
+        ``front`` (the face), ``side`` (the midsagittal drawing of lips, teeth, tongue, palate
+        and velum) or ``both`` side by side at the same instant.
+
+    Examples
+    --------
+    >>> import ttvs, tempfile, os
+    >>> out = os.path.join(tempfile.mkdtemp(), "hi.mp4")
+    >>> anim = ttvs.say("你好", out, engine="silent", size=64)
+    >>> os.path.getsize(out) > 0, anim.track.fps
+    (True, 25.0)
     """
     check_video_output(output)
     check_framing(framing)

@@ -62,3 +62,15 @@ def test_hanzi_labels_with_and_without_a_cjk_font(monkeypatch):
     if sheet_mod._cjk_font() is not None:
         drawn = sheet_mod.compose_sheet(imgs, labels, columns=2)
         assert drawn.shape == plain.shape and not np.array_equal(drawn, plain)
+
+
+@pytest.mark.parametrize("label", ["山 shan1 I_zhchshr", "shang4 I_zhchshr F_ang -ng"])
+def test_a_long_label_fits_its_cell(label):
+    # "山 shan1 I_zhchshr" under a 256 px cell ran past both edges of the cell: the hanzi was
+    # cut off at the sheet's left edge (QA); now the label is drawn smaller, inside its cell
+    cell = np.full((256, 256, 3), 255, np.uint8)
+    sheet = compose_sheet([cell], [label], columns=1)
+    band = (sheet[6 + 256 :] < 128).all(axis=2)  # below the cell: the label's ink
+    cols = np.flatnonzero(band.any(axis=0))
+    assert cols.size and cols.min() >= 6 and cols.max() < 6 + 256, (cols.min(), cols.max())
+    assert cols.max() - cols.min() > 150  # still a readable size

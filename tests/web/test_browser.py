@@ -499,3 +499,21 @@ def test_mp4_download_follows_the_view(server, page):
     page.select_option("#view", "front")
     assert "view=" not in page.get_attribute("#dl-mp4", "href")
     assert not page.errors, page.errors
+
+
+def test_paper_mode_from_the_page(server, page):
+    # the page had no way to ask for --paper, which the API and every command have (QA)
+    page.goto(server + "/")
+    page.wait_for_function("window.ttvs && window.ttvs.ready && window.ttvs.face", timeout=30000)
+    page.select_option("#engine", "silent")
+    page.fill("#text", "不怕")
+    page.click("#speak")
+    page.wait_for_function("window.ttvs.result && !window.ttvs.playing", timeout=60000)
+    assert page.evaluate("window.ttvs.result.params.paper") is False
+    improved = page.evaluate("window.ttvs.result.params.lead_ms")
+    page.check("#paper")
+    page.click("#speak")
+    page.wait_for_function("window.ttvs.result && window.ttvs.result.params.paper", timeout=60000)
+    params = page.evaluate("window.ttvs.result.params")
+    assert improved > 0 and params["lead_ms"] == 0 and params["still"] is True
+    assert not page.errors, page.errors

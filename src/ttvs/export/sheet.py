@@ -95,11 +95,14 @@ def compose_sheet(
         if cjk is not None:
             pending.append((x + w // 2, y + h + _MARGIN, text))
             continue
+        # a label wider than its cell is drawn smaller, never over the next cell or cut off
         (tw, _), _ = cv2.getTextSize(text, font, scale, thick)
+        s = scale * min(1.0, w / max(tw, 1))
+        (tw, _), _ = cv2.getTextSize(text, font, s, thick)
         tx = x + max((w - tw) // 2, 0)
-        cv2.putText(sheet, text, (tx, y + h + _MARGIN + th), font, scale, _INK, thick, cv2.LINE_AA)
+        cv2.putText(sheet, text, (tx, y + h + _MARGIN + th), font, s, _INK, thick, cv2.LINE_AA)
     if pending:
-        sheet = _draw_unicode(sheet, pending, cjk, int(round(th * 1.5)))
+        sheet = _draw_unicode(sheet, pending, cjk, int(round(th * 1.5)), w)
     return sheet
 
 
@@ -119,15 +122,27 @@ def _ascii(text: str) -> str:
     return "".join(c for c in text if c.isascii())
 
 
-def _draw_unicode(sheet: np.ndarray, items, font_path: str, size_px: int) -> np.ndarray:
-    """Labels with hanzi, centred at ``(x, top)``, drawn with a CJK font through Pillow."""
+def _draw_unicode(
+    sheet: np.ndarray, items, font_path: str, size_px: int, width_px: int
+) -> np.ndarray:
+    """Labels with hanzi, centred at ``(x, top)``, drawn with a CJK font through Pillow; a label
+    wider than ``width_px`` (its cell) in a smaller size, so that it fits."""
     from PIL import Image, ImageDraw, ImageFont
 
     img = Image.fromarray(sheet)
     draw = ImageDraw.Draw(img)
-    font = ImageFont.truetype(font_path, max(8, size_px))
+    fonts = {}
+
+    def font_of(px: int):
+        if px not in fonts:
+            fonts[px] = ImageFont.truetype(font_path, px)
+        return fonts[px]
+
     for x, top, text in items:
-        draw.text((x, top), text, font=font, fill=_INK, anchor="ma")
+        px = max(8, size_px)
+        while px > 8 and draw.textlength(text, font=font_of(px)) > width_px:
+            px -= 1
+        draw.text((x, top), text, font=font_of(px), fill=_INK, anchor="ma")
     return np.asarray(img).copy()
 
 

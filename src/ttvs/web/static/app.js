@@ -1481,6 +1481,7 @@ function requestBody() {
     rate: Number($("rate").value),
     blink: $("blink").checked,
     still: $("motion") ? !$("motion").checked : undefined,
+    paper: $("paper") ? $("paper").checked : undefined,
   };
   if ($("is-pinyin").checked) body.pinyin = src; else body.text = src;
   return body;
