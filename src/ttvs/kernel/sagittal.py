@@ -31,10 +31,13 @@ CONDYLE = np.array([78.0, 22.0])
 PHARYNX_X = 62.0
 
 
-def spline(pts, n: int = 8, closed: bool = False) -> np.ndarray:
+def spline(pts, n: int = 8, closed: bool = False, centripetal: bool = False) -> np.ndarray:
     """A Catmull-Rom curve through ``pts`` (k, 2), ``n`` samples per segment (vectorized).
 
-    Open curves end on the last point; closed ones have ``k * n`` samples.
+    Open curves end on the last point; closed ones have ``k * n`` samples. ``centripetal``
+    sizes each point's tangent by the square roots of its neighbours' distances (Yuksel et al.
+    2011): no cusp or loop where the points are unevenly spaced (a tongue tip 2 mm across
+    beside a blade 15 mm long), where the uniform curve overshoots.
     """
     p = np.asarray(pts, dtype=np.float64)
     if closed:
@@ -43,12 +46,24 @@ def spline(pts, n: int = 8, closed: bool = False) -> np.ndarray:
         p = np.concatenate([2 * p[:1] - p[1:2], p, 2 * p[-1:] - p[-2:-1]])
     t = np.linspace(0.0, 1.0, n, endpoint=False)[:, None, None]
     p0, p1, p2, p3 = p[:-3], p[1:-2], p[2:-1], p[3:]
-    c = 0.5 * (
-        2 * p1
-        + (-p0 + p2) * t
-        + (2 * p0 - 5 * p1 + 4 * p2 - p3) * t**2
-        + (-p0 + 3 * p1 - 3 * p2 + p3) * t**3
-    )
+    if centripetal:
+        d = np.maximum(np.hypot(*(p[1:] - p[:-1]).T), 1e-9) ** 0.5  # (k + 2,)
+        d01, d12, d23 = d[:-2, None], d[1:-1, None], d[2:, None]
+        m1 = (p2 - p1) + d12 * ((p1 - p0) / d01 - (p2 - p0) / (d01 + d12))
+        m2 = (p2 - p1) + d12 * ((p3 - p2) / d23 - (p3 - p1) / (d12 + d23))
+        c = (
+            (2 * t**3 - 3 * t**2 + 1) * p1
+            + (t**3 - 2 * t**2 + t) * m1
+            + (-2 * t**3 + 3 * t**2) * p2
+            + (t**3 - t**2) * m2
+        )
+    else:
+        c = 0.5 * (
+            2 * p1
+            + (-p0 + p2) * t
+            + (2 * p0 - 5 * p1 + 4 * p2 - p3) * t**2
+            + (-p0 + 3 * p1 - 3 * p2 + p3) * t**3
+        )
     out = c.transpose(1, 0, 2).reshape(-1, 2)
     return out if closed else np.concatenate([out, p[-2:-1]])
 
@@ -123,25 +138,49 @@ EPIGLOTTIS = np.array(
 
 def rotate_jaw(pts: np.ndarray, jaw_open_mm: float) -> np.ndarray:
     """Points of the jaw at rest (mm) rotated about the condyle to open ``jaw_open_mm`` at the
-    incisors (the incisor's edge is ~80 mm from the condyle: the arc is nearly vertical)."""
+    incisors (the incisor's edge is ~80 mm from the condyle: the arc is nearly vertical), the
+    condyle gliding forward as it opens (:data:`JAW_GLIDE`)."""
     r = float(np.hypot(*(LOWER_INCISOR[0] - CONDYLE)))
     ang = float(jaw_open_mm) / r
     c, s = np.cos(ang), np.sin(ang)
     d = np.asarray(pts, dtype=np.float64) - CONDYLE
-    # opening turns the chin down and slightly back: clockwise for a face looking left
-    return CONDYLE + np.stack([c * d[..., 0] - s * d[..., 1], s * d[..., 0] + c * d[..., 1]], -1)
+    # opening turns the chin down and back: clockwise for a face looking left
+    x = CONDYLE[0] + c * d[..., 0] - s * d[..., 1] - JAW_GLIDE * float(jaw_open_mm)
+    return np.stack([x, CONDYLE[1] + s * d[..., 0] + c * d[..., 1]], -1)
 
 
-#: the tongue's smooth surface bulges about this much (mm) toward a domed palate between its
-#: control points (measured: the blade and dorsum gaps came out 1.0-1.1 mm short)
-_BULGE_MM = 1.0
+#: mm the condyle glides forward per mm of opening: rotation alone swings the chin back
+#: 5 mm for a's 14 mm (the incisor 21 degrees behind vertical); with the glide the incisor
+#: drops about 10 degrees behind vertical, as in speech
+JAW_GLIDE = 0.2
 
 
-def _lowered(gap_mm: float) -> float:
+#: the tip's rounded apex: its radius (mm) and how far the full curl turns it up and back (rad)
+_APEX_MM = 2.0
+_APEX_SPAN_RAD = np.radians(65.0)
+_CURL_RAD = 1.3
+#: the point of the jaw (at rest) the lower lip rides on: in front of the lower incisor's edge
+_LIP_CARRY = np.array([-2.5, -2.0])
+
+
+def _turn(d: np.ndarray, ang: float) -> np.ndarray:
+    """``d`` (2,) turned by ``ang`` rad (counter-clockwise: from the lips toward the nose)."""
+    c, s = np.cos(ang), np.sin(ang)
+    return np.array([c * d[0] - s * d[1], s * d[0] + c * d[1]])
+
+
+#: the tongue's smooth surface bulges toward the roof between its control points: (mm, and
+#: mm per mm of gap) for the blade and the dorsum (measured on the centripetal contour: with
+#: none, the blade's drawn gaps came out 0.1-0.5 mm and the dorsum's 1.0-1.5 mm short for g)
+_BULGE_BLADE = (0.1, 0.0)
+_BULGE_DORSUM = (0.5, 0.1)
+
+
+def _lowered(gap_mm: float, bulge: tuple[float, float]) -> float:
     """How far below the roof to put the blade / dorsum control point for a drawn gap of
     ``gap_mm``: 0 stays contact; from 0.7 mm on (a fricative's channel) the bulge is added."""
     g = max(0.0, float(gap_mm))
-    return g + _BULGE_MM * min(1.0, g / 0.7)
+    return g + bulge[0] * min(1.0, g / 0.7) + bulge[1] * g
 
 
 def geometry(values: np.ndarray) -> dict[str, np.ndarray]:
@@ -167,12 +206,13 @@ def geometry(values: np.ndarray) -> dict[str, np.ndarray]:
     floor = rotate_jaw(FLOOR, jaw)
     prot = v[_C["lip_protrusion_mm"]]
     # velum: from the end of the hard palate, raised against the pharynx wall or hanging down
+    # (its free end, the uvula, rounded: 7 mm across)
     vel = float(np.clip(v[_C["velum_open"]], 0.0, 1.0))
     mix = lambda a, b: (1 - vel) * np.array(a) + vel * np.array(b)  # noqa: E731
     v_lo, v_tip, v_hi = (
-        mix([52.0, 20.0], [49.5, 12.0]),
-        mix([60.2, 25.6], [53.0, 4.0]),
-        mix([54.0, 26.2], [54.5, 13.5]),
+        mix([52.0, 20.0], [48.8, 11.5]),
+        mix([60.2, 25.6], [52.6, 4.8]),
+        mix([54.0, 26.2], [55.8, 12.2]),
     )
     root_pt = np.array([44.0, 19.2])
     velum = spline(np.array([root_pt, v_lo, v_tip, v_hi, [44.0, 23.4]]), 6)
@@ -184,78 +224,104 @@ def geometry(values: np.ndarray) -> dict[str, np.ndarray]:
     # (floor(x + 0.5), not round(): the page's Math.round rounds halves the same way)
     i_tip = int(np.floor(_TIP_AT[k] + (place - k) * (_TIP_AT[k + 1] - _TIP_AT[k]) + 0.5))
     tip_gap = max(0.0, float(v[_C["tongue_tip_gap_mm"]]))
-    behind_lower = low_ctrl[6] + np.array([2.0, -0.5])  # where a lowered tip rests
-    near = ROOF[i_tip] + _ROOF_N[i_tip] * min(tip_gap, 3.0)
-    # beyond 3 mm the tip goes down to rest behind the lower incisor, there from 9 mm
-    down = float(np.clip((tip_gap - 3.0) / 6.0, 0.0, 1.0))
+    curl = float(np.clip(v[_C["tongue_tip_curl"]], 0.0, 1.0))
+    # the tip is a rounded apex: a circle of radius _APEX_MM kept at its gap from the roof along
+    # the roof's normal; the apex points into the roof, and curled (retroflex) turns up and back
+    # about the circle, so the curl keeps the gap and the tip behind the ridge stays smooth
+    n_roof = _ROOF_N[i_tip]
+    d_raised = _turn(-n_roof, -_CURL_RAD * curl)
+    # (a curled contact presses 0.3 mm into the roof: its apex circle is drawn as contact;
+    # a curled gap is widened by what the domed roof behind the ridge takes: measured 0.06-0.15
+    # mm at curl 0.8)
+    g_tip = min(tip_gap, 3.0)
+    g_tip += curl * (
+        min(1.0, g_tip / 0.7) * (0.11 + 0.03 * g_tip) - 0.3 * max(0.0, 1 - g_tip / 0.3)
+    )
+    near = ROOF[i_tip] + n_roof * g_tip + (n_roof + d_raised) * _APEX_MM
+    # beyond 3 mm the tip goes down to rest against the lower incisor's lingual face, there
+    # from 6 mm, pointing forward and down into it
+    down = float(np.clip((tip_gap - 3.0) / 3.0, 0.0, 1.0))
+    face = low_ctrl[6] - low_ctrl[5]  # the lingual face, upward
+    face_n = np.array([face[1], -face[0]]) / np.hypot(*face)  # its normal, into the mouth
+    behind_lower = low_ctrl[6] + face_n * 0.3
     tip = near + down * (behind_lower - near)
-    blade = ROOF[_BLADE_AT] + _ROOF_N[_BLADE_AT] * _lowered(v[_C["tongue_blade_gap_mm"]])
+    d = (1 - down) * d_raised - down * face_n
+    d /= np.hypot(*d)
+    up_side = np.array([d[1], -d[0]])  # across the apex, toward the blade
+    centre = tip - d * _APEX_MM
+    # the rounded end spans the apex +-_APEX_SPAN_RAD; the underside leaves it along its tangent
+    ca, sa = np.cos(_APEX_SPAN_RAD), np.sin(_APEX_SPAN_RAD)
+    over_tip = centre + _APEX_MM * (ca * d + sa * up_side)
+    under_tip = centre + _APEX_MM * (ca * d - sa * up_side)
+    blade = ROOF[_BLADE_AT] + _ROOF_N[_BLADE_AT] * _lowered(
+        v[_C["tongue_blade_gap_mm"]], _BULGE_BLADE
+    )
     # the dorsum: along the back of the hard palate and the velum's oral surface
     back = float(np.clip(v[_C["tongue_dorsum_back"]], 0.0, 1.0))
     upper_back = np.concatenate([ROOF[_DORSUM_HARD_AT:-1], velum_oral[1:]])
     ub_n = _normals(upper_back)
-    j = int(np.floor(back * (len(upper_back) - 1) * 0.82 + 0.5))
-    dorsum = upper_back[j] + ub_n[j] * _lowered(v[_C["tongue_dorsum_gap_mm"]])
+    j = int(np.floor(back * (len(upper_back) - 1) * 0.72 + 0.5))
+    dorsum = upper_back[j] + ub_n[j] * _lowered(v[_C["tongue_dorsum_gap_mm"]], _BULGE_DORSUM)
     root_back = float(np.clip(v[_C["tongue_root_back"]], 0.0, 1.0))
     root = np.array([45.0 + 9.0 * root_back, -5.0])
     root_low = np.array([45.0 + 5.0 * root_back, -18.0])
-    curl = float(np.clip(v[_C["tongue_tip_curl"]], 0.0, 1.0))
-    # the tip's upper (toward the blade) and under sides: a rounded apex ~4 mm thick; curled,
-    # the apex points up and back and its underside faces the ridge
-    over_tip = tip + (1 - curl) * np.array([3.2, 0.9]) + curl * np.array([2.6, -2.2])
-    under_tip = tip + (1 - curl) * np.array([0.6, -3.4]) + curl * np.array([-1.2, -3.0])
-    under2 = tip + (1 - curl) * np.array([3.0, -6.5]) + curl * np.array([0.8, -7.5])
     blade = np.array([max(blade[0], over_tip[0] + 3.5), blade[1]])
-    # the tongue's base: on the mouth floor, from behind the lower incisor to the vallecula
-    base_front = low_ctrl[5] + [1.2, -1.8]
+    # the tongue's base: on the mouth floor, from behind the lower incisor (a raised tip
+    # lifts the underside off the floor's front: the sublingual space) to the vallecula
+    base_front = low_ctrl[5] + [1.2, -1.8] + (1.0 - down) * np.array([2.5, -3.5])
+    # the underside runs back along the apex's axis to the floor (raised), or straight down the
+    # lower incisor to the floor (lowered)
+    under2 = under_tip - 4.0 * (sa * d + ca * up_side)
     under2 = np.array([max(under2[0], base_front[0] + 0.5), max(under2[1], base_front[1] + 2.0)])
-    # a lowered tip rests against the lower incisor: its underside follows the tooth down to
-    # the floor (no undercut), its upper side rises toward the blade
-    over_tip = over_tip + down * np.array([-0.4, 0.6])
-    under_tip = under_tip + down * (tip + [0.2, -2.6] - under_tip)
-    under2 = under2 + down * (0.5 * (under_tip + base_front) + [0.6, 0.0] - under2)
+    under2 = under2 + down * (0.5 * (under_tip + base_front) - under2)
     ctrl = np.array(
         [tip, over_tip, blade, dorsum, root, root_low, floor[3], floor[2], floor[1], base_front,
          under2, under_tip]
     )  # fmt: skip
     n_seg = 8
-    tongue = spline(ctrl, n_seg, closed=True)
+    tongue = spline(ctrl, n_seg, closed=True, centripetal=True)
+    # lips: the lower lip rides on the jaw (its inner top at its gap from the upper incisor's
+    # edge, toward where the jaw carries it: in front of the lower incisor's edge; f: touching
+    # the incisor), its stomion 5 mm in front; the upper lip's edge above it by the aperture
     lt = max(0.0, float(v[_C["lip_teeth_gap_mm"]]))
-    # lips: the lower lip's inner top at its gap from the upper incisor's edge, forward and down
-    # (f: touching it), its outer top 5.5 mm in front; the upper lip's edge above by the aperture
-    l_in = np.array([-0.8 * lt - 0.6 * prot, -0.6 * lt])
-    l_top = l_in + [-5.5 - 0.6 * prot, -0.8]
+    # (near the incisor, below 3 mm, the lip comes up and forward to it, as f's lip does)
+    carry = rotate_jaw(_LIP_CARRY, jaw)
+    s_carry = float(np.clip((lt - 3.0) / 5.0, 0.0, 1.0))
+    towards = (1 - s_carry) * np.array([-0.8, -0.6]) + s_carry * carry / np.hypot(*carry)
+    # protruded, the lower lip everts: forward and a little up, its red furthest
+    l_in = lt * towards / np.hypot(*towards) + [-0.5 * prot, 0.2 * prot]
+    l_top = l_in + [-4.5 - 0.3 * prot, -0.8]
     ap = max(0.0, float(v[_C["lip_aperture_mm"]]))
     # closed, the lips meet; open, the upper lip's edge hangs from the maxilla (x -10 mm)
     w = float(np.exp(-ap / 3.0))
     u_low = np.array([w * l_top[0] + (1 - w) * (-10.0 - prot), l_top[1] + ap])
     lab = rotate_jaw(np.array([[0.2, -4.0], [0.3, -9.5], [-1.5, -12.5]]), jaw)
-    fold = mand[0]
-    # each lip: the whole lip (skin, the face's profile) and its red vermilion at the mouth
-    u_border = u_low + [-3.6 - 0.5 * prot, 3.6]
-    u_front = u_low + [-2.6 - 0.3 * prot, 1.2]
-    upper_lip = spline(
-        np.array([[-12.5, 17.0], [-12.8 - 0.5 * prot, 11.0], u_border, u_front, u_low,
-                  u_low + [3.5, 0.8], [-1.6, max(u_low[1] + 3.0, 4.5)], [-1.7, 10.5],
-                  [-3.5, 15.0]]),
-        6, closed=True,
+    # each lip's profile: the skin, the vermilion border (the lip's most forward point) and the
+    # red's rounded front down (up) to the stomion; protruded, the red pushes forward most
+    ls = u_low + [-3.3 - 0.6 * prot, 6.5]
+    nose = np.array([-12.5, 17.0])  # subnasale
+    # behind its edge the upper lip's underside lies on the lower lip, then rises along the
+    # upper incisor's labial face
+    upper_ctrl = np.array(
+        [nose, 0.5 * (nose + ls) + [1.2, 0.0], ls, u_low + [-2.9 - 0.6 * prot, 3.0], u_low,
+         u_low + [3.0, 0.6], [min(-2.2, u_low[0] + 6.5), u_low[1] + 2.0],
+         [-1.6, max(u_low[1] + 4.5, 4.5)], [-1.7, 10.5], [-3.5, 15.0]]
     )  # fmt: skip
-    upper_red = spline(
-        np.array([u_border, u_front, u_low, u_low + [3.5, 0.8], u_low + [0.6, 3.2]]),
-        6, closed=True,
+    upper_lip = spline(upper_ctrl, 6, closed=True, centripetal=True)
+    lower_ctrl = np.array(
+        [l_top, l_top + [-2.8 - 0.5 * prot, -2.8], l_top + [-2.4 - 0.5 * prot, -6.5],
+         mand[0] + [0.4, 0.4], lab[2] + [-1.0, 0.0], lab[1] + [-0.9, 0.0], lab[0] + [-0.9, 0.0],
+         l_in, l_in + [-2.0, 0.4]]
     )  # fmt: skip
-    l_front = l_top + [-2.4 - 0.3 * prot, -2.2]
-    l_belly = l_top + [-2.6 - 0.4 * prot, -5.5]
-    lower_lip = spline(
-        np.array([l_top, l_front, l_belly, fold + [0.4, 0.4], lab[2] + [-1.0, 0.0],
-                  lab[1] + [-0.9, 0.0], lab[0] + [-0.9, 0.0], l_in,
-                  l_in + [-2.0, 0.4]]),
-        6, closed=True,
-    )  # fmt: skip
-    lower_red = spline(
-        np.array([l_top, l_front, l_belly + [0.2, 0.5], l_top + [1.2, -4.0], l_in + [-2.0, 0.4]]),
-        6, closed=True,
-    )  # fmt: skip
+    lower_lip = spline(lower_ctrl, 6, closed=True, centripetal=True)
+    # the red (vermilion): a crescent from the border round the free edge to the wet line
+    # behind it (the outline's own run), back inside the lip along a curve ~4 mm deep
+    run = upper_lip[2 * 6 : 5 * 6 + 1]
+    inner = spline(np.array([run[-1], u_low + [1.2, 3.0], ls + [2.3, -1.0], run[0]]), 4)
+    upper_red = np.concatenate([run, inner[1:-1]])
+    run = np.concatenate([lower_lip[8 * 6 :], lower_lip[: 2 * 6 + 1]])
+    inner = spline(np.array([run[-1], l_top + [1.0 - 0.3 * prot, -3.5], run[0]]), 4)
+    lower_red = np.concatenate([run, inner[1:-1]])
     m = len(ctrl) * n_seg
     return {
         "velum": velum,
@@ -269,6 +335,10 @@ def geometry(values: np.ndarray) -> dict[str, np.ndarray]:
         "lower_lip": lower_lip,
         "upper_red": upper_red,
         "lower_red": lower_red,
+        # the lips' visible outlines (the rest of each outline joins the face or the gum):
+        # the upper from the nose to the incisor, the lower from the incisor to the chin's fold
+        "upper_edge": upper_lip[: 7 * 6 + 1],
+        "lower_edge": np.concatenate([lower_lip[6 * 6 :], lower_lip[: 3 * 6 + 1]]),
         "epiglottis": spline(EPIGLOTTIS + [4.0 * (root_back - 0.5), 0.0], 4, closed=True),
         # the tongue's outline: its free surface, from the underside to the vallecula (its base
         # on the mouth floor is not outlined: the tongue grows from it)
@@ -282,8 +352,8 @@ def geometry(values: np.ndarray) -> dict[str, np.ndarray]:
         "u_low": u_low[None],
         "l_top": l_top[None],
         # the lips' inner surfaces, from the mouth's edge to the teeth / from the teeth back
-        "upper_inner": np.array([u_low, u_low + [3.5, 0.8], [-1.6, max(u_low[1] + 3.0, 4.5)]]),
-        "lower_inner": np.array([lab[0] + [-0.9, 0.0], l_in, l_in + [-2.0, 0.4], l_top]),
+        "upper_inner": upper_lip[4 * 6 : 7 * 6 + 1],
+        "lower_inner": np.concatenate([lower_lip[6 * 6 :], lower_lip[:1]]),
     }
 
 

@@ -150,10 +150,14 @@ class SideView:
         self._fill(img, g["velum"], _RGB["velum"], _RGB["skin_edge"], 1.0)
         self._fill(img, UPPER_INCISOR, _RGB["teeth"], _RGB["teeth_edge"], 1.0)
         self._fill(img, lo, _RGB["teeth"], _RGB["teeth_edge"], 1.0)
-        self._fill(img, g["upper_lip"], _RGB["skin"], _RGB["skin_edge"], 1.0)
-        self._fill(img, g["lower_lip"], _RGB["skin"], _RGB["skin_edge"], 1.0)
+        # the lips: skin-coloured sections joining the face, outlined where they are free, the
+        # red a crescent along the outline from the vermilion border round the free edge
+        self._fill(img, g["upper_lip"], _RGB["skin"])
+        self._fill(img, g["lower_lip"], _RGB["skin"])
         self._fill(img, g["upper_red"], _RGB["lip"])
         self._fill(img, g["lower_red"], _RGB["lip"])
+        self._line(img, g["upper_edge"], _RGB["skin_edge"], 1.0)
+        self._line(img, g["lower_edge"], _RGB["skin_edge"], 1.0)
         if float(np.asarray(values)[_VELUM]) > 0.5:  # air through the nose
             self._line(img, NOSE_AIR, _RGB["arrow"], 2.0)
             e = NOSE_AIR[-1]

@@ -1004,6 +1004,10 @@ const SIDE = {
     lip: [218, 138, 130], velum: [226, 150, 150], arrow: [40, 110, 210], label: [40, 40, 40],
   },
   condyle: [78.0, 22.0],
+  jawGlide: 0.2,  // JAW_GLIDE
+  apexMm: 2.0, apexSpanRad: 65.0 * Math.PI / 180, curlRad: 1.3,  // the tip's apex (sagittal)
+  lipCarry: [-2.5, -2.0],
+  bulgeBlade: [0.1, 0.0], bulgeDorsum: [0.5, 0.1],
   pharynxX: 62.0,
   columns: ["jaw_open_mm", "lip_aperture_mm", "lip_protrusion_mm", "lip_teeth_gap_mm",
             "tongue_tip_gap_mm", "tongue_blade_gap_mm", "tongue_dorsum_gap_mm", "tongue_tip_curl",
@@ -1024,20 +1028,33 @@ const v2 = {
 };
 const clip = (x, lo, hi) => Math.min(hi, Math.max(lo, x));
 
-/* Catmull-Rom curve through pts, n samples per segment (sagittal.spline). */
-function sideSpline(pts, n = 8, closed = false) {
+/* Catmull-Rom curve through pts, n samples per segment (sagittal.spline; centripetal: the
+ * tangents sized by the square roots of the neighbours' distances). */
+function sideSpline(pts, n = 8, closed = false, centripetal = false) {
   let p;
   const L = pts.length;
   if (closed) p = [pts[L - 1], ...pts, pts[0], pts[1]];
   else p = [v2.sub(v2.mul(pts[0], 2), pts[1]), ...pts, v2.sub(v2.mul(pts[L - 1], 2), pts[L - 2])];
   const out = [];
+  const dist = (a, b) => Math.max(Math.hypot(b[0] - a[0], b[1] - a[1]), 1e-9) ** 0.5;
   for (let k = 0; k + 3 < p.length; k++) {
     const p0 = p[k], p1 = p[k + 1], p2 = p[k + 2], p3 = p[k + 3];
+    let m1 = null, m2 = null;
+    if (centripetal) {
+      const d01 = dist(p0, p1), d12 = dist(p1, p2), d23 = dist(p2, p3);
+      m1 = [0, 1].map((d) => (p2[d] - p1[d]) + d12 * ((p1[d] - p0[d]) / d01 - (p2[d] - p0[d]) / (d01 + d12)));
+      m2 = [0, 1].map((d) => (p2[d] - p1[d]) + d12 * ((p3[d] - p2[d]) / d23 - (p3[d] - p1[d]) / (d12 + d23)));
+    }
     for (let i = 0; i < n; i++) {
       const t = i / n, t2 = t * t, t3 = t2 * t;
-      out.push([0, 1].map((d) => 0.5 * (2 * p1[d] + (-p0[d] + p2[d]) * t
-        + (2 * p0[d] - 5 * p1[d] + 4 * p2[d] - p3[d]) * t2
-        + (-p0[d] + 3 * p1[d] - 3 * p2[d] + p3[d]) * t3)));
+      if (centripetal) {
+        out.push([0, 1].map((d) => (2 * t3 - 3 * t2 + 1) * p1[d] + (t3 - 2 * t2 + t) * m1[d]
+          + (-2 * t3 + 3 * t2) * p2[d] + (t3 - t2) * m2[d]));
+      } else {
+        out.push([0, 1].map((d) => 0.5 * (2 * p1[d] + (-p0[d] + p2[d]) * t
+          + (2 * p0[d] - 5 * p1[d] + 4 * p2[d] - p3[d]) * t2
+          + (-p0[d] + 3 * p1[d] - 3 * p2[d] + p3[d]) * t3)));
+      }
     }
   }
   if (!closed) out.push(p[p.length - 2]);
@@ -1098,14 +1115,20 @@ function sideRotJaw(pts, jawMm) {
   const c = Math.cos(ang), s = Math.sin(ang);
   return pts.map(([x, y]) => {
     const dx = x - C[0], dy = y - C[1];
-    return [C[0] + (c * dx - s * dy), C[1] + (s * dx + c * dy)];
+    return [C[0] + (c * dx - s * dy) - SIDE.jawGlide * jawMm, C[1] + (s * dx + c * dy)];
   });
 }
 
 /* Gap -> how far below the roof a blade / dorsum control point goes (sagittal._lowered). */
-function sideLowered(gap) {
+function sideLowered(gap, bulge) {
   const g = Math.max(0, gap);
-  return g + 1.0 * Math.min(1, g / 0.7);
+  return g + bulge[0] * Math.min(1, g / 0.7) + bulge[1] * g;
+}
+
+/* d turned by ang rad, counter-clockwise (sagittal._turn). */
+function sideTurn(d, ang) {
+  const c = Math.cos(ang), s = Math.sin(ang);
+  return [c * d[0] - s * d[1], s * d[0] + c * d[1]];
 }
 
 /* The drawing's contours (mm) for one articulator row (sagittal.geometry). */
@@ -1118,9 +1141,9 @@ function sideGeometry(v) {
   const floor = sideRotJaw(SIDE.floor, jaw);
   const prot = col("lip_protrusion_mm");
   const vel = clip(col("velum_open"), 0, 1);
-  const vLo = v2.mix([52.0, 20.0], [49.5, 12.0], vel);
-  const vTip = v2.mix([60.2, 25.6], [53.0, 4.0], vel);
-  const vHi = v2.mix([54.0, 26.2], [54.5, 13.5], vel);
+  const vLo = v2.mix([52.0, 20.0], [48.8, 11.5], vel);
+  const vTip = v2.mix([60.2, 25.6], [52.6, 4.8], vel);
+  const vHi = v2.mix([54.0, 26.2], [55.8, 12.2], vel);
   const rootPt = [44.0, 19.2];
   const velum = sideSpline([rootPt, vLo, vTip, vHi, [44.0, 23.4]], 6);
   const velumOral = sideSpline([[40.0, 20.2], rootPt, vLo, vTip, vHi], 6).slice(6, 19);
@@ -1129,58 +1152,74 @@ function sideGeometry(v) {
   const k = Math.min(Math.floor(place), 1);
   const iTip = Math.floor(T[k] + (place - k) * (T[k + 1] - T[k]) + 0.5);
   const tipGap = Math.max(0, col("tongue_tip_gap_mm"));
-  const behindLower = v2.add(lowCtrl[6], [2.0, -0.5]);
-  const near = v2.add(R[iTip], v2.mul(RN[iTip], Math.min(tipGap, 3.0)));
-  const down = clip((tipGap - 3.0) / 6.0, 0, 1);
+  const curl = clip(col("tongue_tip_curl"), 0, 1);
+  const A = SIDE.apexMm;
+  const nRoof = RN[iTip];
+  const dRaised = sideTurn([-nRoof[0], -nRoof[1]], -SIDE.curlRad * curl);
+  let gTip = Math.min(tipGap, 3.0);
+  gTip += curl * (Math.min(1, gTip / 0.7) * (0.11 + 0.03 * gTip) - 0.3 * Math.max(0, 1 - gTip / 0.3));
+  const near = v2.add(v2.add(R[iTip], v2.mul(nRoof, gTip)), v2.mul(v2.add(nRoof, dRaised), A));
+  const down = clip((tipGap - 3.0) / 3.0, 0, 1);
+  const face = v2.sub(lowCtrl[6], lowCtrl[5]);
+  const faceL = Math.hypot(face[0], face[1]);
+  const faceN = [face[1] / faceL, -face[0] / faceL];
+  const behindLower = v2.add(lowCtrl[6], v2.mul(faceN, 0.3));
   const tip = v2.add(near, v2.mul(v2.sub(behindLower, near), down));
-  let blade = v2.add(R[SIDE.bladeAt], v2.mul(RN[SIDE.bladeAt], sideLowered(col("tongue_blade_gap_mm"))));
+  let d = v2.sub(v2.mul(dRaised, 1 - down), v2.mul(faceN, down));
+  d = v2.mul(d, 1 / Math.hypot(d[0], d[1]));
+  const upSide = [d[1], -d[0]];
+  const centre = v2.sub(tip, v2.mul(d, A));
+  const ca = Math.cos(SIDE.apexSpanRad), sa = Math.sin(SIDE.apexSpanRad);
+  const overTip = v2.add(centre, v2.mul(v2.add(v2.mul(d, ca), v2.mul(upSide, sa)), A));
+  const underTip = v2.add(centre, v2.mul(v2.sub(v2.mul(d, ca), v2.mul(upSide, sa)), A));
+  let blade = v2.add(R[SIDE.bladeAt], v2.mul(RN[SIDE.bladeAt], sideLowered(col("tongue_blade_gap_mm"), SIDE.bulgeBlade)));
   const back = clip(col("tongue_dorsum_back"), 0, 1);
   const upperBack = [...R.slice(SIDE.dorsumHardAt, R.length - 1), ...velumOral.slice(1)];
   const ubN = sideNormals(upperBack);
-  const j = Math.floor(back * (upperBack.length - 1) * 0.82 + 0.5);
-  const dorsum = v2.add(upperBack[j], v2.mul(ubN[j], sideLowered(col("tongue_dorsum_gap_mm"))));
+  const j = Math.floor(back * (upperBack.length - 1) * 0.72 + 0.5);
+  const dorsum = v2.add(upperBack[j], v2.mul(ubN[j], sideLowered(col("tongue_dorsum_gap_mm"), SIDE.bulgeDorsum)));
   const rootBack = clip(col("tongue_root_back"), 0, 1);
   const root = [45.0 + 9.0 * rootBack, -5.0];
   const rootLow = [45.0 + 5.0 * rootBack, -18.0];
-  const curl = clip(col("tongue_tip_curl"), 0, 1);
-  const fc = (a, b) => v2.add(tip, v2.add(v2.mul(a, 1 - curl), v2.mul(b, curl)));
-  let overTip = fc([3.2, 0.9], [2.6, -2.2]);
-  let underTip = fc([0.6, -3.4], [-1.2, -3.0]);
-  let under2 = fc([3.0, -6.5], [0.8, -7.5]);
   blade = [Math.max(blade[0], overTip[0] + 3.5), blade[1]];
-  const baseFront = v2.add(lowCtrl[5], [1.2, -1.8]);
+  const baseFront = v2.add(v2.add(lowCtrl[5], [1.2, -1.8]), v2.mul([2.5, -3.5], 1 - down));
+  let under2 = v2.sub(underTip, v2.mul(v2.add(v2.mul(d, sa), v2.mul(upSide, ca)), 4.0));
   under2 = [Math.max(under2[0], baseFront[0] + 0.5), Math.max(under2[1], baseFront[1] + 2.0)];
-  // a lowered tip rests against the lower incisor (no undercut), its upper side rising
-  overTip = v2.add(overTip, v2.mul([-0.4, 0.6], down));
-  underTip = v2.add(underTip, v2.mul(v2.sub(v2.add(tip, [0.2, -2.6]), underTip), down));
-  under2 = v2.add(under2, v2.mul(v2.sub(v2.add(v2.mul(v2.add(underTip, baseFront), 0.5),
-    [0.6, 0.0]), under2), down));
+  under2 = v2.add(under2, v2.mul(v2.sub(v2.mul(v2.add(underTip, baseFront), 0.5), under2), down));
   const ctrl = [tip, overTip, blade, dorsum, root, rootLow, floor[3], floor[2], floor[1],
                 baseFront, under2, underTip];
   const nSeg = 8;
-  const tongue = sideSpline(ctrl, nSeg, true);
+  const tongue = sideSpline(ctrl, nSeg, true, true);
+  // lips (sagittal.geometry): the lower lip rides on the jaw, the upper lip's edge above it
   const lt = Math.max(0, col("lip_teeth_gap_mm"));
-  const lIn = [-0.8 * lt - 0.6 * prot, -0.6 * lt];
-  const lTop = v2.add(lIn, [-5.5 - 0.6 * prot, -0.8]);
+  const carry = sideRotJaw([SIDE.lipCarry], jaw)[0];
+  const sCarry = clip((lt - 3.0) / 5.0, 0, 1);
+  const carryL = Math.hypot(carry[0], carry[1]);
+  const towards = v2.add(v2.mul([-0.8, -0.6], 1 - sCarry), v2.mul(carry, sCarry / carryL));
+  const towardsL = Math.hypot(towards[0], towards[1]);
+  const lIn = v2.add(v2.mul(towards, lt / towardsL), [-0.5 * prot, 0.2 * prot]);
+  const lTop = v2.add(lIn, [-4.5 - 0.3 * prot, -0.8]);
   const ap = Math.max(0, col("lip_aperture_mm"));
   const w = Math.exp(-ap / 3.0);
   const uLow = [w * lTop[0] + (1 - w) * (-10.0 - prot), lTop[1] + ap];
   const lab = sideRotJaw([[0.2, -4.0], [0.3, -9.5], [-1.5, -12.5]], jaw);
-  const fold = mand[0];
-  const uBorder = v2.add(uLow, [-3.6 - 0.5 * prot, 3.6]);
-  const uFront = v2.add(uLow, [-2.6 - 0.3 * prot, 1.2]);
-  const upperLip = sideSpline([[-12.5, 17.0], [-12.8 - 0.5 * prot, 11.0], uBorder, uFront, uLow,
-    v2.add(uLow, [3.5, 0.8]), [-1.6, Math.max(uLow[1] + 3.0, 4.5)], [-1.7, 10.5], [-3.5, 15.0]],
-    6, true);
-  const upperRed = sideSpline([uBorder, uFront, uLow, v2.add(uLow, [3.5, 0.8]),
-    v2.add(uLow, [0.6, 3.2])], 6, true);
-  const lFront = v2.add(lTop, [-2.4 - 0.3 * prot, -2.2]);
-  const lBelly = v2.add(lTop, [-2.6 - 0.4 * prot, -5.5]);
-  const lowerLip = sideSpline([lTop, lFront, lBelly, v2.add(fold, [0.4, 0.4]),
+  const ls = v2.add(uLow, [-3.3 - 0.6 * prot, 6.5]);
+  const nose = [-12.5, 17.0];
+  const upperLip = sideSpline([nose, v2.add(v2.mul(v2.add(nose, ls), 0.5), [1.2, 0.0]), ls,
+    v2.add(uLow, [-2.9 - 0.6 * prot, 3.0]), uLow, v2.add(uLow, [3.0, 0.6]),
+    [Math.min(-2.2, uLow[0] + 6.5), uLow[1] + 2.0], [-1.6, Math.max(uLow[1] + 4.5, 4.5)],
+    [-1.7, 10.5], [-3.5, 15.0]], 6, true, true);
+  const lowerLip = sideSpline([lTop, v2.add(lTop, [-2.8 - 0.5 * prot, -2.8]),
+    v2.add(lTop, [-2.4 - 0.5 * prot, -6.5]), v2.add(mand[0], [0.4, 0.4]),
     v2.add(lab[2], [-1.0, 0.0]), v2.add(lab[1], [-0.9, 0.0]), v2.add(lab[0], [-0.9, 0.0]), lIn,
-    v2.add(lIn, [-2.0, 0.4])], 6, true);
-  const lowerRed = sideSpline([lTop, lFront, v2.add(lBelly, [0.2, 0.5]), v2.add(lTop, [1.2, -4.0]),
-    v2.add(lIn, [-2.0, 0.4])], 6, true);
+    v2.add(lIn, [-2.0, 0.4])], 6, true, true);
+  let run = upperLip.slice(2 * 6, 5 * 6 + 1);
+  let inner = sideSpline([run[run.length - 1], v2.add(uLow, [1.2, 3.0]), v2.add(ls, [2.3, -1.0]),
+    run[0]], 4);
+  const upperRed = [...run, ...inner.slice(1, -1)];
+  run = [...lowerLip.slice(8 * 6), ...lowerLip.slice(0, 2 * 6 + 1)];
+  inner = sideSpline([run[run.length - 1], v2.add(lTop, [1.0 - 0.3 * prot, -3.5]), run[0]], 4);
+  const lowerRed = [...run, ...inner.slice(1, -1)];
   const m = ctrl.length * nSeg;
   return {
     velum, velum_oral: velumOral, tongue,
@@ -1188,12 +1227,14 @@ function sideGeometry(v) {
     tongue_blade: tongue.slice(nSeg + nSeg / 2, 2 * nSeg + nSeg / 2 + 1),
     tongue_dorsum: tongue.slice(2 * nSeg + nSeg / 2, 5 * nSeg + 1),
     upper_lip: upperLip, lower_lip: lowerLip, upper_red: upperRed, lower_red: lowerRed,
+    upper_edge: upperLip.slice(0, 7 * 6 + 1),
+    lower_edge: [...lowerLip.slice(6 * 6), ...lowerLip.slice(0, 3 * 6 + 1)],
     epiglottis: sideSpline(SIDE.epiglottis.map((p) => [p[0] + 4.0 * (rootBack - 0.5), p[1]]), 4, true),
     tongue_surface: [...tongue.slice(10 * nSeg), ...tongue.slice(0, 6 * nSeg + 1)],
     lower_incisor: lowInc, mandible: mand, floor,
     tip: [tip], blade: [blade], dorsum: [dorsum], u_low: [uLow], l_top: [lTop],
-    upper_inner: [uLow, v2.add(uLow, [3.5, 0.8]), [-1.6, Math.max(uLow[1] + 3.0, 4.5)]],
-    lower_inner: [v2.add(lab[0], [-0.9, 0.0]), lIn, v2.add(lIn, [-2.0, 0.4]), lTop],
+    upper_inner: upperLip.slice(4 * 6, 7 * 6 + 1),
+    lower_inner: [...lowerLip.slice(6 * 6), lowerLip[0]],
   };
 }
 
@@ -1251,10 +1292,12 @@ function drawSide(ctx, v, size = CANVAS_SIZE, labels = false) {
   fill(g.velum, C.velum, C.skin_edge, 1.0);
   fill(SIDE.upperIncisor, C.teeth, C.teeth_edge, 1.0);
   fill(lo, C.teeth, C.teeth_edge, 1.0);
-  fill(g.upper_lip, C.skin, C.skin_edge, 1.0);
-  fill(g.lower_lip, C.skin, C.skin_edge, 1.0);
+  fill(g.upper_lip, C.skin);
+  fill(g.lower_lip, C.skin);
   fill(g.upper_red, C.lip);
   fill(g.lower_red, C.lip);
+  line(g.upper_edge, C.skin_edge, 1.0);
+  line(g.lower_edge, C.skin_edge, 1.0);
   if (Number(v[SIDE.columns.indexOf("velum_open")]) > 0.5) {  // air through the nose
     line(SIDE.noseAir, C.arrow, 2.0);
     const e = SIDE.noseAir[SIDE.noseAir.length - 1];
