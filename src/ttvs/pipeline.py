@@ -816,7 +816,9 @@ def _write_side_sheet(path, anim, face_model, *, size, columns, framing, view) -
         syl = tl.syllables[k.syllable]
         coda = plan.lingual_coda[j]
         what = "-" + coda.removeprefix("coda_") if coda else k.viseme
-        labels.append(f"{syl.text} {syl.pinyin} {what}")
+        # (typed as pinyin, the syllable's text is its pinyin: named once)
+        name = syl.pinyin if syl.text == syl.pinyin else f"{syl.text} {syl.pinyin}"
+        labels.append(f"{name} {what}")
     images = list(side)
     if view == "both":
         fronts = viseme_images([kfs[plan.lingual_source[j]].faps for j in rows], face_model,

@@ -62,3 +62,30 @@ def test_hanzi_labels_with_and_without_a_cjk_font(monkeypatch):
     if sheet_mod._cjk_font() is not None:
         drawn = sheet_mod.compose_sheet(imgs, labels, columns=2)
         assert drawn.shape == plain.shape and not np.array_equal(drawn, plain)
+
+
+@pytest.mark.parametrize("hanzi", [False, True])
+def test_long_labels_stay_inside_their_cells(hanzi):
+    """A label wider than its 256 px cell (a side view sheet's ``chang2 chang2 I_zhchshr``, drawn
+    about 310 px wide before) is drawn smaller: no ink beyond its cell, none over the next."""
+    from ttvs.export import sheet as sheet_mod
+
+    if hanzi and sheet_mod._cjk_font() is None:
+        pytest.skip("no CJK font installed")
+    w = 256
+    imgs = [np.full((64, w, 3), 255, np.uint8)] * 3
+    text = "长 chang2 I_zhchshr" if hanzi else "chang2 chang2 I_zhchshr"
+    labels = [text, "wu3 F_u", text + " -ng"]
+    sheet = compose_sheet(imgs, labels, columns=3)
+    ink = np.any(sheet < 128, axis=2)[6 + 64 :]  # the label band, below the images
+    ys, xs = np.nonzero(ink)
+    assert xs.size > 0
+    for c in range(3):
+        x0 = 6 + c * (w + 6)
+        cell = (xs >= x0 - 6) & (xs < x0 + w + 6)
+        inside = (xs[cell] >= x0) & (xs[cell] < x0 + w)
+        assert cell.any() and inside.all(), f"cell {c}: ink outside [{x0}, {x0 + w})"
+    # the margins between the cells stay blank
+    for c in range(1, 3):
+        x0 = 6 + c * (w + 6)
+        assert not ink[:, x0 - 6 : x0].any()

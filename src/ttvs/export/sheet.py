@@ -95,11 +95,17 @@ def compose_sheet(
         if cjk is not None:
             pending.append((x + w // 2, y + h + _MARGIN, text))
             continue
+        # a label wider than its cell is drawn smaller, to fit (never over the next cell)
         (tw, _), _ = cv2.getTextSize(text, font, scale, thick)
+        fit = scale * min(1.0, (w - 2) / max(tw, 1))
+        (tw, _), _ = cv2.getTextSize(text, font, fit, thick)
+        while tw > w - 2 and fit > 0.05:
+            fit *= 0.95
+            (tw, _), _ = cv2.getTextSize(text, font, fit, thick)
         tx = x + max((w - tw) // 2, 0)
-        cv2.putText(sheet, text, (tx, y + h + _MARGIN + th), font, scale, _INK, thick, cv2.LINE_AA)
+        cv2.putText(sheet, text, (tx, y + h + _MARGIN + th), font, fit, _INK, thick, cv2.LINE_AA)
     if pending:
-        sheet = _draw_unicode(sheet, pending, cjk, int(round(th * 1.5)))
+        sheet = _draw_unicode(sheet, pending, cjk, int(round(th * 1.5)), w - 2)
     return sheet
 
 
@@ -119,15 +125,22 @@ def _ascii(text: str) -> str:
     return "".join(c for c in text if c.isascii())
 
 
-def _draw_unicode(sheet: np.ndarray, items, font_path: str, size_px: int) -> np.ndarray:
-    """Labels with hanzi, centred at ``(x, top)``, drawn with a CJK font through Pillow."""
+def _draw_unicode(
+    sheet: np.ndarray, items, font_path: str, size_px: int, width_px: int
+) -> np.ndarray:
+    """Labels with hanzi, centred at ``(x, top)``, drawn with a CJK font through Pillow; a label
+    wider than ``width_px`` (its cell) in a smaller size, to fit."""
     from PIL import Image, ImageDraw, ImageFont
 
     img = Image.fromarray(sheet)
     draw = ImageDraw.Draw(img)
     font = ImageFont.truetype(font_path, max(8, size_px))
     for x, top, text in items:
-        draw.text((x, top), text, font=font, fill=_INK, anchor="ma")
+        f, size = font, max(8, size_px)
+        while f.getlength(text) > width_px and size > 6:
+            size -= 1
+            f = ImageFont.truetype(font_path, size)
+        draw.text((x, top), text, font=f, fill=_INK, anchor="ma")
     return np.asarray(img).copy()
 
 

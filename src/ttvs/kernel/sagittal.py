@@ -243,7 +243,8 @@ def geometry(values: np.ndarray) -> dict[str, np.ndarray]:
     down = float(np.clip((tip_gap - 3.0) / 3.0, 0.0, 1.0))
     face = low_ctrl[6] - low_ctrl[5]  # the lingual face, upward
     face_n = np.array([face[1], -face[0]]) / np.hypot(*face)  # its normal, into the mouth
-    behind_lower = low_ctrl[6] + face_n * 0.3
+    # (low on the face, near the gum: the tongue's front then meets the floor without a notch)
+    behind_lower = low_ctrl[6] + 0.4 * (low_ctrl[5] - low_ctrl[6]) + face_n * 0.3
     tip = near + down * (behind_lower - near)
     d = (1 - down) * d_raised - down * face_n
     d /= np.hypot(*d)
@@ -271,8 +272,12 @@ def geometry(values: np.ndarray) -> dict[str, np.ndarray]:
     base_front = low_ctrl[5] + [1.2, -1.8] + (1.0 - down) * np.array([2.5, -3.5])
     # the underside runs back along the apex's axis to the floor (raised), or straight down the
     # lower incisor to the floor (lowered)
-    under2 = under_tip - 4.0 * (sa * d + ca * up_side)
-    under2 = np.array([max(under2[0], base_front[0] + 0.5), max(under2[1], base_front[1] + 2.0)])
+    flank = under_tip - 4.0 * (sa * d + ca * up_side)
+    # (no further back than a third of the way to the floor: a long underside, the jaw wide open
+    # under a raised tip, stays one smooth curve)
+    third = under_tip + (base_front - under_tip) / 3.0
+    under2 = np.array([min(max(flank[0], base_front[0] + 0.5), max(third[0], flank[0])),
+                       max(flank[1], base_front[1] + 2.0)])  # fmt: skip
     under2 = under2 + down * (0.5 * (under_tip + base_front) - under2)
     ctrl = np.array(
         [tip, over_tip, blade, dorsum, root, root_low, floor[3], floor[2], floor[1], base_front,
@@ -294,22 +299,23 @@ def geometry(values: np.ndarray) -> dict[str, np.ndarray]:
     ap = max(0.0, float(v[_C["lip_aperture_mm"]]))
     # closed, the lips meet; open, the upper lip's edge hangs from the maxilla (x -10 mm)
     w = float(np.exp(-ap / 3.0))
-    u_low = np.array([w * l_top[0] + (1 - w) * (-10.0 - prot), l_top[1] + ap])
+    # (its edge rises no higher than 3 mm above the incisor's: the lip cannot fold over it)
+    u_low = np.array([w * l_top[0] + (1 - w) * (-10.0 - prot), min(l_top[1] + ap, 3.0)])
     lab = rotate_jaw(np.array([[0.2, -4.0], [0.3, -9.5], [-1.5, -12.5]]), jaw)
     # each lip's profile: the skin, the vermilion border (the lip's most forward point) and the
     # red's rounded front down (up) to the stomion; protruded, the red pushes forward most
-    ls = u_low + [-3.3 - 0.6 * prot, 6.5]
+    ls = u_low + [-3.3 - 0.2 * prot, 6.5]
     nose = np.array([-12.5, 17.0])  # subnasale
     # behind its edge the upper lip's underside lies on the lower lip, then rises along the
     # upper incisor's labial face
     upper_ctrl = np.array(
-        [nose, 0.5 * (nose + ls) + [1.2, 0.0], ls, u_low + [-2.9 - 0.6 * prot, 3.0], u_low,
+        [nose, 0.5 * (nose + ls) + [1.2, 0.0], ls, u_low + [-2.9 - 0.2 * prot, 3.0], u_low,
          u_low + [3.0, 0.6], [min(-2.2, u_low[0] + 6.5), u_low[1] + 2.0],
          [-1.6, max(u_low[1] + 4.5, 4.5)], [-1.7, 10.5], [-3.5, 15.0]]
     )  # fmt: skip
     upper_lip = spline(upper_ctrl, 6, closed=True, centripetal=True)
     lower_ctrl = np.array(
-        [l_top, l_top + [-2.8 - 0.5 * prot, -2.8], l_top + [-2.4 - 0.5 * prot, -6.5],
+        [l_top, l_top + [-2.8 - 0.2 * prot, -2.8], l_top + [-2.4 - 0.2 * prot, -6.5],
          mand[0] + [0.4, 0.4], lab[2] + [-1.0, 0.0], lab[1] + [-0.9, 0.0], lab[0] + [-0.9, 0.0],
          l_in, l_in + [-2.0, 0.4]]
     )  # fmt: skip

@@ -1016,7 +1016,7 @@ const SIDE = {
   labels: [["nasal cavity", [2.0, 31.5], null], ["alveolar ridge", [-33.0, 9.0], [6.4, 10.8]],
            ["hard palate", [-33.0, 14.0], [22.0, 20.0]], ["velum", [40.0, 43.0], [52.0, 21.5]],
            ["tongue", [24.0, -6.0], null], ["teeth", [-33.0, 4.0], [-0.6, 4.0]],
-           ["lips", [-33.0, -8.0], [-13.0, -4.0]], ["jaw", [-33.0, -40.0], [-8.0, -34.0]],
+           ["lips", [-33.0, -8.0], [-11.0, 4.0]], ["jaw", [-33.0, -40.0], [-8.0, -34.0]],
            ["pharynx", [50.0, -44.0], null]],
 };
 
@@ -1163,7 +1163,8 @@ function sideGeometry(v) {
   const face = v2.sub(lowCtrl[6], lowCtrl[5]);
   const faceL = Math.hypot(face[0], face[1]);
   const faceN = [face[1] / faceL, -face[0] / faceL];
-  const behindLower = v2.add(lowCtrl[6], v2.mul(faceN, 0.3));
+  const behindLower = v2.add(v2.add(lowCtrl[6], v2.mul(v2.sub(lowCtrl[5], lowCtrl[6]), 0.4)),
+    v2.mul(faceN, 0.3));
   const tip = v2.add(near, v2.mul(v2.sub(behindLower, near), down));
   let d = v2.sub(v2.mul(dRaised, 1 - down), v2.mul(faceN, down));
   d = v2.mul(d, 1 / Math.hypot(d[0], d[1]));
@@ -1201,16 +1202,16 @@ function sideGeometry(v) {
   const lTop = v2.add(lIn, [-4.5 - 0.3 * prot, -0.8]);
   const ap = Math.max(0, col("lip_aperture_mm"));
   const w = Math.exp(-ap / 3.0);
-  const uLow = [w * lTop[0] + (1 - w) * (-10.0 - prot), lTop[1] + ap];
+  const uLow = [w * lTop[0] + (1 - w) * (-10.0 - prot), Math.min(lTop[1] + ap, 3.0)];
   const lab = sideRotJaw([[0.2, -4.0], [0.3, -9.5], [-1.5, -12.5]], jaw);
-  const ls = v2.add(uLow, [-3.3 - 0.6 * prot, 6.5]);
+  const ls = v2.add(uLow, [-3.3 - 0.2 * prot, 6.5]);
   const nose = [-12.5, 17.0];
   const upperLip = sideSpline([nose, v2.add(v2.mul(v2.add(nose, ls), 0.5), [1.2, 0.0]), ls,
-    v2.add(uLow, [-2.9 - 0.6 * prot, 3.0]), uLow, v2.add(uLow, [3.0, 0.6]),
+    v2.add(uLow, [-2.9 - 0.2 * prot, 3.0]), uLow, v2.add(uLow, [3.0, 0.6]),
     [Math.min(-2.2, uLow[0] + 6.5), uLow[1] + 2.0], [-1.6, Math.max(uLow[1] + 4.5, 4.5)],
     [-1.7, 10.5], [-3.5, 15.0]], 6, true, true);
-  const lowerLip = sideSpline([lTop, v2.add(lTop, [-2.8 - 0.5 * prot, -2.8]),
-    v2.add(lTop, [-2.4 - 0.5 * prot, -6.5]), v2.add(mand[0], [0.4, 0.4]),
+  const lowerLip = sideSpline([lTop, v2.add(lTop, [-2.8 - 0.2 * prot, -2.8]),
+    v2.add(lTop, [-2.4 - 0.2 * prot, -6.5]), v2.add(mand[0], [0.4, 0.4]),
     v2.add(lab[2], [-1.0, 0.0]), v2.add(lab[1], [-0.9, 0.0]), v2.add(lab[0], [-0.9, 0.0]), lIn,
     v2.add(lIn, [-2.0, 0.4])], 6, true, true);
   let run = upperLip.slice(2 * 6, 5 * 6 + 1);
