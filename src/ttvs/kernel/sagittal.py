@@ -159,6 +159,8 @@ JAW_GLIDE = 0.2
 _APEX_MM = 2.0
 _APEX_SPAN_RAD = np.radians(65.0)
 _CURL_RAD = 1.3
+#: a curled tip is blunter: its apex radius grows by this fraction at full curl
+_CURL_APEX = 0.6
 #: the point of the jaw (at rest) the lower lip rides on: in front of the lower incisor's edge
 _LIP_CARRY = np.array([-2.5, -2.0])
 
@@ -237,7 +239,8 @@ def geometry(values: np.ndarray) -> dict[str, np.ndarray]:
     g_tip += curl * (
         min(1.0, g_tip / 0.7) * (0.11 + 0.03 * g_tip) - 0.3 * max(0.0, 1 - g_tip / 0.3)
     )
-    near = ROOF[i_tip] + n_roof * g_tip + (n_roof + d_raised) * _APEX_MM
+    apex = _APEX_MM * (1.0 + _CURL_APEX * curl)
+    near = ROOF[i_tip] + n_roof * g_tip + (n_roof + d_raised) * apex
     # beyond 3 mm the tip goes down to rest against the lower incisor's lingual face, there
     # from 6 mm, pointing forward and down into it
     down = float(np.clip((tip_gap - 3.0) / 3.0, 0.0, 1.0))
@@ -249,11 +252,11 @@ def geometry(values: np.ndarray) -> dict[str, np.ndarray]:
     d = (1 - down) * d_raised - down * face_n
     d /= np.hypot(*d)
     up_side = np.array([d[1], -d[0]])  # across the apex, toward the blade
-    centre = tip - d * _APEX_MM
+    centre = tip - d * apex
     # the rounded end spans the apex +-_APEX_SPAN_RAD; the underside leaves it along its tangent
     ca, sa = np.cos(_APEX_SPAN_RAD), np.sin(_APEX_SPAN_RAD)
-    over_tip = centre + _APEX_MM * (ca * d + sa * up_side)
-    under_tip = centre + _APEX_MM * (ca * d - sa * up_side)
+    over_tip = centre + apex * (ca * d + sa * up_side)
+    under_tip = centre + apex * (ca * d - sa * up_side)
     blade = ROOF[_BLADE_AT] + _ROOF_N[_BLADE_AT] * _lowered(
         v[_C["tongue_blade_gap_mm"]], _BULGE_BLADE
     )

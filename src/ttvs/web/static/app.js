@@ -1005,7 +1005,7 @@ const SIDE = {
   },
   condyle: [78.0, 22.0],
   jawGlide: 0.2,  // JAW_GLIDE
-  apexMm: 2.0, apexSpanRad: 65.0 * Math.PI / 180, curlRad: 1.3,  // the tip's apex (sagittal)
+  apexMm: 2.0, apexSpanRad: 65.0 * Math.PI / 180, curlRad: 1.3, curlApex: 0.6,  // the tip's apex
   lipCarry: [-2.5, -2.0],
   bulgeBlade: [0.1, 0.0], bulgeDorsum: [0.5, 0.1],
   pharynxX: 62.0,
@@ -1153,7 +1153,7 @@ function sideGeometry(v) {
   const iTip = Math.floor(T[k] + (place - k) * (T[k + 1] - T[k]) + 0.5);
   const tipGap = Math.max(0, col("tongue_tip_gap_mm"));
   const curl = clip(col("tongue_tip_curl"), 0, 1);
-  const A = SIDE.apexMm;
+  const A = SIDE.apexMm * (1 + SIDE.curlApex * curl);
   const nRoof = RN[iTip];
   const dRaised = sideTurn([-nRoof[0], -nRoof[1]], -SIDE.curlRad * curl);
   let gTip = Math.min(tipGap, 3.0);
