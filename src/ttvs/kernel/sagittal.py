@@ -161,6 +161,8 @@ _APEX_SPAN_RAD = np.radians(65.0)
 _CURL_RAD = 1.3
 #: a curled tip is blunter: its apex radius grows by this fraction at full curl
 _CURL_APEX = 0.6
+#: and its upper side leaves the apex this much sooner (rad, negative) at full curl
+_CURL_SPAN_RAD = np.radians(-30.0)
 #: the point of the jaw (at rest) the lower lip rides on: in front of the lower incisor's edge
 _LIP_CARRY = np.array([-2.5, -2.0])
 
@@ -243,7 +245,8 @@ def geometry(values: np.ndarray) -> dict[str, np.ndarray]:
     near = ROOF[i_tip] + n_roof * g_tip + (n_roof + d_raised) * apex
     # beyond 3 mm the tip goes down to rest against the lower incisor's lingual face, there
     # from 6 mm, pointing forward and down into it
-    down = float(np.clip((tip_gap - 3.0) / 3.0, 0.0, 1.0))
+    # (a curled tip stays up: er's, 4 mm off the roof, is raised and curled, not half down)
+    down = float(np.clip((tip_gap - 3.0) / 3.0, 0.0, 1.0)) * (1.0 - curl)
     face = low_ctrl[6] - low_ctrl[5]  # the lingual face, upward
     face_n = np.array([face[1], -face[0]]) / np.hypot(*face)  # its normal, into the mouth
     # (low on the face, near the gum: the tongue's front then meets the floor without a notch)
@@ -255,7 +258,10 @@ def geometry(values: np.ndarray) -> dict[str, np.ndarray]:
     centre = tip - d * apex
     # the rounded end spans the apex +-_APEX_SPAN_RAD; the underside leaves it along its tangent
     ca, sa = np.cos(_APEX_SPAN_RAD), np.sin(_APEX_SPAN_RAD)
-    over_tip = centre + apex * (ca * d + sa * up_side)
+    # (curled, the upper side leaves the apex sooner, heading back to the blade: the hollow
+    # behind a retroflex tip stays shallow, not a V behind a knob)
+    span = _APEX_SPAN_RAD + _CURL_SPAN_RAD * curl
+    over_tip = centre + apex * (np.cos(span) * d + np.sin(span) * up_side)
     under_tip = centre + apex * (ca * d - sa * up_side)
     blade = ROOF[_BLADE_AT] + _ROOF_N[_BLADE_AT] * _lowered(
         v[_C["tongue_blade_gap_mm"]], _BULGE_BLADE

@@ -1006,6 +1006,7 @@ const SIDE = {
   condyle: [78.0, 22.0],
   jawGlide: 0.2,  // JAW_GLIDE
   apexMm: 2.0, apexSpanRad: 65.0 * Math.PI / 180, curlRad: 1.3, curlApex: 0.6,  // the tip's apex
+  curlSpanRad: -30.0 * Math.PI / 180,
   lipCarry: [-2.5, -2.0],
   bulgeBlade: [0.1, 0.0], bulgeDorsum: [0.5, 0.1],
   pharynxX: 62.0,
@@ -1159,7 +1160,7 @@ function sideGeometry(v) {
   let gTip = Math.min(tipGap, 3.0);
   gTip += curl * (Math.min(1, gTip / 0.7) * (0.11 + 0.03 * gTip) - 0.3 * Math.max(0, 1 - gTip / 0.3));
   const near = v2.add(v2.add(R[iTip], v2.mul(nRoof, gTip)), v2.mul(v2.add(nRoof, dRaised), A));
-  const down = clip((tipGap - 3.0) / 3.0, 0, 1);
+  const down = clip((tipGap - 3.0) / 3.0, 0, 1) * (1 - curl);
   const face = v2.sub(lowCtrl[6], lowCtrl[5]);
   const faceL = Math.hypot(face[0], face[1]);
   const faceN = [face[1] / faceL, -face[0] / faceL];
@@ -1171,7 +1172,8 @@ function sideGeometry(v) {
   const upSide = [d[1], -d[0]];
   const centre = v2.sub(tip, v2.mul(d, A));
   const ca = Math.cos(SIDE.apexSpanRad), sa = Math.sin(SIDE.apexSpanRad);
-  const overTip = v2.add(centre, v2.mul(v2.add(v2.mul(d, ca), v2.mul(upSide, sa)), A));
+  const span = SIDE.apexSpanRad + SIDE.curlSpanRad * curl;
+  const overTip = v2.add(centre, v2.mul(v2.add(v2.mul(d, Math.cos(span)), v2.mul(upSide, Math.sin(span))), A));
   const underTip = v2.add(centre, v2.mul(v2.sub(v2.mul(d, ca), v2.mul(upSide, sa)), A));
   let blade = v2.add(R[SIDE.bladeAt], v2.mul(RN[SIDE.bladeAt], sideLowered(col("tongue_blade_gap_mm"), SIDE.bulgeBlade)));
   const back = clip(col("tongue_dorsum_back"), 0, 1);
