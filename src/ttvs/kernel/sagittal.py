@@ -19,6 +19,8 @@ contour's normal, so a gap of 0 is drawn as contact and measured as contact.
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 
 from ttvs.types import ARTICULATOR_COLUMNS
@@ -29,6 +31,15 @@ _C = {name: i for i, name in enumerate(ARTICULATOR_COLUMNS)}
 VIEW_MM = (-34.0, -50.0, 100.0)
 CONDYLE = np.array([78.0, 22.0])
 PHARYNX_X = 62.0
+
+
+@cache
+def _basis(n: int) -> tuple[np.ndarray, ...]:
+    """Per sample of a segment, (n, 1, 1): the Hermite weights (p1, m1, p2, m2), then t, t^2,
+    t^3 (computed once per ``n``: the side view evaluates nine curves a frame)."""
+    t = np.linspace(0.0, 1.0, n, endpoint=False)[:, None, None]
+    return (2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t, -2 * t**3 + 3 * t**2, t**3 - t**2,
+            t, t**2, t**3)  # fmt: skip
 
 
 def spline(pts, n: int = 8, closed: bool = False, centripetal: bool = False) -> np.ndarray:
@@ -44,25 +55,20 @@ def spline(pts, n: int = 8, closed: bool = False, centripetal: bool = False) -> 
         p = np.concatenate([p[-1:], p, p[:2]])
     else:
         p = np.concatenate([2 * p[:1] - p[1:2], p, 2 * p[-1:] - p[-2:-1]])
-    t = np.linspace(0.0, 1.0, n, endpoint=False)[:, None, None]
     p0, p1, p2, p3 = p[:-3], p[1:-2], p[2:-1], p[3:]
+    w = _basis(n)
     if centripetal:
         d = np.maximum(np.hypot(*(p[1:] - p[:-1]).T), 1e-9) ** 0.5  # (k + 2,)
         d01, d12, d23 = d[:-2, None], d[1:-1, None], d[2:, None]
         m1 = (p2 - p1) + d12 * ((p1 - p0) / d01 - (p2 - p0) / (d01 + d12))
         m2 = (p2 - p1) + d12 * ((p3 - p2) / d23 - (p3 - p1) / (d12 + d23))
-        c = (
-            (2 * t**3 - 3 * t**2 + 1) * p1
-            + (t**3 - 2 * t**2 + t) * m1
-            + (-2 * t**3 + 3 * t**2) * p2
-            + (t**3 - t**2) * m2
-        )
+        c = w[0] * p1 + w[1] * m1 + w[2] * p2 + w[3] * m2
     else:
         c = 0.5 * (
             2 * p1
-            + (-p0 + p2) * t
-            + (2 * p0 - 5 * p1 + 4 * p2 - p3) * t**2
-            + (-p0 + 3 * p1 - 3 * p2 + p3) * t**3
+            + (-p0 + p2) * w[4]
+            + (2 * p0 - 5 * p1 + 4 * p2 - p3) * w[5]
+            + (-p0 + 3 * p1 - 3 * p2 + p3) * w[6]
         )
     out = c.transpose(1, 0, 2).reshape(-1, 2)
     return out if closed else np.concatenate([out, p[-2:-1]])
