@@ -73,3 +73,24 @@ def test_side_sheet_and_view_errors(tmp_path):
     assert out.stat().st_size > 1000
     r = subprocess.run([*ttvs, "visemes", "--view", "side"], capture_output=True, text=True)
     assert r.returncode == 2 and "--text" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_part_labels_lie_inside_the_picture():
+    """The learner's part names (labels=True, sheets of 384 px and up, and the page): each text
+    box inside the picture, and no two overlapping."""
+    import cv2
+
+    from ttvs.render.side import LABELS
+
+    for size in (384, 512, 768):
+        view = SideView(size, labels=True)
+        fs, th = size / 1400, max(1, round(size / 600))
+        boxes = []
+        for text, at, _ in LABELS:
+            x, y = view._px(np.array([at]))[0] // 16
+            (w, h), base = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, fs, th)
+            assert 0 <= x and x + w <= size and 0 <= y - h and y + base <= size, (size, text)
+            boxes.append((x, y - h, x + w, y + base))
+        for i, a in enumerate(boxes):
+            for b in boxes[i + 1 :]:
+                assert a[2] <= b[0] or b[2] <= a[0] or a[3] <= b[1] or b[3] <= a[1], (a, b)

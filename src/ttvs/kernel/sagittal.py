@@ -9,12 +9,16 @@ toward the back of the head, ``y`` up; the face looks left, as in most phonetics
 
 Fixed (skull): the roof of the mouth (:data:`ROOF`: the upper incisor's lingual face, the alveolar
 ridge, the post-alveolar slope and the hard palate), the upper incisor, the pharynx wall. Moving:
-the mandible, lower incisor, chin and mouth floor rotate about the condyle by the jaw opening;
-the velum swings between raised (against the pharynx wall) and lowered; the lips follow
-aperture, protrusion and the lower lip's distance to the upper incisor; the tongue is one closed
-smooth contour through its tip, blade, dorsum, root and its base on the mouth floor. The tip,
-blade and dorsum are placed at their gaps from points OF the drawn roof and velum, along the
-contour's normal, so a gap of 0 is drawn as contact and measured as contact.
+the mandible, lower incisor, chin and mouth floor rotate about the condyle by the jaw opening
+(the condyle gliding forward); the velum swings between raised (against the pharynx wall) and
+lowered (a rounded uvula); the lips follow aperture, protrusion and the lower lip's distance to
+the upper incisor, each in profile with its vermilion border and a rounded red down (up) to the
+stomion, the lower lip riding on the jaw; the tongue is one closed smooth contour (a centripetal
+Catmull-Rom spline) through its tip, blade, dorsum, root and its base on the mouth floor. The
+tip is a rounded apex: a circle kept at the tip's gap from the roof, pointing into it, turned up
+and back by the curl (retroflex) or resting against the lower incisor's lingual face (a large
+gap). The tip, blade and dorsum are placed at their gaps from points OF the drawn roof and
+velum, along the contour's normal, so a gap of 0 is drawn as contact and measured as contact.
 """
 
 from __future__ import annotations

@@ -1186,8 +1186,10 @@ function sideGeometry(v) {
   const rootLow = [45.0 + 5.0 * rootBack, -18.0];
   blade = [Math.max(blade[0], overTip[0] + 3.5), blade[1]];
   const baseFront = v2.add(v2.add(lowCtrl[5], [1.2, -1.8]), v2.mul([2.5, -3.5], 1 - down));
-  let under2 = v2.sub(underTip, v2.mul(v2.add(v2.mul(d, sa), v2.mul(upSide, ca)), 4.0));
-  under2 = [Math.max(under2[0], baseFront[0] + 0.5), Math.max(under2[1], baseFront[1] + 2.0)];
+  const flank = v2.sub(underTip, v2.mul(v2.add(v2.mul(d, sa), v2.mul(upSide, ca)), 4.0));
+  const third = v2.add(underTip, v2.mul(v2.sub(baseFront, underTip), 1 / 3));
+  let under2 = [Math.min(Math.max(flank[0], baseFront[0] + 0.5), Math.max(third[0], flank[0])),
+                Math.max(flank[1], baseFront[1] + 2.0)];
   under2 = v2.add(under2, v2.mul(v2.sub(v2.mul(v2.add(underTip, baseFront), 0.5), under2), down));
   const ctrl = [tip, overTip, blade, dorsum, root, rootLow, floor[3], floor[2], floor[1],
                 baseFront, under2, underTip];
