@@ -5,6 +5,12 @@ instead of all of it in the thin band under the brow, which dragged the brow's h
 Measured on the default face and man-047 from its hand-placed points at a surprise-sized raise
 (200 ENS on FAPs 31-36): the largest area growth of a triangle on a brow vertex was 2.42 (default)
 and 3.12 (man-047) before, 1.97 and 2.17 with the crease following.
+
+The forehead above the brows follows the raise with a smooth falloff toward the hairline
+(deform.toml ``[forehead]``): before, a still row of vertices 0.3-0.4 ES0 above the brows took the
+whole raise (a crease there: the forehead's triangles squeezed to 37 % / 15 % of their area, the
+lift's slope 2.9-3.4 brow lifts per ES0, its largest slope change 1.5 / 1.2); now 60 % / 57 %,
+at most 1.9, 0.96 / 0.85, and the lift is gone (< 6 %) at 0.8 ES0, the hairline.
 """
 
 from __future__ import annotations
@@ -59,5 +65,46 @@ def test_no_band_under_the_brow_stretches_much(face):
     brow = list(face.contours["brow_r"]) + list(face.contours["brow_l"])
     near = np.isin(face.triangles, brow).any(axis=1)
     ratio = a1[near] / a0[near]
-    assert ratio.min() > 0.1  # nothing folds (the forehead above is compressed: 0.37, 0.15)
+    assert ratio.min() > 0.5  # nothing folds nor creases (the forehead above: 0.60, 0.57)
     assert ratio.max() < 2.3, ratio.max()  # 2.42 on the default face, 3.12 on man-047 before
+
+
+def _lift_along(face, values: np.ndarray, x: float, ys: np.ndarray) -> np.ndarray:
+    """Upward displacement (px) of the mesh at points (x, ys): linear inside each triangle."""
+    v0 = np.asarray(face.vertices, dtype=np.float64)
+    lift = v0[:, 1] - deformer(face)(values)[:, 1]
+    a, b, c = (v0[face.triangles[:, k]] for k in range(3))
+    out = np.full(ys.size, np.nan)
+    for k, y in enumerate(ys):
+        p = np.array([x, y])
+        e1, e2, q = b - a, c - a, p - a
+        den = e1[:, 0] * e2[:, 1] - e2[:, 0] * e1[:, 1]
+        l1 = (q[:, 0] * e2[:, 1] - e2[:, 0] * q[:, 1]) / den
+        l2 = (e1[:, 0] * q[:, 1] - q[:, 0] * e1[:, 1]) / den
+        inside = np.flatnonzero((l1 >= -1e-9) & (l2 >= -1e-9) & (l1 + l2 <= 1 + 1e-9))
+        t = inside[0]
+        tri = face.triangles[t]
+        out[k] = (1 - l1[t] - l2[t]) * lift[tri[0]] + l1[t] * lift[tri[1]] + l2[t] * lift[tri[2]]
+    return out
+
+
+@pytest.mark.parametrize("label", ["4.1", "4.2", "4.3", "4.4"])
+def test_the_forehead_rises_with_the_brow_and_fades_smoothly(face, label):
+    es0 = face.fapu["ES0"]
+    brow = np.asarray(face.vertices)[face.feature_points[label]]
+    h = np.linspace(0.0, 1.2, 241)  # height above the brow point, ES0
+    lift = _lift_along(face, raise_brows(200.0), brow[0], brow[1] - h * es0)
+    full = lift[0]
+    assert full > 15  # px
+    # monotone: the skin never rises more than the skin below it
+    assert np.diff(lift).max() < 1e-3 * full
+    # the skin just above the brow goes with it (0.1 ES0: 1/2 to 2/3 of a brow's height) ...
+    assert lift[h <= 0.1].min() > 0.7 * full
+    # ... and the lift fades out toward the hairline (0.6-0.8 ES0 above the brows)
+    assert lift[h >= 0.8].max() < 0.06 * full
+    assert lift[h >= 1.0].max() < 0.04 * full  # the hair: under a pixel
+    # no crease: the compression (slope) stays near the raised cosine's pi / (2 x 0.8) = 1.96
+    # per ES0 (it was 2.9-3.4 at a still row 0.3-0.4 ES0 up), and its kinks are gentle
+    slope = -np.gradient(lift, h) / full
+    assert slope.max() < 2.0
+    assert np.abs(np.diff(slope)).max() < 1.0  # was 1.06-1.58

@@ -144,7 +144,16 @@ def test_lower_lip_contours_do_not_add_open_jaw(face, deform):
 
 def test_static_and_eye_vertices_for_all_faps(face, deform):
     static = face.regions == REGIONS["static"]
-    assert not deform.moving_vertices[static].any()
+    # the skull never moves, except the forehead above the brows, which follows the brow raise
+    # (FAPs 31-36) and nothing else, never by more than the brows themselves
+    not_brow = [f for f in range(1, 69) if not 31 <= f <= 36]
+    assert not moved(face, deform, not_brow)[static].any()
+    forehead = static & deform.moving_vertices
+    assert forehead.any()
+    brows = list(face.contours["brow_l"]) + list(face.contours["brow_r"])
+    assert (face.vertices[forehead, 1] < face.vertices[brows, 1].mean()).all()  # above the brows
+    lift = face.vertices[:, 1] - deform(vec({f: 200 for f in range(31, 37)}))[:, 1]
+    assert lift[forehead].max() <= lift[brows].min() + 1e-9
     assert deform.moving_vertices[face.feature_points["3.1"]]
     eye_faps = moved(face, deform, range(19, 27))
     assert not eye_faps[

@@ -17,8 +17,9 @@
   the skin ring between lower lip and chin blends both;
 - cheeks follow the lip corners and the lower cheeks the jaw; eyelids close onto each other at
   1024 units of FAPs 19-22 (the upper lid's lash line and lash row slide down, the eye opening's
-  own upper edge, ``eye_*_ball_upper``, stays: the lid skin covers a still eye); the static skull
-  (forehead, nose, neck, margin) never moves.
+  own upper edge, ``eye_*_ball_upper``, stays: the lid skin covers a still eye); the forehead
+  follows the brow FAPs with a smooth falloff toward the hairline (:func:`_forehead`); the rest
+  of the static skull (nose, neck, margin, hair) never moves.
 
 Every vertex only listens to FAPs of its own region, so the upper lip is never dragged by
 lower-lip points nor the skull by the jaw. Depth FAPs act through visible cues (16/17 thicken and
@@ -394,6 +395,49 @@ def _brows(acc: _Acc, face: Face, cfg: dict[str, Any]) -> None:
         acc.along(squeeze, idx, w)
 
 
+def _forehead(acc: _Acc, face: Face, cfg: dict[str, Any]) -> np.ndarray:
+    """Let the forehead skin above the brows follow a brow raise (FAPs 31-36), smoothly.
+
+    The frontalis lifts the brows and the skin above them together; the scalp at the hairline
+    anchors the skin (Lam et al. / Knize, forehead anatomy). A forehead vertex (static region,
+    above the brows) moves by the brows' motion (inverse-distance shares of 4.1-4.6, both brows,
+    so the midline takes their mean) times ``raised_cosine(h / (reach ES0))`` of its height ``h``
+    above the brows' upper edge and a raised cosine of its distance beyond the brows' outer ends:
+    the skin just above the brow moves with it as a unit (zero slope at the brow), and the lift
+    fades to nothing toward the hairline without the crease that a still row of vertices made
+    (the forehead's triangles used to take the whole raise, squeezed to 15-40 % of their area).
+
+    Returns the forehead vertices (so that the static-region rule of :func:`build_matrix` spares
+    them); their rows of ``acc.W`` are set here.
+    """
+    c, fp = face.contours, face.feature_points
+    labels = ("4.1", "4.3", "4.5", "4.2", "4.4", "4.6")
+    faps = (31, 33, 35, 32, 34, 36)
+    if not all(f"brow_{s}" in c for s in ("l", "r")) or not all(k in fp for k in labels):
+        return np.zeros(0, dtype=np.intp)
+    es0 = face.fapu["ES0"]
+    brow = np.asarray(list(c["brow_l"]) + list(c["brow_r"]), dtype=np.intp)
+    bx, by = acc.v[brow, 0], acc.v[brow, 1]
+    order = np.argsort(bx)
+    # the brows' upper edge as a function of x: the highest brow vertex near each brow vertex
+    near = np.abs(bx[:, None] - bx[None, :]) < cfg["edge_window"] * es0
+    top = np.where(near, by[None, :], np.inf).min(axis=1)
+    regions = np.asarray(face.regions)
+    cand = np.flatnonzero(regions == REGIONS["static"])
+    x, y = acc.v[cand, 0], acc.v[cand, 1]
+    h = np.interp(x, bx[order], top[order]) - y
+    beyond = np.clip(np.maximum(bx.min() - x, x - bx.max()), 0.0, None)
+    w = (h > 0) * raised_cosine(h / (cfg["reach"] * es0))
+    w = w * raised_cosine(beyond / (cfg["lateral"] * es0))
+    keep = w > 1e-6
+    idx, w = cand[keep], w[keep]
+    if idx.size:
+        share, _ = _idw(acc.v[idx], acc.v[[fp[k] for k in labels]])
+        for k, fap in enumerate(faps):
+            acc.along(fap, idx, w * share[:, k])
+    return idx
+
+
 def build_matrix(face: Face) -> sp.csr_matrix:
     """The sparse deformation matrix (2V, 68) of a face, pixels per FAP unit."""
     import scipy.sparse as sp
@@ -405,10 +449,12 @@ def build_matrix(face: Face) -> sp.csr_matrix:
     _cheeks(acc, face, rules["cheeks"], rules["lips"])
     _eyes(acc, face, rules["eyes"])
     _brows(acc, face, rules["brows"])
+    # Static vertices never move, whatever a rule above computed for them; but the forehead's
+    # follow the brows (the rule comes last and is the only one they listen to).
+    acc.W[np.asarray(face.regions) == REGIONS["static"]] = 0.0
+    _forehead(acc, face, rules["forehead"])
     # face axes -> image axes: a tilted head opens its jaw along its own vertical
     W = np.einsum("ij,vjf->vif", acc.axes, acc.W)
-    # Static vertices never move, whatever a rule above computed for them.
-    W[np.asarray(face.regions) == REGIONS["static"]] = 0.0
     W = W.reshape(2 * len(acc.v), N_FAPS)
     W[np.abs(W) < 1e-12] = 0.0
     return sp.csr_matrix(W)
