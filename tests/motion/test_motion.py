@@ -229,3 +229,75 @@ def test_audio_features_drive_the_accents():
     assert not np.allclose(with_audio.prominence, without.prominence)
     v = _anim(sp).track.values[:, 47] / DEG
     assert 0.3 <= v.std() <= 3.0 and np.abs(v).max() < 10
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """``(start, stop)`` of every run of True in ``mask``."""
+    d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1), strict=True))
+
+
+def test_saccades_follow_the_main_sequence(speech):
+    # at 200 fps (5 ms frames) the saccades are measured on the track: every jump of the gaze is
+    # fast (a faded jump at the utterance's start used to be a 0.4 s drift) and lasts
+    # 21 + 2.2 ms/deg x amplitude (Carpenter 1988; Baloh et al. 1975)
+    fps = 200.0
+    anim = _anim(speech, fps=fps, blink=False)
+    yaw, pitch = anim.track.values[:, 23] / DEG, anim.track.values[:, 25] / DEG
+    speed = np.hypot(np.diff(yaw), np.diff(pitch)) * fps  # deg/s, between frames k and k + 1
+    runs = _runs(speed > 30.0)
+    shifts = [g for g in anim.gestures if g.kind == "gaze_shift"]
+    assert len(runs) == len(shifts) >= 10
+    for a, b in runs:
+        # the whole jump: from 4 frames (20 ms, a small share of any drift) before to after
+        lo, hi = max(a - 4, 0), min(b + 4, yaw.size - 1)
+        amp = float(np.hypot(yaw[hi] - yaw[lo], pitch[hi] - pitch[lo]))
+        # a smoothstep of duration D over amplitude A peaks at 1.5 A / D (deg/s)
+        duration = 1.5 * amp / speed[a:b].max()
+        assert duration == pytest.approx((21.0 + 2.2 * amp) / 1000.0, rel=0.1)
+        assert speed[a:b].max() > 50.0  # deg/s: a saccade, not a drift (drift: < 3 deg/s)
+    drift = speed[speed < 30.0]
+    assert np.percentile(drift, 99) < 3.0
+
+
+def test_the_gaze_is_not_a_regular_rhythm(speech):
+    # fixations between saccades vary (coefficient of variation well above a metronome's 0)
+    for seed in (0, 1, 2):
+        anim = _anim(speech, seed=seed, blink=False)
+        onsets = np.array(sorted(g.start_s for g in anim.gestures if g.kind == "gaze_shift"))
+        gaps = np.diff(onsets)
+        assert gaps.size >= 8 and gaps.std() / gaps.mean() > 0.4
+        labels = {g.label for g in anim.gestures if g.kind == "gaze_shift"}
+        assert labels == {"away", "back", "scan"}
+
+
+def test_blink_rate_is_a_speakers(speech):
+    # Bentivoglio et al. 1997: 26 blinks/min in conversation (17 at rest); measured over seeds
+    rates, gaps = [], []
+    for seed in range(12):
+        anim = _anim(speech, seed=seed)
+        starts = [g.start_s for g in anim.gestures if g.kind == "blink"]
+        rates.append(len(starts) / anim.track.duration_s * 60.0)
+        gaps += np.diff(starts).tolist()
+    assert 20.0 <= np.mean(rates) <= 34.0, np.mean(rates)
+    assert min(gaps) >= motion.config()["blinks"]["min_gap_s"] - 1e-9
+
+
+def test_large_gaze_shifts_sometimes_come_with_a_blink(speech):
+    # Evinger et al. 1994: the larger the gaze shift, the likelier a blink with it, starting with it
+    with_blink = {"big": [], "small": []}
+    for seed in range(16):
+        anim = _anim(speech, seed=seed)
+        blinks = np.array([g.start_s for g in anim.gestures if g.kind == "blink"])
+        for g in anim.gestures:
+            if g.kind != "gaze_shift":
+                continue
+            amp = abs(g.amount)
+            kind = "big" if amp >= 6.0 else "small" if amp < 2.5 else None
+            if kind:
+                with_blink[kind].append(bool(np.any(np.abs(blinks - g.start_s) < 0.03)))
+    big, small = (np.mean(with_blink[k]) for k in ("big", "small"))
+    # measured: 27 % of the 6-8 deg look-aways and returns start with a blink (before: 29 % had
+    # one 70 ms after the saccade's onset, none with it), no 1-2.5 deg scan does
+    assert len(with_blink["big"]) >= 30 and 0.15 <= big <= 0.8, big
+    assert small < 0.05

@@ -12,8 +12,10 @@ Layers (parameters and their sources: ``data/motion.toml``, ``data/SOURCES.md``)
 - phrase-final lowering (a smooth dip over the last syllable of each phrase, back in the pause);
 - questions: the head rises and tilts (roll) and the brows rise over the last word;
 - brow raises on the most prominent accents;
-- gaze: look-aways at phrase starts (fixation, saccade back), small drifts otherwise;
-- blinks: at pauses and after saccades, random fill to the natural rate (returned as events for
+- gaze: look-aways at phrase starts (fixation, saccade back), small scanning saccades over the
+  listener's face between them, fixational drift; saccade durations by the main sequence;
+- blinks: at pauses and with saccades (more often with larger ones), random fill to the natural
+  rate (returned as events for
   ``fap.add_blinks``);
 - expressions: per-expression FAP vectors weighted by the utterance's expression and the inline
   spans (which replace it while they last), with onset/offset ramps.
@@ -186,17 +188,18 @@ def build(
     # Separate streams per layer, so that (say) a new gaze rule does not reshuffle the nods.
     r_head, r_gaze, r_blink = (np.random.default_rng(rng.integers(2**63)) for _ in range(3))
     pros = analyze(timeline, cfg["prominence"], audio=audio, sample_rate=sample_rate)
-    saccades: list[float] = []
+    saccades: list[tuple[float, float]] = []
     if head and n_frames:
         mask[HEAD_COLUMNS] = True
         mask[GAZE_COLUMNS] = True
         mask[BROW_COLUMNS] = True
         mask[CHEEK_COLUMNS] = True
         _head_and_brows(values, t, fps, timeline, pros, marks, cfg, r_head, gestures)
-        saccades = _gaze(values, t, fps, timeline, cfg["gaze"], r_gaze, gestures)
         # Start and end at the neutral pose (as the visemes do), so that clips join seamlessly.
         edge = min(cfg["head"]["edge_s"], 0.25 * float(t[-1]))
         values *= _plateau(t, edge, float(t[-1]) - edge, edge, edge)[:, None]
+        # the gaze keeps its saccades inside the faded edges instead (a faded saccade is a drift)
+        saccades = _gaze(values, t, fps, timeline, cfg["gaze"], r_gaze, gestures, edge)
         _expressions(values, mask, t, timeline, pros, expression, marks, cfg, gestures)
     events = _blinks(t, timeline, saccades, cfg["blinks"], r_blink) if blink else _no_blinks()
     for s, d, a in zip(*events, strict=True):
@@ -224,6 +227,7 @@ def _head_and_brows(values, t, fps, timeline, pros: Prosody, marks, cfg, rng, ge
         for axis in ("pitch", "yaw", "roll")
     }
     brow = np.zeros(n)
+    q_brow = np.zeros(n)
     acc = pros.accents
     if acc.size:
         p = pros.prominence[acc]
@@ -267,9 +271,12 @@ def _head_and_brows(values, t, fps, timeline, pros: Prosody, marks, cfg, rng, ge
         roll = h["question_roll_deg"] * rng.choice([-1.0, 1.0])
         deg["pitch"] += h["question_raise_deg"] * w
         deg["roll"] += roll * w
-        brow += b["question_ens"] * w
+        # held over the question's last word (an accent's raise there adds only a share)
+        q_brow = np.maximum(q_brow, b["question_ens"] * w)
         for kind, amount in (("head_tilt", round(roll, 3)), ("brow_raise", b["question_ens"])):
             gestures.append(Gesture(kind, a - 0.15, e + 0.6, amount, "question", last))
+    # an accent's raise inside a question's adds half of itself on top (the larger leads)
+    brow = np.maximum(brow, q_brow) + b["stack_share"] * np.minimum(brow, q_brow)
     lim = h["max_deg"]
     for col, axis in zip(HEAD_COLUMNS, ("pitch", "yaw", "roll"), strict=True):
         values[:, col] += np.clip(deg[axis], -lim, lim) * AU_PER_DEG
@@ -278,35 +285,105 @@ def _head_and_brows(values, t, fps, timeline, pros: Prosody, marks, cfg, rng, ge
     values[:, 34:36] += 0.7 * brow[:, None]
 
 
-def _gaze(values, t, fps, timeline, g, rng, gestures) -> list[float]:
-    """Look-aways at phrase starts; returns the saccade times (s)."""
+def saccade_s(amplitude_deg, g: dict) -> np.ndarray:
+    """Saccade duration (s) by the main sequence: ``intercept + slope x amplitude``."""
+    ms = g["main_sequence_ms"]
+    return (ms["intercept"] + ms["per_deg"] * np.abs(np.asarray(amplitude_deg))) / 1000.0
+
+
+def _steps(t: np.ndarray, times, jumps, durations) -> np.ndarray:
+    """Sum of smoothstep steps: ``jumps[k]`` over ``[times[k], times[k] + durations[k]]``."""
+    out = np.zeros(t.size)
+    for t0, dj, d in zip(times, jumps, durations, strict=True):
+        u = np.clip((t - t0) / max(d, 1e-9), 0.0, 1.0)
+        out += dj * u * u * (3.0 - 2.0 * u)
+    return out
+
+
+def _gaze(values, t, fps, timeline, g, rng, gestures, edge) -> list[tuple[float, float]]:
+    """Look-aways at phrase starts, small scanning saccades over the listener's face between them,
+    fixational drift; returns ``(onset_s, amplitude_deg)`` of every saccade.
+
+    The saccades start and end inside ``[edge, end - edge]`` (the fade of the other layers at the
+    utterance's ends would stretch a saccade into a slow drift); only the drift is faded.
+    """
     n = t.size
+    end_t = float(t[-1])
     yaw = gaussian_filter1d(rng.standard_normal(n), max(0.4 * fps, 1e-6)) * g["micro_std_deg"] * 3
     pitch = gaussian_filter1d(rng.standard_normal(n), max(0.4 * fps, 1e-6)) * g["micro_std_deg"] * 3
-    saccades: list[float] = []
+    fade = _plateau(t, edge, end_t - edge, edge, edge)
+    yaw *= fade
+    pitch *= fade
+    saccades: list[tuple[float, float]] = []
     spans = timeline.syllable_spans()
+    away = np.zeros(n)
+    away_yaw = np.zeros(n)
+    away_pitch = np.zeros(n)
+    busy: list[tuple[float, float]] = []
     for first, last in _phrases(timeline):
         if rng.random() >= g["away_share"]:
             continue
-        a = float(spans[first, 0])
-        end = float(spans[last, 1])
+        ty = float(rng.uniform(*g["away_yaw_deg"])) * rng.choice([-1.0, 1.0])
+        tp = float(rng.uniform(*g["away_pitch_deg"]))
+        d = float(saccade_s(np.hypot(ty, tp), g))
+        a = max(float(spans[first, 0]), edge + d)
+        end = min(float(spans[last, 1]), end_t - edge - d)
         hold = float(rng.uniform(*g["hold_s"]))
         b = min(a + hold, end - 0.25)
         if not (np.isfinite(a) and np.isfinite(b)) or b - a < 0.3:
             continue
-        ty = float(rng.uniform(*g["away_yaw_deg"])) * rng.choice([-1.0, 1.0])
-        tp = float(rng.uniform(*g["away_pitch_deg"]))
-        w = _plateau(t, a, b, g["saccade_s"], g["saccade_s"])
-        yaw += ty * w
-        pitch += tp * w
-        saccades += [a, b + g["saccade_s"]]
-        gestures.append(Gesture("gaze_shift", a - g["saccade_s"], a, round(ty, 2), "away", first))
-        gestures.append(Gesture("gaze_shift", b, b + g["saccade_s"], round(-ty, 2), "back", last))
+        w = _plateau(t, a, b, d, d)
+        away = np.maximum(away, w)
+        away_yaw += ty * w
+        away_pitch += tp * w
+        amp = round(float(np.hypot(ty, tp)), 2)
+        saccades += [(a - d, amp), (b, amp)]
+        busy.append((a - d, b + d))
+        gestures.append(Gesture("gaze_shift", a - d, a, round(ty, 2), "away", first))
+        gestures.append(Gesture("gaze_shift", b, b + d, round(-ty, 2), "back", last))
+    # Between look-aways the eyes scan the listener's face (eyes, mouth) with small saccades at
+    # irregular intervals (a minimum fixation + a gamma draw), never during a look-away.
+    sc = g["scan"]
+    times, jy, jp, durs = [], [], [], []
+    cur = np.zeros(2)
+    now = edge + float(rng.uniform(0.2, 1.0)) * sc["mean_interval_s"]
+    while now < end_t - edge - 0.1:
+        target = np.array(
+            [rng.uniform(-1.0, 1.0) * sc["yaw_deg"], rng.uniform(-1.0, 1.0) * sc["pitch_deg"]]
+        )
+        jump = target - cur
+        d = float(saccade_s(np.hypot(*jump), g))
+        free = not any(a0 - 0.15 <= now <= b0 + 0.15 for a0, b0 in busy)
+        if free and np.hypot(*jump) >= sc["min_deg"]:  # (a smaller one: the eyes stay)
+            times.append(now)
+            jy.append(jump[0])
+            jp.append(jump[1])
+            durs.append(d)
+            cur = target
+            amp = round(float(np.hypot(*jump)), 2)
+            saccades.append((now, amp))
+            gestures.append(Gesture("gaze_shift", now, now + d, round(float(jump[0]), 2), "scan"))
+        gap = sc["min_interval_s"]
+        now += gap + float(rng.gamma(2.0, (sc["mean_interval_s"] - gap) / 2.0))
+    # back to the listener's eyes (0, 0) before the end, so that clips join
+    if times and np.any(cur):
+        last_t = end_t - edge
+        d = float(saccade_s(np.hypot(*cur), g))
+        times.append(last_t - d)
+        jy.append(-cur[0])
+        jp.append(-cur[1])
+        durs.append(d)
+        saccades.append((last_t - d, round(float(np.hypot(*cur)), 2)))
+        gestures.append(Gesture("gaze_shift", last_t - d, last_t, round(float(-cur[0]), 2), "scan"))
+    scan_yaw = _steps(t, times, jy, durs)
+    scan_pitch = _steps(t, times, jp, durs)
+    yaw += scan_yaw * (1.0 - away) + away_yaw
+    pitch += scan_pitch * (1.0 - away) + away_pitch
     values[:, 22] += yaw * AU_PER_DEG
     values[:, 23] += yaw * AU_PER_DEG
     values[:, 24] += pitch * AU_PER_DEG
     values[:, 25] += pitch * AU_PER_DEG
-    return saccades
+    return sorted(saccades)
 
 
 def _no_blinks() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -314,17 +391,23 @@ def _no_blinks() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def _blinks(t, timeline, saccades, c, rng) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Blink onsets at pauses and after saccades, then random fill to the natural rate."""
+    """Blink onsets at pauses and with saccades ``(onset_s, amplitude_deg)``, then random fill to
+    the natural rate."""
     if t.size == 0:
         return _no_blinks()
     duration = float(t[-1])
-    cand: list[float] = []
+    pause: list[float] = []
     for p in timeline.phones:
         if p.kind == "pause" and p.end_s - p.start_s >= 0.15 and rng.random() < c["boundary_prob"]:
-            cand.append(p.start_s + 0.05)
-    for s in saccades:
-        if rng.random() < c["after_saccade_prob"]:
-            cand.append(s + 0.02)
+            pause.append(p.start_s + 0.05)
+    # Gaze-evoked blinks: the lids start to close with the saccade, more often the larger it is.
+    # They come first: a look-away starts a phrase, just after the pause whose blink would
+    # otherwise keep them out (min_gap_s); the pause's blink then moves onto the saccade.
+    amps, probs = c["saccade_blink"]["amplitude_deg"], c["saccade_blink"]["prob"]
+    evoked: list[float] = []
+    for s, amp in saccades:
+        if rng.random() < float(np.interp(amp, amps, probs)):
+            evoked.append(s + c["saccade_blink"]["lag_s"])
     mean = 60.0 / c["rate_per_min"]
     gap = c["min_gap_s"]
     # Random fill: walk the timeline and add a blink wherever the wait would exceed a gamma draw.
@@ -333,7 +416,7 @@ def _blinks(t, timeline, saccades, c, rng) -> tuple[np.ndarray, np.ndarray, np.n
         fill.append(now)
         now += gap + float(rng.gamma(2.0, (mean - gap) / 2.0))
     chosen: list[float] = []
-    for s in sorted(cand):
+    for s in [*sorted(evoked), *sorted(pause)]:
         if 0 <= s < duration and all(abs(s - x) >= gap for x in chosen):
             chosen.append(s)
     for s in fill:  # fill only the long waits the prosodic blinks leave
