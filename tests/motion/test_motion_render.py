@@ -99,3 +99,57 @@ def test_face_dict_carries_the_head_rig(default_face):
     d = pipeline.face_dict(default_face)
     assert len(d["head"]["weights"]) == len(default_face.vertices)
     assert len(d["head"]["depth_px"]) == len(default_face.vertices)
+
+
+@pytest.mark.parametrize("which", ["default_face", "man_face"])
+def test_the_background_beside_the_head_stays_still(which, request, monkeypatch):
+    """A roll turns the head (hair included) but not the background beside it (face/head.py's
+    silhouette). Measured on the rendered portrait at a 3 degree roll: the share of the frame's
+    background (outside the head's silhouette and its soft band) that changes."""
+    from ttvs.face import head as head_mod
+
+    f = request.getfixturevalue(which)
+    d = face.deformer(f)
+    sil = head_mod.silhouette(f)
+    assert sil is not None
+    mask, scale = sil
+    # the segmented head: the face and the hair's middle above it, not the photo's corners
+    fp = f.feature_points
+    v = np.asarray(f.vertices)
+    for label in ("9.3", "2.1", "11.1"):
+        x, y = np.round((v[fp[label]] + 0.5) * scale - 0.5).astype(int)
+        assert mask[y, x] > 0.99
+    assert mask[0, 0] == mask[-1, -1] == mask[0, -1] == 0.0
+    roll = np.zeros(68)
+    roll[49] = 3.0 * motion.AU_PER_DEG
+
+    def changed(rig):
+        r = render.Renderer(f, size=256, head=rig, framing="photo")  # all of the photo
+        base = _grey(r.frame(d(np.zeros(68)), np.zeros(68)))
+        img = _grey(r.frame(d(roll), roll))
+        # background: far from the head (beyond 2 bands: the band is blurred) above the chin
+        x0, y0, cs = r.crop
+        ys, xs = np.mgrid[0:256, 0:256]
+        px = ((xs + 0.5) / r.scale - 0.5 + x0, (ys + 0.5) / r.scale - 0.5 + y0)
+        qx = np.clip(np.round((px[0] + 0.5) * scale - 0.5).astype(int), 0, mask.shape[1] - 1)
+        qy = np.clip(np.round((px[1] + 0.5) * scale - 0.5).astype(int), 0, mask.shape[0] - 1)
+        head = (mask > 0.999).astype(np.uint8)
+        half = float(np.mean(head_mod._ellipse(f)[1])) * scale
+        far = cv2.distanceTransform(1 - head, cv2.DIST_L2, 5) > 2 * head_mod.SILHOUETTE_BAND * half
+        # ... and near it: inside the head ellipse's reach, which the roll used to turn
+        r_ell = head_mod._ellipse_radius(f, np.stack([px[0].ravel(), px[1].ravel()], 1))
+        near = r_ell.reshape(256, 256) < head_mod.HEAD_SCALE + head_mod.FADE
+        bg = far[qy, qx] & near & (px[1] < v[fp["2.1"], 1])
+        assert bg.mean() > 0.02
+        moved = np.abs(img - base) > 6
+        face_px = np.hypot(px[0] - v[fp["9.3"], 0], px[1] - v[fp["9.3"], 1]) < 80
+        return moved[bg].mean(), moved[face_px].mean()
+
+    bg_now, face_now = changed(face.head_rig(f))
+    monkeypatch.setattr(head_mod, "_silhouette_at", lambda f_, p: np.ones(len(p)))
+    bg_before, _ = changed(face.head_rig(f))
+    assert face_now > 0.2  # the face turned
+    # measured: 7.1 % (default: a blurred sky) / 9.0 % (man-047) of those background pixels
+    # changed by more than 6 grey levels before, 0.10 % / 0 now
+    assert bg_before > 0.04
+    assert bg_now < 0.005, (bg_now, bg_before)

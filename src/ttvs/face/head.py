@@ -10,7 +10,14 @@ Geometry from the face's own outline (``face_oval`` contour) and feature points,
 - depth: an ellipsoid over the face oval, ``DEPTH_FRONT_ES`` ES0 at its centre (the nose) down to
   ``DEPTH_EDGE_ES`` at the outline and 0 at the edge of the head ellipse (hair, ears) and on the
   neck (``NECK_DEPTH_ENS`` below the chin: the neck is on the rotation axes);
-- pivot (FDP 7.1, top of the spine): ``PIVOT_BELOW_CHIN_ENS`` ENS0 below the chin.
+- pivot (FDP 7.1, top of the spine): ``PIVOT_BELOW_CHIN_ENS`` ENS0 below the chin;
+- the silhouette: beyond the face outline the weight is also held to the head's own silhouette
+  in the photo (:func:`silhouette`: GrabCut, Rother et al. 2004, seeded with the face as sure
+  head, the head ellipse as probable head and the photo's border as sure background), fading to 0
+  over ``SILHOUETTE_BAND`` oval radii outside it: the background beside the head stays still
+  instead of rotating with it by up to 0.9 of the turn (a roll of 3 degrees moved the background
+  at the top of a portrait by 10-20 px, a window frame beside the head visibly swam); where the
+  segmentation finds nothing usable the ellipse alone is used, as before.
 
 The same function gives the values at the mesh vertices (the browser turns the mesh) and on a
 grid over the photo (the video renderer interpolates it per pixel): the torso and background stay
@@ -18,6 +25,8 @@ still in the video even inside the mesh's large outer triangles.
 """
 
 from __future__ import annotations
+
+from functools import lru_cache
 
 import numpy as np
 
@@ -32,6 +41,14 @@ DEPTH_FRONT_ES = 1.25
 DEPTH_EDGE_ES = 0.45
 PIVOT_BELOW_CHIN_ENS = 0.4
 GRID_STEPS = 64
+#: The silhouette's soft edge, in face-oval radii (a few grid cells: the video samples the weight
+#: on a 1/GRID_STEPS grid): the background this close to the head stretches with its turn.
+SILHOUETTE_BAND = 0.3
+#: Inside this many oval radii the head moves whatever the segmentation says (the face itself),
+#: fading to the segmentation's word over SILHOUETTE_BAND more.
+SILHOUETTE_CORE = 1.0
+#: The photo is segmented at this size (longest side, px): 0.1-0.2 s of CPU once per face.
+SILHOUETTE_PX = 256
 
 
 def _ellipse(face: Face) -> tuple[np.ndarray, np.ndarray]:
@@ -45,6 +62,88 @@ def _ellipse(face: Face) -> tuple[np.ndarray, np.ndarray]:
     return c, half
 
 
+def _ellipse_radius(face: Face, pts: np.ndarray) -> np.ndarray:
+    """Elliptic radius of photo points ``pts`` (n, 2) in face-oval radii (1 on the outline)."""
+    c, half = _ellipse(face)
+    local = (np.asarray(pts, dtype=np.float64) - c) @ np.asarray(face.axes, dtype=np.float64)
+    return np.hypot(local[:, 0] / half[0], local[:, 1] / half[1])
+
+
+@lru_cache(maxsize=8)
+def silhouette(face: Face) -> tuple[np.ndarray, float] | None:
+    """A soft mask of the head's silhouette (1 on the head and hair, 0 on the background).
+
+    GrabCut (OpenCV, seeded: deterministic) on the photo scaled to :data:`SILHOUETTE_PX`: sure
+    head inside the face outline, probable head inside the head ellipse (``HEAD_SCALE``),
+    probable background up to where the ellipse's weight ends, sure background beyond it and on
+    the photo's border. The mask then falls from 1 at the segmented head's edge to 0 over
+    :data:`SILHOUETTE_BAND` oval radii outside it.
+
+    Returns
+    -------
+    (mask, scale) or None
+        ``mask``: float32 ``(h, w)`` at the reduced size; ``scale``: reduced px per photo px.
+        None when the segmentation fails or finds no head (the ellipse weights alone are used).
+    """
+    import cv2
+
+    img = np.asarray(face.image)
+    if img.ndim != 3 or img.shape[2] != 3 or min(img.shape[:2]) < 16:
+        return None
+    h, w = img.shape[:2]
+    scale = min(1.0, SILHOUETTE_PX / max(h, w))
+    sw, sh = max(1, round(w * scale)), max(1, round(h * scale))
+    small = cv2.resize(
+        np.ascontiguousarray(img, dtype=np.uint8), (sw, sh), interpolation=cv2.INTER_AREA
+    )
+    gy, gx = np.mgrid[0:sh, 0:sw]
+    photo = (np.stack([gx.ravel(), gy.ravel()], axis=1) + 0.5) / scale - 0.5
+    r = _ellipse_radius(face, photo).reshape(sh, sw)
+    seed = np.full((sh, sw), cv2.GC_PR_BGD, dtype=np.uint8)
+    seed[r < HEAD_SCALE] = cv2.GC_PR_FGD
+    seed[r < 0.9] = cv2.GC_FGD
+    seed[r > HEAD_SCALE + FADE] = cv2.GC_BGD
+    seed[[0, -1], :] = cv2.GC_BGD
+    seed[:, [0, -1]] = cv2.GC_BGD
+    if not (seed == cv2.GC_BGD).any() or not (seed == cv2.GC_FGD).any():
+        return None
+    bgd, fgd = np.zeros((1, 65)), np.zeros((1, 65))
+    try:
+        cv2.setRNGSeed(0)
+        cv2.grabCut(small, seed, None, bgd, fgd, 4, cv2.GC_INIT_WITH_MASK)
+    except cv2.error:
+        return None
+    head = (seed == cv2.GC_FGD) | (seed == cv2.GC_PR_FGD)
+    # one piece: the part connected to the face (stray islands in the background stay still)
+    n, labels = cv2.connectedComponents(head.astype(np.uint8), connectivity=8)
+    face_label = labels[r < 0.9]
+    if n < 2 or face_label.size == 0:
+        return None
+    keep = np.bincount(face_label[face_label > 0], minlength=n).argmax()
+    head = labels == keep
+    # distance outside the head, in oval radii (the oval's mean half-axis at the reduced size)
+    half = float(np.mean(_ellipse(face)[1])) * scale
+    dist = cv2.distanceTransform((~head).astype(np.uint8), cv2.DIST_L2, 5)
+    mask = np.clip(1.0 - dist / max(SILHOUETTE_BAND * half, 1.0), 0.0, 1.0).astype(np.float32)
+    return cv2.GaussianBlur(mask, (0, 0), max(0.25 * SILHOUETTE_BAND * half, 0.5)), scale
+
+
+def _silhouette_at(face: Face, pts: np.ndarray) -> np.ndarray:
+    """The soft silhouette mask at photo points ``pts`` (n, 2); ones without a silhouette."""
+    got = silhouette(face)
+    if got is None:
+        return np.ones(len(pts))
+    mask, scale = got
+    import cv2
+
+    q = ((np.asarray(pts, dtype=np.float64) + 0.5) * scale - 0.5).astype(np.float32)
+    val = cv2.remap(
+        mask, q[:, 0].reshape(-1, 1), q[:, 1].reshape(-1, 1), cv2.INTER_LINEAR,
+        borderMode=cv2.BORDER_CONSTANT, borderValue=0.0,
+    )  # fmt: skip
+    return val.reshape(-1).astype(np.float64)
+
+
 def _fields(face: Face, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Head weight (0-1) and depth (photo px) at photo points ``pts`` (n, 2)."""
     v = np.asarray(face.vertices, dtype=np.float64)
@@ -56,6 +155,9 @@ def _fields(face: Face, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     chin = (v[fp["2.1"]] - c) @ axes
     ens0, es0 = float(face.fapu["ENS0"]), float(face.fapu["ES0"])
     w_head = np.clip((HEAD_SCALE + FADE - r) / FADE, 0.0, 1.0)
+    # beyond the face itself, only the head's silhouette (and a soft band around it) turns
+    core = np.clip((SILHOUETTE_CORE + SILHOUETTE_BAND - r) / SILHOUETTE_BAND, 0.0, 1.0)
+    w_head = np.minimum(w_head, np.maximum(core, _silhouette_at(face, pts)))
     w_neck = np.clip(1.0 - (local[:, 1] - chin[1]) / (NECK_ENS * ens0), 0.0, 1.0)
     weights = w_head * np.where(local[:, 1] > chin[1], w_neck, 1.0)
     inside = np.sqrt(np.clip(1.0 - r**2, 0.0, 1.0))
