@@ -61,8 +61,8 @@ LABELS = (
     ("hard palate", (-33.0, 14.0), (22.0, 20.0)),
     ("velum", (40.0, 43.0), (52.0, 21.5)),
     ("tongue", (24.0, -6.0), None),
-    ("teeth", (-33.0, 4.0), (-0.6, 4.0)),
-    ("lips", (-33.0, -8.0), (-11.0, 4.0)),  # inside the upper lip, open or closed
+    ("teeth", (-33.0, -1.0), (0.2, 2.5)),
+    ("lips", (-33.0, 4.0), (-9.0, 9.0)),  # inside the upper lip for every shape
     ("jaw", (-33.0, -40.0), (-8.0, -34.0)),
     ("pharynx", (50.0, -44.0), None),
 )

@@ -1043,8 +1043,8 @@ const SIDE = {
   // text, its baseline's start (mm), the point its leader line goes to (side.py LABELS)
   labels: [["nasal cavity", [2.0, 31.5], null], ["alveolar ridge", [-33.0, 9.0], [6.4, 10.8]],
            ["hard palate", [-33.0, 14.0], [22.0, 20.0]], ["velum", [40.0, 43.0], [52.0, 21.5]],
-           ["tongue", [24.0, -6.0], null], ["teeth", [-33.0, 4.0], [-0.6, 4.0]],
-           ["lips", [-33.0, -8.0], [-11.0, 4.0]], ["jaw", [-33.0, -40.0], [-8.0, -34.0]],
+           ["tongue", [24.0, -6.0], null], ["teeth", [-33.0, -1.0], [0.2, 2.5]],
+           ["lips", [-33.0, 4.0], [-9.0, 9.0]], ["jaw", [-33.0, -40.0], [-8.0, -34.0]],
            ["pharynx", [50.0, -44.0], null]],
 };
 
