@@ -136,7 +136,7 @@ _RIDGE = ROOF[np.argmin(np.hypot(*(ROOF - [7.4, 11.6]).T))]
 @pytest.mark.parametrize(("name", "above"), [("zh", 2.5), ("sh", 2.5), ("r", 2.5),
                                              ("apical_retro", 1.5)])  # fmt: skip
 def test_retroflex_tip_curls_up_behind_the_ridge(name, above):
-    """zh ch sh r: the tip above and behind the alveolar ridge's point (measured for zh: 6.3 mm
+    """zh ch sh r: the tip above and behind the alveolar ridge's point (measured for zh: 8.1 mm
     behind, 4.5 mm above), pointing up (the apex is the tongue's front end's highest point), its
     front no nearer the ridge than 1 mm (the contact is behind it), and a smooth tip run (-i
     of zhi: the same, 3 mm off the roof)."""
@@ -169,7 +169,7 @@ def _port_mm(name: str) -> float:
 
 
 def test_velum_lowered_for_nasals_raised_for_orals():
-    """m n and the -n / -ng codas open the port to the nose (measured 6.2 mm); every oral
+    """m n and the -n / -ng codas open the port to the nose (measured 5.9 mm); every oral
     consonant and vowel closes it against the pharynx wall (1.8 mm: the wall's and the velum's
     drawn edges meet)."""
     for name in ("m", "n", "coda_n", "coda_ng"):
