@@ -141,3 +141,13 @@ def test_the_video_warm_up_changes_no_byte(tmp_path, monkeypatch):
     assert files[0] == files[1]
     assert not [t for t in threading.enumerate() if t.name == "ttvs-warmup"]
     assert pipeline.VideoWarmup._done  # the next video skips it
+
+
+def test_the_views_are_in_the_top_level_api():
+    # `ttvs say --view both` had no counterpart in `import ttvs` (ttvs.frames is the face only)
+    import ttvs
+
+    assert "view_frames" in dir(ttvs)
+    anim = ttvs.animate(ttvs.speak("你好", engine="silent"))
+    first = next(ttvs.view_frames(anim, ttvs.load_face(), size=64, view="both"))
+    assert first.shape == (64, 128, 3) and first.dtype == np.uint8

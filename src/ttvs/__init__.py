@@ -11,7 +11,8 @@ The public API (see the README for examples):
 - :func:`say` text -> video file (and the animation behind it)
 - :func:`write_outputs` an animation -> ``.fap``, timeline JSON, TextGrid, CSV, plot
 - :func:`read_fap` an MPEG-4 ``.fap`` stream (ours or another tool's) -> :class:`FapTrack`
-- :func:`load_face`, :func:`frames`, :func:`write_video` the face and its rendering
+- :func:`load_face`, :func:`frames`, :func:`view_frames` (front, side or both views),
+  :func:`write_video` the face and its rendering
 
 Attributes are loaded lazily so that ``import ttvs`` stays cheap.
 """
@@ -36,6 +37,7 @@ _PIPELINE = {
     "timeline_dict",
     "load_face",
     "frames",
+    "view_frames",
     "write_video",
     "viseme_table",
     "engine_names",

@@ -685,7 +685,7 @@ def frames(
         Frame side in px, 64-2048.
     framing : str
         ``portrait`` (head and shoulders), ``photo`` (the whole photo) or ``mouth`` (the lower
-        face, head kept still). For the side view or both views use :func:`view_frames`.
+        face, head kept still). For the side view or both views: :func:`view_frames`.
 
     Yields
     ------
