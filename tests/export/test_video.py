@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -244,6 +249,23 @@ def test_the_same_frames_give_the_same_mp4_bytes_every_time(tmp_path):
             video.ENCODE_THREAD = True
         files.add(out.read_bytes())
     assert len(files) == 1
+
+
+@pytest.mark.skipif(not hasattr(os, "sched_setaffinity"), reason="needs sched_setaffinity")
+def test_the_mp4_bytes_do_not_depend_on_the_cpus_the_process_may_use(tmp_path):
+    """x264's default thread count follows the CPUs: pinned to one CPU it wrote other bytes
+    than on two (a batch worker elsewhere would too); the writer fixes it."""
+    code = (
+        "import os, sys; os.sched_setaffinity(0, {min(os.sched_getaffinity(0))}); "
+        "sys.path.insert(0, sys.argv[2]); import test_video as t; "
+        "t.write_video(sys.argv[1], list(t._frames(40, 128)), fps=25.0, audio=t._audio(1.5), "
+        "sample_rate=t.SR, progress=False)"
+    )
+    one = tmp_path / "one_cpu.mp4"
+    subprocess.run([sys.executable, "-c", code, str(one), str(Path(__file__).parent)], check=True)
+    here = write_video(tmp_path / "here.mp4", list(_frames(40, 128)), fps=25.0,
+                       audio=_audio(1.5), sample_rate=SR, progress=False)  # fmt: skip
+    assert one.read_bytes() == here.read_bytes()
 
 
 def test_an_encoder_thread_error_stops_the_writer_and_leaves_nothing(tmp_path, monkeypatch):

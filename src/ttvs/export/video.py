@@ -5,7 +5,7 @@ The format comes from the path:
 ======================  ==================================================================
 ``OUT.mp4``             H.264 High (libx264, yuv420p BT.709 limited range, preset superfast
                         with macroblock-tree rate control, no B-frames, CRF 20, chroma QP
-                        offset -4) + AAC (FFmpeg's "fast" coder)
+                        offset -4, 2 threads) + AAC (FFmpeg's "fast" coder)
 ``OUT.webm``            VP9 (libvpx-vp9, realtime, yuv420p BT.709) + Opus audio (48 kHz)
 ``OUT.gif``             animated GIF (no audio)
 ``OUT/``, ``OUT``       a folder of ``frame_00000.png`` ... (a directory, a path ending in
@@ -516,11 +516,14 @@ def _tag_bt709(obj) -> None:
 #: (with mbtree), so two encodes of the same frames in one process could differ in a few bits
 #: (about 1 in 4 at 64 px, 1 in 40 at 144 x 64; never in 40 runs without B-frames, nor with
 #: glibc's MALLOC_PERTURB_ set); chroma quantized 4 steps finer than luma: the red lips' edge
-#: keeps its hue
+#: keeps its hue; two x264 threads whatever the machine (its default follows the CPUs the process
+#: may use, and its output follows its thread count: a batch worker on another machine, or one
+#: pinned to one CPU, would write other bytes; two is what the default was on the 2-core machine
+#: the tables were measured on, and one thread costs more CPU time, not less)
 _X264_OPTIONS = {
     "crf": "20",
     "preset": "superfast",
-    "x264-params": "chroma-qp-offset=-4:mbtree=1:rc-lookahead=10:bframes=0",
+    "x264-params": "chroma-qp-offset=-4:mbtree=1:rc-lookahead=10:bframes=0:threads=2",
 }
 #: FFmpeg's AAC encoder: the "fast" coder takes a third of the default's ("twoloop") CPU time
 #: for speech (0.06 against 0.18 s for 13.6 s at 24 kHz) with a closer waveform (27.5 against
