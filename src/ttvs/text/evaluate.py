@@ -43,6 +43,7 @@ class Evidence:
     hint: str | None  # the phrase-dictionary reading
     default: str | None  # the per-character default of polyphone_rules.txt
     probs: dict[str, float]  # the BiLSTM's probability of each reading
+    firm: bool = False  # the hint is that of a g2p.firm_word: the BiLSTM may not overrule it
 
 
 def load_cpp(folder: Path) -> tuple[list[str], list[int], list[str]]:
@@ -94,7 +95,7 @@ def gather(texts: Sequence[str], idx: Sequence[int], gold: Sequence[str]) -> lis
     """The :class:`Evidence` of every marked character (about 40 s for the 9,893 of CPP dev)."""
     m = bilstm.model()
     jb = g2p._jieba()
-    rules, defaults = g2p.polyphone_rules()
+    defaults = g2p.polyphone_rules()[1]
     out: list[dict] = []
     jobs: list[tuple[int, str, int]] = []
     for n, (t, k, g) in enumerate(zip(texts, idx, gold, strict=True)):
@@ -113,14 +114,11 @@ def gather(texts: Sequence[str], idx: Sequence[int], gold: Sequence[str]) -> lis
             if not g2p._cuts_word(span, i - o, i - o + len(w))
             and not g2p._inside_phrase(text, span, i - o, i - o + len(w))
         )
-        ruled = tuple(
-            (ri, r)
-            for ri, (pat, r) in enumerate(rules)
-            if any(mm.start() == i and mm.end() == i + 1 for mm in pat.finditer(text))
-        )
+        ruled = tuple(g2p.rule_matches(text, i, span))
         e = {"gold": g, "own": own, "rules": ruled, "hint": None, "default": None, "probs": {}}
         if ch in m.candidates and ch not in g2p._CITATION:
             e["hint"] = g2p._phrase_hint(text, i, text[ws:we], i - ws, span)
+            e["firm"] = e["hint"] is not None and g2p.firm_word(text[ws:we])
             e["default"] = defaults.get(ch)
             c0, c1 = g2p._window(i // g2p._WINDOW, len(text))
             jobs.append((n, text[c0:c1], i - c0))
@@ -154,10 +152,7 @@ def decide(
             return r
     if e.hint is None and e.default is not None:
         return e.default
-    p = e.probs
-    best = max(p, key=p.__getitem__)
-    if e.hint is not None and e.hint != best and e.hint in p and p[best] < threshold:
-        best = e.hint
+    best = g2p.choose(e.probs, e.hint, e.firm, threshold)
     return g2p._digit_reading(best) or best
 
 
@@ -219,3 +214,41 @@ def leave_one_out(ev: Sequence[Evidence], g=None) -> float:
         rules = {r for r, _ in e.rules if sum(v for m, v in by_rule[r].items() if m != n) > 0}
         ok += decide(e, own, rules) == e.gold
     return ok / len(ev)
+
+
+@dataclass(frozen=True)
+class EverydayItem:
+    """One hand-checked position of the everyday test set (``tests/text/everyday``)."""
+
+    sid: str  # the sentence's id in the HSK data (hsk<level>-<number>)
+    index: int  # the character's index among the sentence's hanzi
+    char: str
+    gold: tuple[str, ...]  # the right readings (one of them is enough)
+    split: str  # "dev" (used in error analysis) or "held" (kept out of it)
+    stratum: str  # "disagree" (ttvs and pypinyin differed) or "sample" (random, they agreed)
+    sentence: str
+
+
+def load_everyday(path: Path) -> list[EverydayItem]:
+    """The rows of an everyday test-set file (tab-separated, ``#`` comments)."""
+    out = []
+    for line in path.read_text(encoding="utf-8").splitlines():
+        if not line.strip() or line.startswith("#"):
+            continue
+        sid, index, char, gold, split, stratum, sentence = line.split("\t")
+        out.append(EverydayItem(sid, int(index), char, tuple(gold.split("|")), split, stratum,
+                                sentence))  # fmt: skip
+    return out
+
+
+def everyday_readings(items: Sequence[EverydayItem]) -> list[str]:
+    """ttvs's reading (:func:`ttvs.text.per_char_pinyin`) of each item's character."""
+    from ttvs.text import per_char_pinyin
+
+    out = []
+    for it in items:
+        pos = [k for k, c in enumerate(it.sentence) if "\u4e00" <= c <= "\u9fff"][it.index]
+        if it.sentence[pos] != it.char:
+            raise ValueError(f"{it.sid}: character {it.index} is not {it.char}")
+        out.append(per_char_pinyin(it.sentence)[len("".join(it.sentence[:pos].split()))])
+    return out

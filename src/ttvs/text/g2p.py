@@ -10,8 +10,12 @@ How a character's reading is chosen (measured on the CPP dev split, see ``bench/
    pypinyin's phrase dictionary -- the jieba word containing it (CC-CEDICT's reading of the word,
    from PyPI ``pypinyin-dict``, where pypinyin lacks it), or else the one reading that all
    dictionary phrases covering it agree on -- unless the g2pM BiLSTM (:mod:`ttvs.text.bilstm`)
-   prefers another reading with probability above :data:`MODEL_OVERRULES`. Without a phrase,
-   the character's default from ``polyphone_rules.txt`` if it has one, else the BiLSTM decides.
+   prefers another reading with probability above :data:`MODEL_OVERRULES` -- never against a
+   common word both dictionaries read alike (:func:`firm_word`: 家长 zhǎng) or a neutral tone
+   the model can output (杯子 zi5); see :func:`choose`. Without a phrase, the character's
+   default from ``polyphone_rules.txt`` if it has one (没 méi, 都 dōu), else the BiLSTM decides.
+   (On everyday sentences, ``tests/text/everyday``, the model alone misreads free morphemes
+   the way Wikipedia uses them: 他没来 mò, 为你 wéi.)
    (pypinyin's phrases alone: 87.5 %; g2pM alone: 97.4 %; this: see ``bench/bench_g2p.py``, and
    :mod:`ttvs.text.evaluate` for the cross-validated estimate on unseen text, lower than the
    dev figure because most own phrases were found on dev sentences.)
@@ -40,6 +44,11 @@ log = logging.getLogger(__name__)
 
 #: The BiLSTM overrules a phrase-dictionary reading only when at least this sure of another one.
 MODEL_OVERRULES = 0.999
+#: ... and never that of a common word (at least this often in jieba's dictionary, about its
+#: 9,000 commonest) that pypinyin's phrases and CC-CEDICT read alike: 家长 jiāzhǎng, 漫长, 商量
+#: (on HSK sentences the model read them chángjiā..., on the CPP dev split it was never right
+#: against such a word). See :func:`firm_word`.
+FIRM_FREQ = 1000
 #: Longest pypinyin phrase searched around a polyphonic character (longer ones are rare).
 _MAX_PHRASE = 7
 #: Context kept on each side of a window when long sentences are cut for the BiLSTM (characters).
@@ -213,9 +222,24 @@ def own_phrases() -> dict[str, tuple[str, ...]]:
 @cache
 def polyphone_rules() -> tuple[list[tuple[re.Pattern, str]], dict[str, str]]:
     """``data/text/polyphone_rules.txt``: (context rules, per-character defaults), validated."""
+    rules, defaults, _ = _parse_rules()
+    return rules, defaults
+
+
+@cache
+def free_rules() -> frozenset[int]:
+    """Indices (in :func:`polyphone_rules`) of the ``free`` rules: they read a character only
+    where it is no part of a word of jieba's dictionary that the phrase dictionaries read (为
+    before a pronoun, but not in 成为他)."""
+    return _parse_rules()[2]
+
+
+@cache
+def _parse_rules() -> tuple[list[tuple[re.Pattern, str]], dict[str, str], frozenset[int]]:
     name = "ttvs/data/text/polyphone_rules.txt"
     rules: list[tuple[re.Pattern, str]] = []
     defaults: dict[str, str] = {}
+    free: set[int] = set()
     for n, line in enumerate(read_text("text/polyphone_rules.txt").splitlines(), 1):
         if not line.strip() or line.startswith("#"):
             continue
@@ -224,7 +248,9 @@ def polyphone_rules() -> tuple[list[tuple[re.Pattern, str]], dict[str, str]]:
         reading = reading.strip()
         if reading[-1:] not in tuple("12345") or valid(reading[:-1], int(reading[-1])) != reading:
             raise DataFileError(name, f"bad reading {reading!r}", n)
-        if kind == "rule":
+        if kind in ("rule", "free"):
+            if kind == "free":
+                free.add(len(rules))
             try:
                 rules.append((re.compile(what), reading))
             except re.error as exc:
@@ -233,19 +259,82 @@ def polyphone_rules() -> tuple[list[tuple[re.Pattern, str]], dict[str, str]]:
             defaults[what] = reading
         else:
             raise DataFileError(
-                name, "expected rule<TAB>regex<TAB>reading or default<TAB>char<TAB>reading", n
+                name,
+                "expected rule|free<TAB>regex<TAB>reading or default<TAB>char<TAB>reading",
+                n,
             )
-    return rules, defaults
+    return rules, defaults, frozenset(free)
 
 
-def _rule_readings(text: str) -> dict[int, str]:
+def rule_matches(text: str, i: int, span: list[tuple[int, int, bool]]) -> list[tuple[int, str]]:
+    """The context rules that read ``text[i]``: ``(index, reading)``, in file order (``span``
+    as for :func:`_own_reading`: a ``free`` rule skips a character inside a dictionary word)."""
+    free = free_rules()
+    out = []
+    for ri, (pattern, reading) in enumerate(polyphone_rules()[0]):
+        if ri in free and _in_read_word(text, span, i):
+            continue
+        if any(m.start() == i and m.end() == i + 1 for m in pattern.finditer(text)):
+            out.append((ri, reading))
+    return out
+
+
+def _rule_readings(text: str, span: list[tuple[int, int, bool]]) -> dict[int, str]:
     """Positions of ``text`` that a context rule reads, and their readings."""
     out: dict[int, str] = {}
-    for pattern, reading in polyphone_rules()[0]:
+    free = free_rules()
+    for ri, (pattern, reading) in enumerate(polyphone_rules()[0]):
         for m in pattern.finditer(text):
-            if m.end() - m.start() == 1:
+            if m.end() - m.start() == 1 and not (
+                ri in free and _in_read_word(text, span, m.start())
+            ):
                 out.setdefault(m.start(), reading)
     return out
+
+
+def _in_read_word(text: str, span: list[tuple[int, int, bool]], i: int) -> bool:
+    """Whether ``text[i]`` is part of a jieba dictionary word that pypinyin's phrases or
+    CC-CEDICT read (成为, 认为; not jieba's odd 塞进, which no dictionary reads)."""
+    ws, we, strong = span[i]
+    word = text[ws:we]
+    return strong and (_phrase_reading(word) is not None or _cedict_reading(word) is not None)
+
+
+def firm_word(word: str) -> bool:
+    """Whether the BiLSTM may never overrule the phrase reading of ``word``: a common word
+    (:data:`FIRM_FREQ`) that pypinyin's phrase dictionary and CC-CEDICT both read, alike (the
+    same syllables; a neutral tone in one agrees with any tone in the other: 商量 liáng/liang)."""
+    if len(word) < 2 or (_jieba().dt.FREQ.get(word) or 0) < FIRM_FREQ:
+        return False
+    a, b = _phrase_reading(word), _cedict_reading(word)
+    if a is None or b is None:
+        return False
+    return all(
+        x is not None and y is not None and x[:-1] == y[:-1] and (x == y or "5" in (x[-1], y[-1]))
+        for x, y in zip(a, b, strict=True)
+    )
+
+
+def choose(
+    probs: Mapping[str, float], hint: str | None, firm: bool, threshold: float = MODEL_OVERRULES
+) -> str:
+    """The BiLSTM's reading (``probs``: reading -> probability) against the phrase ``hint``.
+
+    The hint wins unless the model is at least ``threshold`` sure of another reading, and
+    always for a :func:`firm_word` or when it is a neutral tone the model can output: that is a
+    lexical fact of the word (杯子 bēizi, 里头 lǐtou), which the model, trained on CPP's labels,
+    reads as the citation tone (on CPP dev it never overruled one). A neutral-tone hint the
+    model cannot output (暖和 huo5) loses to the model's full tone of the same syllable
+    (CC-CEDICT and CPP give 弟弟 dìdì), but wins when the model prefers another syllable
+    although it knows the hint's (和 hé).
+    """
+    best = max(probs, key=probs.__getitem__)
+    if hint is None or hint == best:
+        return best
+    if hint not in probs:
+        same = [r for r in probs if r[:-1] == hint[:-1]]
+        return hint if hint[-1] == "5" and same and best[:-1] != hint[:-1] else best
+    return hint if firm or hint[-1] == "5" or probs[best] < threshold else best
 
 
 @cache
@@ -386,7 +475,7 @@ def sentences_pinyin_words(
     defaults = polyphone_rules()[1]
     results: list[list[str | None]] = []
     ends: list[list[bool]] = []
-    pending: list[tuple[int, int, str | None]] = []  # (sentence, position, phrase hint)
+    pending: list[tuple[int, int, str | None, bool]] = []  # (sentence, position, hint, firm)
     jobs: list[tuple[str, list[int], int, int]] = []  # (window text, targets, sentence, offset)
     for si, text in enumerate(sentences):
         out: list[str | None] = [None] * len(text)
@@ -397,13 +486,13 @@ def sentences_pinyin_words(
             continue
         pos = 0
         poly: list[int] = []
-        ruled = _rule_readings(text)
         words = list(jb.cut(text))
         span: list[tuple[int, int, bool]] = []  # per character: its word's start, end, strength
         for word in words:
             start = len(span)
             item = (start, start + len(word), len(word) > 1 and bool(jb.dt.FREQ.get(word)))
             span += [item] * len(word)
+        ruled = _rule_readings(text, span)
         for word in words:
             for off, ch in enumerate(word):
                 i = pos + off
@@ -417,7 +506,7 @@ def sentences_pinyin_words(
                     if hint is None and ch in defaults:
                         out[i] = defaults[ch]
                         continue
-                    pending.append((si, i, hint))
+                    pending.append((si, i, hint, hint is not None and firm_word(word)))
                     poly.append(i)
                 else:
                     r = (
@@ -442,11 +531,8 @@ def sentences_pinyin_words(
         for (_, tg, si, c0), ps in zip(batch, pred, strict=False):
             for t, p in zip(tg, ps, strict=False):
                 probs[(si, t + c0)] = p
-    for si, i, hint in pending:
-        p = probs[(si, i)]
-        best = max(p, key=p.__getitem__)
-        use_hint = hint is not None and hint != best and hint in p and p[best] < MODEL_OVERRULES
-        results[si][i] = _digit_reading(hint if use_hint else best) or char_reading(
+    for si, i, hint, firm in pending:
+        results[si][i] = _digit_reading(choose(probs[(si, i)], hint, firm)) or char_reading(
             sentences[si][i]
         )
     return list(zip(results, ends, strict=False))
