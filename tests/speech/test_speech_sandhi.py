@@ -118,3 +118,40 @@ def test_yi_in_words_and_months(text, spoken):
     from ttvs.text import analyze
 
     assert surface_tones(analyze(text)) == spoken
+
+
+@pytest.mark.parametrize(
+    ("text", "word", "spoken"),
+    [
+        ("我们晚饭吃包子。", "包子", [1, 5]),  # X子: the text stage gives the suffix zi5
+        ("这个杯子是白的。", "杯子", [1, 5]),
+        ("钥匙在里头。", "里头", [3, 5]),  # X头
+        ("他练功夫。", "功夫", [1, 5]),  # listed
+        ("我弟弟来了。", "弟弟", [4, 5]),
+        ("我嫂嫂来了。", "嫂嫂", [3, 5]),  # the kinship class, not listed
+        ("他是我的老朋友。", "老朋友", [3, 2, 5]),  # a longer word ending in a listed one
+        ("时间差不多了。", "差不多", [4, 5, 1]),  # V不C
+        ("对不起，我来晚了。", "对不起", [4, 5, 3]),
+        ("我决不会走。", "决不会", [2, 2, 4]),  # an adverb before 不: bù, sandhi bú
+        ("这是我们的事情。", "我们", [3, 5]),
+    ],
+)
+def test_voice_neutral_tones_of_everyday_words(text, word, spoken):
+    """Rule 0 and the text stage's neutral suffixes, as the voice gets them (surface tones)."""
+    from ttvs.speech.sandhi import surface_tones
+    from ttvs.text import analyze
+
+    sylls = analyze(text)
+    tones = surface_tones(sylls)
+    chars = "".join(s.text for s in sylls)
+    i = chars.index(word)
+    assert tones[i : i + len(word)] == spoken, [s.pinyin for s in sylls]
+
+
+def test_class_lines_of_the_neutral_table():
+    from ttvs.speech.sandhi import _neutral_table
+
+    table, classes = _neutral_table()
+    assert {"kinship", "complement", "adverb"} <= set(classes)
+    assert "嫂" in classes["kinship"] and "决" in classes["adverb"]
+    assert "东西" not in table and "地方" not in table  # second full-tone meanings stay out

@@ -6,7 +6,12 @@ feed these surface tones to the voice.
 Rules (Standard Mandarin, as taught, e.g. Duanmu, *The Phonology of Standard Chinese*, ch. 11):
 
 0. **Lexical neutral tones** (轻声): a word of ``data/speech/neutral_tone.txt`` (妈妈, 朋友,
-   喜欢, 时候, ...) is spoken with the tones listed there (ma1 ma5), before the rules below.
+   喜欢, 时候, ...) is spoken with the tones listed there (ma1 ma5), before the rules below; so
+   is a longer word that ends in one (its head: 老朋友, 小时候, 女朋友). Two classes follow
+   from the file's class lines: a reduplicated kinship term ending a word (嫂嫂, 小弟弟: the
+   second syllable neutral), and the 不 of a potential complement V不C (差不多, 对不起, 来不及,
+   舍不得; not after an adverb: 决不会, 前不久). The text stage already gives the neutral
+   suffixes (杯子 zi5, 里头 tou5, 我们, 什么) where the phrase dictionaries mark them.
 1. **3-3.** Inside a phrase (no boundary of strength ``PHRASE`` or more), a tone 3 before another
    tone 3 becomes tone 2. Words are done first: inside a word every tone 3 followed by a tone 3
    becomes 2 (展览 zhan2 lan3, a 3-3-3 word -> 2 2 3). Then across word boundaries, left to
@@ -21,8 +26,9 @@ Rules (Standard Mandarin, as taught, e.g. Duanmu, *The Phonology of Standard Chi
    (不是, 不对); otherwise tone 4.
 
 Rules 2 and 3 look at the hanzi (``Syllable.text``); in pinyin mode (no hanzi) only rule 1 runs.
-A neutral tone (5) that the text stage gave 一 or 不 is kept. The following syllable's tone for
-rules 2 and 3 is its dictionary tone: pypinyin's phrase dictionary already writes 一个 as yi2 ge4.
+A neutral tone (5) that the text stage or rule 0 gave 一 or 不 is kept. The following syllable's
+tone for rules 2 and 3 is its dictionary tone: pypinyin's phrase dictionary already writes 一个
+as yi2 ge4.
 
 >>> from ttvs.speech.pinyin import syllable
 >>> def tones(pinyins, texts=None, words=None):
@@ -60,14 +66,20 @@ _DIGITS = frozenset("零〇一二三四五六七八九十两")
 
 
 @cache
-def neutral_tone_words() -> dict[str, tuple[int, ...]]:
-    """``data/speech/neutral_tone.txt``: word -> the tones the voice speaks it with."""
+def _neutral_table() -> tuple[dict[str, tuple[int, ...]], dict[str, frozenset[str]]]:
+    """``data/speech/neutral_tone.txt``: (word -> spoken tones, class name -> characters)."""
     name = "speech/neutral_tone.txt"
     table: dict[str, tuple[int, ...]] = {}
+    classes: dict[str, frozenset[str]] = {}
     for n, line in enumerate(resources.read_text(name).splitlines(), 1):
         if not line.strip() or line.startswith("#"):
             continue
         word, _, spec = line.partition("\t")
+        if word.startswith("@"):  # a class line: @name<TAB>characters
+            if not spec.strip() or word[1:] in classes:
+                raise DataFileError(f"ttvs/data/{name}", f"bad or repeated class {line!r}", n)
+            classes[word[1:]] = frozenset(spec.strip())
+            continue
         try:
             tones = tuple(int(t) for t in spec.split())
         except ValueError:
@@ -75,18 +87,47 @@ def neutral_tone_words() -> dict[str, tuple[int, ...]]:
         if len(tones) != len(word) or not all(1 <= t <= 5 for t in tones) or word in table:
             raise DataFileError(f"ttvs/data/{name}", f"bad or repeated entry {line!r}", n)
         table[word] = tones
-    return table
+    missing = {"kinship", "complement", "adverb"} - set(classes)
+    if missing:
+        raise DataFileError(f"ttvs/data/{name}", f"missing class lines: {sorted(missing)}", 0)
+    return table, classes
+
+
+def neutral_tone_words() -> dict[str, tuple[int, ...]]:
+    """``data/speech/neutral_tone.txt``: word -> the tones the voice speaks it with."""
+    return _neutral_table()[0]
+
+
+def _word_neutral(word: str) -> list[tuple[int, int]]:
+    """Rule 0 for one word (a run of syllables up to a boundary): ``(index, tone)`` to set."""
+    table, classes = _neutral_table()
+    if word in table:
+        return list(enumerate(table[word]))
+    for k in range(1, len(word) - 1):  # the longest listed word that ends it: 老朋友, 小时候
+        if word[k:] in table:
+            return [(k + j, t) for j, t in enumerate(table[word[k:]])]
+    n = len(word)
+    if n >= 2 and word[-1] == word[-2] and word[-1] in classes["kinship"]:
+        return [(n - 1, 5)]  # 嫂嫂, 小弟弟
+    if (
+        n == 3
+        and word[1] == "不"
+        and word[2] in classes["complement"]
+        and word[0] not in classes["adverb"]
+    ):
+        return [(1, 5)]  # 来不及, 对不起 (not 决不会)
+    return []
 
 
 def _lexical_neutral(syllables: Sequence[Syllable], tones: list[int]) -> None:
-    """Rule 0, in place: the listed tones for every word (run up to a boundary) in the table."""
-    table = neutral_tone_words()
+    """Rule 0, in place: the neutral tones of every word (run up to a boundary)."""
     start = 0
     for i, s in enumerate(syllables):
         if s.break_after != Break.NONE or i == len(syllables) - 1:
             word = "".join(x.text for x in syllables[start : i + 1])
-            if word in table:
-                tones[start : i + 1] = table[word]
+            if len(word) == i + 1 - start:  # one hanzi per syllable (not pinyin mode)
+                for k, t in _word_neutral(word):
+                    tones[start + k] = t
             start = i + 1
 
 
@@ -108,7 +149,7 @@ def surface_tones(syllables: Sequence[Syllable]) -> list[int]:
     _lexical_neutral(syllables, tones)
     # Rules 2 and 3 first: they change 一/不, which never carry tone 3, so the order is free.
     for i, s in enumerate(syllables):
-        if s.text not in ("一", "不") or s.tone == 5:
+        if s.text not in ("一", "不") or tones[i] == 5:  # the text's or rule 0's neutral tone
             continue
         prev = syllables[i - 1] if i > 0 and syllables[i - 1].break_after < Break.PHRASE else None
         nxt = syllables[i + 1] if i + 1 < n and s.break_after < Break.PHRASE else None

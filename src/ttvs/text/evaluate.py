@@ -44,6 +44,7 @@ class Evidence:
     default: str | None  # the per-character default of polyphone_rules.txt
     probs: dict[str, float]  # the BiLSTM's probability of each reading
     firm: bool = False  # the hint is that of a g2p.firm_word: the BiLSTM may not overrule it
+    agreed: bool = False  # the hint's word is read alike by both dictionaries (g2p.choose)
 
 
 def load_cpp(folder: Path) -> tuple[list[str], list[int], list[str]]:
@@ -119,6 +120,7 @@ def gather(texts: Sequence[str], idx: Sequence[int], gold: Sequence[str]) -> lis
         if ch in m.candidates and ch not in g2p._CITATION:
             e["hint"] = g2p._phrase_hint(text, i, text[ws:we], i - ws, span)
             e["firm"] = e["hint"] is not None and g2p.firm_word(text[ws:we])
+            e["agreed"] = e["hint"] is not None and g2p.dictionaries_agree(text[ws:we])
             e["default"] = defaults.get(ch)
             c0, c1 = g2p._window(i // g2p._WINDOW, len(text))
             jobs.append((n, text[c0:c1], i - c0))
@@ -152,7 +154,7 @@ def decide(
             return r
     if e.hint is None and e.default is not None:
         return e.default
-    best = g2p.choose(e.probs, e.hint, e.firm, threshold)
+    best = g2p.choose(e.probs, e.hint, e.firm, e.agreed, threshold)
     return g2p._digit_reading(best) or best
 
 

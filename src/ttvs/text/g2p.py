@@ -300,11 +300,12 @@ def _in_read_word(text: str, span: list[tuple[int, int, bool]], i: int) -> bool:
     return strong and (_phrase_reading(word) is not None or _cedict_reading(word) is not None)
 
 
-def firm_word(word: str) -> bool:
-    """Whether the BiLSTM may never overrule the phrase reading of ``word``: a common word
-    (:data:`FIRM_FREQ`) that pypinyin's phrase dictionary and CC-CEDICT both read, alike (the
-    same syllables; a neutral tone in one agrees with any tone in the other: 商量 liáng/liang)."""
-    if len(word) < 2 or (_jieba().dt.FREQ.get(word) or 0) < FIRM_FREQ:
+@lru_cache(maxsize=65536)
+def dictionaries_agree(word: str) -> bool:
+    """Whether pypinyin's phrase dictionary and CC-CEDICT both read ``word`` (two or more
+    characters), alike: the same syllables; a neutral tone in one agrees with any tone in the
+    other (商量 liáng / liang)."""
+    if len(word) < 2:
         return False
     a, b = _phrase_reading(word), _cedict_reading(word)
     if a is None or b is None:
@@ -315,25 +316,36 @@ def firm_word(word: str) -> bool:
     )
 
 
+def firm_word(word: str) -> bool:
+    """Whether the BiLSTM may never overrule the phrase reading of ``word``: a common word
+    (:data:`FIRM_FREQ`) that both phrase dictionaries read alike (:func:`dictionaries_agree`)."""
+    return (_jieba().dt.FREQ.get(word) or 0) >= FIRM_FREQ and dictionaries_agree(word)
+
+
 def choose(
-    probs: Mapping[str, float], hint: str | None, firm: bool, threshold: float = MODEL_OVERRULES
+    probs: Mapping[str, float],
+    hint: str | None,
+    firm: bool = False,
+    agreed: bool = False,
+    threshold: float = MODEL_OVERRULES,
 ) -> str:
     """The BiLSTM's reading (``probs``: reading -> probability) against the phrase ``hint``.
 
     The hint wins unless the model is at least ``threshold`` sure of another reading, and
-    always for a :func:`firm_word` or when it is a neutral tone the model can output: that is a
-    lexical fact of the word (杯子 bēizi, 里头 lǐtou), which the model, trained on CPP's labels,
-    reads as the citation tone (on CPP dev it never overruled one). A neutral-tone hint the
-    model cannot output (暖和 huo5) loses to the model's full tone of the same syllable
-    (CC-CEDICT and CPP give 弟弟 dìdì), but wins when the model prefers another syllable
-    although it knows the hint's (和 hé).
+    always when it is ``firm`` (:func:`firm_word`) or a neutral tone the model can output: that
+    is a lexical fact of the word (杯子 bēizi, 里头 lǐtou), which the model, trained on CPP's
+    citation-tone labels, reads as a full tone (on CPP dev it never overruled one). A
+    neutral-tone hint the model cannot output loses to the model's full tone of the same
+    syllable (CC-CEDICT and CPP give 弟弟 dìdì), but wins when both dictionaries read the word so
+    (``agreed``, :func:`dictionaries_agree`) and the model prefers another syllable although it
+    knows the hint's (暖和 nuǎnhuo, not nuǎnhé).
     """
     best = max(probs, key=probs.__getitem__)
     if hint is None or hint == best:
         return best
     if hint not in probs:
-        same = [r for r in probs if r[:-1] == hint[:-1]]
-        return hint if hint[-1] == "5" and same and best[:-1] != hint[:-1] else best
+        knows = any(r[:-1] == hint[:-1] for r in probs)
+        return hint if agreed and hint[-1] == "5" and knows and best[:-1] != hint[:-1] else best
     return hint if firm or hint[-1] == "5" or probs[best] < threshold else best
 
 
@@ -475,7 +487,7 @@ def sentences_pinyin_words(
     defaults = polyphone_rules()[1]
     results: list[list[str | None]] = []
     ends: list[list[bool]] = []
-    pending: list[tuple[int, int, str | None, bool]] = []  # (sentence, position, hint, firm)
+    pending: list[tuple[int, int, str | None, str]] = []  # (sentence, position, hint, word)
     jobs: list[tuple[str, list[int], int, int]] = []  # (window text, targets, sentence, offset)
     for si, text in enumerate(sentences):
         out: list[str | None] = [None] * len(text)
@@ -506,7 +518,7 @@ def sentences_pinyin_words(
                     if hint is None and ch in defaults:
                         out[i] = defaults[ch]
                         continue
-                    pending.append((si, i, hint, hint is not None and firm_word(word)))
+                    pending.append((si, i, hint, word if hint is not None else ""))
                     poly.append(i)
                 else:
                     r = (
@@ -531,8 +543,7 @@ def sentences_pinyin_words(
         for (_, tg, si, c0), ps in zip(batch, pred, strict=False):
             for t, p in zip(tg, ps, strict=False):
                 probs[(si, t + c0)] = p
-    for si, i, hint, firm in pending:
-        results[si][i] = _digit_reading(choose(probs[(si, i)], hint, firm)) or char_reading(
-            sentences[si][i]
-        )
+    for si, i, hint, word in pending:
+        best = choose(probs[(si, i)], hint, firm_word(word), dictionaries_agree(word))
+        results[si][i] = _digit_reading(best) or char_reading(sentences[si][i])
     return list(zip(results, ends, strict=False))
