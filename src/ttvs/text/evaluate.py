@@ -43,8 +43,9 @@ class Evidence:
     hint: str | None  # the phrase-dictionary reading
     default: str | None  # the per-character default of polyphone_rules.txt
     probs: dict[str, float]  # the BiLSTM's probability of each reading
-    firm: bool = False  # the hint is that of a g2p.firm_word: the BiLSTM may not overrule it
+    firm: tuple[str, ...] = ()  # g2p.firm_readings: the only readings the BiLSTM may pick
     agreed: bool = False  # the hint's word is read alike by both dictionaries (g2p.choose)
+    erhua: bool = False  # the rhotic suffix 儿 (g2p step 4): er5 whatever the rest says
 
 
 def load_cpp(folder: Path) -> tuple[list[str], list[int], list[str]]:
@@ -57,7 +58,9 @@ def load_cpp(folder: Path) -> tuple[list[str], list[int], list[str]]:
         i = s.index(MARK)
         texts.append(s.replace(MARK, ""))
         idx.append(len("".join(s[:i].split())))
-    return texts, idx, [g.strip().replace("u:", "v") for g in gold]
+    # CPP spells the rhotic suffix as CC-CEDICT does (r5): the reading the front end writes er5
+    gold = [g.strip().replace("u:", "v") for g in gold]
+    return texts, idx, ["er5" if g == "r5" else g for g in gold]
 
 
 def accuracy(
@@ -117,9 +120,10 @@ def gather(texts: Sequence[str], idx: Sequence[int], gold: Sequence[str]) -> lis
         )
         ruled = tuple(g2p.rule_matches(text, i, span))
         e = {"gold": g, "own": own, "rules": ruled, "hint": None, "default": None, "probs": {}}
+        e["erhua"] = i - ws in g2p.erhua_positions(text[ws:we])
         if ch in m.candidates and ch not in g2p._CITATION:
             e["hint"] = g2p._phrase_hint(text, i, text[ws:we], i - ws, span)
-            e["firm"] = e["hint"] is not None and g2p.firm_word(text[ws:we])
+            e["firm"] = g2p.firm_readings(text[ws:we], i - ws) if e["hint"] is not None else ()
             e["agreed"] = e["hint"] is not None and g2p.dictionaries_agree(text[ws:we])
             e["default"] = defaults.get(ch)
             c0, c1 = g2p._window(i // g2p._WINDOW, len(text))
@@ -144,6 +148,8 @@ def decide(
 ) -> str:
     """The reading :mod:`ttvs.text.g2p` gives with only the ``own`` phrases and ``rules``
     (None: all of them) and the BiLSTM threshold ``threshold``."""
+    if e.erhua:
+        return "er5"
     table = g2p.own_phrases()
     hits = [(w, o) for w, o in e.own if own is None or w in own]
     if hits:

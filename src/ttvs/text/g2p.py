@@ -21,6 +21,9 @@ How a character's reading is chosen (measured on the CPP dev split, see ``bench/
    dev figure because most own phrases were found on dev sentences.)
 3. A character with one reading: its word's phrase reading (lexical neutral tones such as
    ``peng2 you5``), else CC-CEDICT's reading, else pypinyin's first reading.
+4. 儿 ending a word that CC-CEDICT reads with the rhotic suffix (哪儿, 一点儿, 玩儿: see
+   :func:`erhua_positions`) is ``er5`` whatever the steps above chose; a full 儿 (女儿, 婴儿) keeps
+   ``er2``. The speech engines join such an ``er5`` to the syllable before it (nǎr).
 
 Traditional characters are read through their simplified forms (OpenCC ``t2s``). Readings are
 dictionary tones: the tone sandhi of 一 and 不 that pypinyin's phrases carry is
@@ -322,17 +325,29 @@ def firm_word(word: str) -> bool:
     return (_jieba().dt.FREQ.get(word) or 0) >= FIRM_FREQ and dictionaries_agree(word)
 
 
+def firm_readings(word: str, off: int) -> tuple[str, ...]:
+    """The readings the dictionaries give ``word[off]`` if ``word`` is a :func:`firm_word`:
+    pypinyin's and all of CC-CEDICT's (妻子 qīzǐ "wife and children" / qīzi "wife"), else
+    ``()``. The BiLSTM may pick only among them (妻子 qīzi, but not 商量 shāngliàng)."""
+    if not firm_word(word):
+        return ()
+    out = [_phrase_reading(word)[off]]  # type: ignore[index]
+    out += [tone3(alt) for alt in _cedict_phrases()[word][off]]
+    return tuple(dict.fromkeys(r for r in out if r is not None))
+
+
 def choose(
     probs: Mapping[str, float],
     hint: str | None,
-    firm: bool = False,
+    firm: Sequence[str] = (),
     agreed: bool = False,
     threshold: float = MODEL_OVERRULES,
 ) -> str:
     """The BiLSTM's reading (``probs``: reading -> probability) against the phrase ``hint``.
 
     The hint wins unless the model is at least ``threshold`` sure of another reading, and
-    always when it is ``firm`` (:func:`firm_word`) or a neutral tone the model can output: that
+    always when the model's reading is not among the ``firm`` ones (:func:`firm_readings`, if
+    any) or the hint is a neutral tone the model can output: that
     is a lexical fact of the word (杯子 bēizi, 里头 lǐtou), which the model, trained on CPP's
     citation-tone labels, reads as a full tone (on CPP dev it never overruled one). A
     neutral-tone hint the model cannot output loses to the model's full tone of the same
@@ -346,7 +361,9 @@ def choose(
     if hint not in probs:
         knows = any(r[:-1] == hint[:-1] for r in probs)
         return hint if agreed and hint[-1] == "5" and knows and best[:-1] != hint[:-1] else best
-    return hint if firm or hint[-1] == "5" or probs[best] < threshold else best
+    if firm:
+        return best if _digit_reading(best) in firm else hint
+    return hint if hint[-1] == "5" or probs[best] < threshold else best
 
 
 @cache
@@ -440,6 +457,34 @@ def _phrase_hint(
     return found.pop() if len(found) == 1 else None
 
 
+@lru_cache(maxsize=4096)
+def erhua_positions(word: str) -> tuple[int, ...]:
+    """Offsets of the 儿 in ``word`` that are the rhotic suffix (儿化: 哪儿 nǎr, 一点儿, 玩儿,
+    今儿个), not a syllable of their own (女儿 nǚ'ér, 婴儿, 儿子).
+
+    CC-CEDICT writes the suffix ``r5`` (哪儿 na3 r5, 女儿 nu:3 er2). Its reading of ``word``
+    decides; for a word it lacks, its reading of the longest listed suffix ending in 儿 (差一点儿
+    through 一点儿), then pypinyin's phrases (asked second: they write most suffixes er2).
+
+    >>> [erhua_positions(w) for w in ("哪儿", "差一点儿", "今儿个", "女儿", "婴儿", "儿")]
+    [(1,), (3,), (1,), (), (), ()]
+    """
+    if len(word) < 2 or "儿" not in word[1:]:
+        return ()
+    r = _cedict_reading(word)
+    if r is not None:
+        return tuple(j for j in range(1, len(word)) if word[j] == "儿" and r[j] == "er5")
+    if word[-1] != "儿":
+        return ()
+    for start in range(1, len(word) - 1):
+        for lookup in (_cedict_reading, _phrase_reading):
+            r = lookup(word[start:])
+            if r is not None:
+                return (len(word) - 1,) if r[-1] == "er5" else ()
+    r = _phrase_reading(word)
+    return (len(word) - 1,) if r is not None and r[-1] == "er5" else ()
+
+
 def _window(k: int, n: int) -> tuple[int, int]:
     """Span ``(start, end)`` of model window ``k`` over ``n`` characters, with its context."""
     return max(0, k * _WINDOW - _CONTEXT), min(n, (k + 1) * _WINDOW + _CONTEXT)
@@ -487,8 +532,10 @@ def sentences_pinyin_words(
     defaults = polyphone_rules()[1]
     results: list[list[str | None]] = []
     ends: list[list[bool]] = []
-    pending: list[tuple[int, int, str | None, str]] = []  # (sentence, position, hint, word)
+    # (sentence, position, hint, firm readings, dictionaries agree): see choose()
+    pending: list[tuple[int, int, str | None, tuple[str, ...], bool]] = []
     jobs: list[tuple[str, list[int], int, int]] = []  # (window text, targets, sentence, offset)
+    erhua: list[tuple[int, int]] = []  # (sentence, position) of a rhotic-suffix 儿
     for si, text in enumerate(sentences):
         out: list[str | None] = [None] * len(text)
         results.append(out)
@@ -518,7 +565,10 @@ def sentences_pinyin_words(
                     if hint is None and ch in defaults:
                         out[i] = defaults[ch]
                         continue
-                    pending.append((si, i, hint, word if hint is not None else ""))
+                    firm = firm_readings(word, off) if hint is not None else ()
+                    pending.append(
+                        (si, i, hint, firm, hint is not None and dictionaries_agree(word))
+                    )
                     poly.append(i)
                 else:
                     r = (
@@ -529,6 +579,7 @@ def sentences_pinyin_words(
                     out[i] = r if r is not None and ch not in _CITATION else char_reading(ch)
             pos += len(word)
             word_end[pos - 1] = True
+            erhua += [(si, pos - len(word) + j) for j in erhua_positions(word)]
         by_window: dict[int, list[int]] = {}
         for i in poly:
             by_window.setdefault(i // _WINDOW, []).append(i)
@@ -543,7 +594,9 @@ def sentences_pinyin_words(
         for (_, tg, si, c0), ps in zip(batch, pred, strict=False):
             for t, p in zip(tg, ps, strict=False):
                 probs[(si, t + c0)] = p
-    for si, i, hint, word in pending:
-        best = choose(probs[(si, i)], hint, firm_word(word), dictionaries_agree(word))
+    for si, i, hint, firm, agreed in pending:
+        best = choose(probs[(si, i)], hint, firm, agreed)
         results[si][i] = _digit_reading(best) or char_reading(sentences[si][i])
+    for si, i in erhua:  # the suffix is toneless (er5); the voice joins it to its syllable
+        results[si][i] = "er5"
     return list(zip(results, ends, strict=False))
