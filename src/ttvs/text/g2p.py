@@ -10,8 +10,12 @@ How a character's reading is chosen (measured on the CPP dev split, see ``bench/
    pypinyin's phrase dictionary -- the jieba word containing it (CC-CEDICT's reading of the word,
    from PyPI ``pypinyin-dict``, where pypinyin lacks it), or else the one reading that all
    dictionary phrases covering it agree on -- unless the g2pM BiLSTM (:mod:`ttvs.text.bilstm`)
-   prefers another reading with probability above :data:`MODEL_OVERRULES`. Without a phrase,
-   the character's default from ``polyphone_rules.txt`` if it has one, else the BiLSTM decides.
+   prefers another reading with probability above :data:`MODEL_OVERRULES` -- never against a
+   common word both dictionaries read alike (:func:`firm_word`: 家长 zhǎng) or a neutral tone
+   the model can output (杯子 zi5); see :func:`choose`. Without a phrase, the character's
+   default from ``polyphone_rules.txt`` if it has one (没 méi, 都 dōu), else the BiLSTM decides.
+   (On everyday sentences, ``tests/text/everyday``, the model alone misreads free morphemes
+   the way Wikipedia uses them: 他没来 mò, 为你 wéi.)
    (pypinyin's phrases alone: 87.5 %; g2pM alone: 97.4 %; this: see ``bench/bench_g2p.py``, and
    :mod:`ttvs.text.evaluate` for the cross-validated estimate on unseen text, lower than the
    dev figure because most own phrases were found on dev sentences.)
@@ -43,6 +47,11 @@ log = logging.getLogger(__name__)
 
 #: The BiLSTM overrules a phrase-dictionary reading only when at least this sure of another one.
 MODEL_OVERRULES = 0.999
+#: ... and never that of a common word (at least this often in jieba's dictionary, about its
+#: 9,000 commonest) that pypinyin's phrases and CC-CEDICT read alike: 家长 jiāzhǎng, 漫长, 商量
+#: (on HSK sentences the model read them chángjiā..., on the CPP dev split it was never right
+#: against such a word). See :func:`firm_word`.
+FIRM_FREQ = 1000
 #: Longest pypinyin phrase searched around a polyphonic character (longer ones are rare).
 _MAX_PHRASE = 7
 #: Context kept on each side of a window when long sentences are cut for the BiLSTM (characters).
@@ -216,9 +225,24 @@ def own_phrases() -> dict[str, tuple[str, ...]]:
 @cache
 def polyphone_rules() -> tuple[list[tuple[re.Pattern, str]], dict[str, str]]:
     """``data/text/polyphone_rules.txt``: (context rules, per-character defaults), validated."""
+    rules, defaults, _ = _parse_rules()
+    return rules, defaults
+
+
+@cache
+def free_rules() -> frozenset[int]:
+    """Indices (in :func:`polyphone_rules`) of the ``free`` rules: they read a character only
+    where it is no part of a word of jieba's dictionary that the phrase dictionaries read (为
+    before a pronoun, but not in 成为他)."""
+    return _parse_rules()[2]
+
+
+@cache
+def _parse_rules() -> tuple[list[tuple[re.Pattern, str]], dict[str, str], frozenset[int]]:
     name = "ttvs/data/text/polyphone_rules.txt"
     rules: list[tuple[re.Pattern, str]] = []
     defaults: dict[str, str] = {}
+    free: set[int] = set()
     for n, line in enumerate(read_text("text/polyphone_rules.txt").splitlines(), 1):
         if not line.strip() or line.startswith("#"):
             continue
@@ -227,7 +251,9 @@ def polyphone_rules() -> tuple[list[tuple[re.Pattern, str]], dict[str, str]]:
         reading = reading.strip()
         if reading[-1:] not in tuple("12345") or valid(reading[:-1], int(reading[-1])) != reading:
             raise DataFileError(name, f"bad reading {reading!r}", n)
-        if kind == "rule":
+        if kind in ("rule", "free"):
+            if kind == "free":
+                free.add(len(rules))
             try:
                 rules.append((re.compile(what), reading))
             except re.error as exc:
@@ -236,19 +262,108 @@ def polyphone_rules() -> tuple[list[tuple[re.Pattern, str]], dict[str, str]]:
             defaults[what] = reading
         else:
             raise DataFileError(
-                name, "expected rule<TAB>regex<TAB>reading or default<TAB>char<TAB>reading", n
+                name,
+                "expected rule|free<TAB>regex<TAB>reading or default<TAB>char<TAB>reading",
+                n,
             )
-    return rules, defaults
+    return rules, defaults, frozenset(free)
 
 
-def _rule_readings(text: str) -> dict[int, str]:
+def rule_matches(text: str, i: int, span: list[tuple[int, int, bool]]) -> list[tuple[int, str]]:
+    """The context rules that read ``text[i]``: ``(index, reading)``, in file order (``span``
+    as for :func:`_own_reading`: a ``free`` rule skips a character inside a dictionary word)."""
+    free = free_rules()
+    out = []
+    for ri, (pattern, reading) in enumerate(polyphone_rules()[0]):
+        if ri in free and _in_read_word(text, span, i):
+            continue
+        if any(m.start() == i and m.end() == i + 1 for m in pattern.finditer(text)):
+            out.append((ri, reading))
+    return out
+
+
+def _rule_readings(text: str, span: list[tuple[int, int, bool]]) -> dict[int, str]:
     """Positions of ``text`` that a context rule reads, and their readings."""
     out: dict[int, str] = {}
-    for pattern, reading in polyphone_rules()[0]:
+    free = free_rules()
+    for ri, (pattern, reading) in enumerate(polyphone_rules()[0]):
         for m in pattern.finditer(text):
-            if m.end() - m.start() == 1:
+            if m.end() - m.start() == 1 and not (
+                ri in free and _in_read_word(text, span, m.start())
+            ):
                 out.setdefault(m.start(), reading)
     return out
+
+
+def _in_read_word(text: str, span: list[tuple[int, int, bool]], i: int) -> bool:
+    """Whether ``text[i]`` is part of a jieba dictionary word that pypinyin's phrases or
+    CC-CEDICT read (成为, 认为; not jieba's odd 塞进, which no dictionary reads)."""
+    ws, we, strong = span[i]
+    word = text[ws:we]
+    return strong and (_phrase_reading(word) is not None or _cedict_reading(word) is not None)
+
+
+@lru_cache(maxsize=65536)
+def dictionaries_agree(word: str) -> bool:
+    """Whether pypinyin's phrase dictionary and CC-CEDICT both read ``word`` (two or more
+    characters), alike: the same syllables; a neutral tone in one agrees with any tone in the
+    other (商量 liáng / liang)."""
+    if len(word) < 2:
+        return False
+    a, b = _phrase_reading(word), _cedict_reading(word)
+    if a is None or b is None:
+        return False
+    return all(
+        x is not None and y is not None and x[:-1] == y[:-1] and (x == y or "5" in (x[-1], y[-1]))
+        for x, y in zip(a, b, strict=True)
+    )
+
+
+def firm_word(word: str) -> bool:
+    """Whether the BiLSTM may never overrule the phrase reading of ``word``: a common word
+    (:data:`FIRM_FREQ`) that both phrase dictionaries read alike (:func:`dictionaries_agree`)."""
+    return (_jieba().dt.FREQ.get(word) or 0) >= FIRM_FREQ and dictionaries_agree(word)
+
+
+def firm_readings(word: str, off: int) -> tuple[str, ...]:
+    """The readings the dictionaries give ``word[off]`` if ``word`` is a :func:`firm_word`:
+    pypinyin's and all of CC-CEDICT's (妻子 qīzǐ "wife and children" / qīzi "wife"), else
+    ``()``. The BiLSTM may pick only among them (妻子 qīzi, but not 商量 shāngliàng)."""
+    if not firm_word(word):
+        return ()
+    out = [_phrase_reading(word)[off]]  # type: ignore[index]
+    out += [tone3(alt) for alt in _cedict_phrases()[word][off]]
+    return tuple(dict.fromkeys(r for r in out if r is not None))
+
+
+def choose(
+    probs: Mapping[str, float],
+    hint: str | None,
+    firm: Sequence[str] = (),
+    agreed: bool = False,
+    threshold: float = MODEL_OVERRULES,
+) -> str:
+    """The BiLSTM's reading (``probs``: reading -> probability) against the phrase ``hint``.
+
+    The hint wins unless the model is at least ``threshold`` sure of another reading, and
+    always when the model's reading is not among the ``firm`` ones (:func:`firm_readings`, if
+    any) or the hint is a neutral tone the model can output: that
+    is a lexical fact of the word (杯子 bēizi, 里头 lǐtou), which the model, trained on CPP's
+    citation-tone labels, reads as a full tone (on CPP dev it never overruled one). A
+    neutral-tone hint the model cannot output loses to the model's full tone of the same
+    syllable (CC-CEDICT and CPP give 弟弟 dìdì), but wins when both dictionaries read the word so
+    (``agreed``, :func:`dictionaries_agree`) and the model prefers another syllable although it
+    knows the hint's (暖和 nuǎnhuo, not nuǎnhé).
+    """
+    best = max(probs, key=probs.__getitem__)
+    if hint is None or hint == best:
+        return best
+    if hint not in probs:
+        knows = any(r[:-1] == hint[:-1] for r in probs)
+        return hint if agreed and hint[-1] == "5" and knows and best[:-1] != hint[:-1] else best
+    if firm:
+        return best if _digit_reading(best) in firm else hint
+    return hint if hint[-1] == "5" or probs[best] < threshold else best
 
 
 @cache
@@ -417,7 +532,8 @@ def sentences_pinyin_words(
     defaults = polyphone_rules()[1]
     results: list[list[str | None]] = []
     ends: list[list[bool]] = []
-    pending: list[tuple[int, int, str | None]] = []  # (sentence, position, phrase hint)
+    # (sentence, position, hint, firm readings, dictionaries agree): see choose()
+    pending: list[tuple[int, int, str | None, tuple[str, ...], bool]] = []
     jobs: list[tuple[str, list[int], int, int]] = []  # (window text, targets, sentence, offset)
     erhua: list[tuple[int, int]] = []  # (sentence, position) of a rhotic-suffix 儿
     for si, text in enumerate(sentences):
@@ -429,13 +545,13 @@ def sentences_pinyin_words(
             continue
         pos = 0
         poly: list[int] = []
-        ruled = _rule_readings(text)
         words = list(jb.cut(text))
         span: list[tuple[int, int, bool]] = []  # per character: its word's start, end, strength
         for word in words:
             start = len(span)
             item = (start, start + len(word), len(word) > 1 and bool(jb.dt.FREQ.get(word)))
             span += [item] * len(word)
+        ruled = _rule_readings(text, span)
         for word in words:
             for off, ch in enumerate(word):
                 i = pos + off
@@ -449,7 +565,10 @@ def sentences_pinyin_words(
                     if hint is None and ch in defaults:
                         out[i] = defaults[ch]
                         continue
-                    pending.append((si, i, hint))
+                    firm = firm_readings(word, off) if hint is not None else ()
+                    pending.append(
+                        (si, i, hint, firm, hint is not None and dictionaries_agree(word))
+                    )
                     poly.append(i)
                 else:
                     r = (
@@ -475,13 +594,9 @@ def sentences_pinyin_words(
         for (_, tg, si, c0), ps in zip(batch, pred, strict=False):
             for t, p in zip(tg, ps, strict=False):
                 probs[(si, t + c0)] = p
-    for si, i, hint in pending:
-        p = probs[(si, i)]
-        best = max(p, key=p.__getitem__)
-        use_hint = hint is not None and hint != best and hint in p and p[best] < MODEL_OVERRULES
-        results[si][i] = _digit_reading(hint if use_hint else best) or char_reading(
-            sentences[si][i]
-        )
+    for si, i, hint, firm, agreed in pending:
+        best = choose(probs[(si, i)], hint, firm, agreed)
+        results[si][i] = _digit_reading(best) or char_reading(sentences[si][i])
     for si, i in erhua:  # the suffix is toneless (er5); the voice joins it to its syllable
         results[si][i] = "er5"
     return list(zip(results, ends, strict=False))
