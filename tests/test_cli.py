@@ -300,3 +300,22 @@ def test_every_numeric_option_states_its_range(command):
     for flag, a in _sub_actions(command).items():
         if a.type in (int, float) or getattr(a.type, "__name__", "") == "_port":
             assert re.search(r"\d+-\d+|in [\[(]|> 0|any integer", a.help), (flag, a.help)
+
+
+def test_expression_tags_in_paper_or_still_mode_are_said_to_be_ignored(tmp_path, caplog):
+    """--expression is refused with --paper; a tag written in the text is not an option, so the
+    mode runs, but it says that the tag has no effect instead of dropping it silently."""
+    import logging
+
+    for mode in ("--paper", "--still"):
+        out = tmp_path / f"{mode[2:]}.fap"
+        caplog.clear()
+        with caplog.at_level(logging.WARNING):
+            assert main(["fap", "[joy]你好[/joy]", "-o", str(out), mode, *SILENT]) == 0
+        assert out.exists()
+        said = [r.getMessage() for r in caplog.records]
+        assert len(said) == 1 and "1 expression tag(s) are ignored" in said[0] and mode in said[0]
+    caplog.clear()
+    with caplog.at_level(logging.WARNING):
+        assert main(["fap", "你好？", "-o", str(tmp_path / "q.fap"), "--paper", *SILENT]) == 0
+    assert caplog.records == []

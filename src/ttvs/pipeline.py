@@ -420,6 +420,13 @@ def _track(
         beta0_fi=params.beta0_fi,
     )
     if not params.moving or sp is None or not sp.timeline.syllables:
+        tags = sp.marks.expressions if sp is not None and sp.marks is not None else ()
+        if tags:  # said, not dropped silently (--expression is refused in these modes)
+            mode = "--paper" if params.paper else "--still"
+            _LOGGER.warning(
+                "the text's %d expression tag(s) are ignored: %s animates without expressions",
+                len(tags), mode,
+            )  # fmt: skip
         if params.blink:
             track = fap.add_blinks(track, seed=params.seed)
         return track, ()

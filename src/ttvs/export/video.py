@@ -88,7 +88,7 @@ def video_format(path: str | os.PathLike[str]) -> str:
     if fmt is None:
         raise OutputError(
             f"unsupported video format {p.suffix!r} for {raw!r}; use .mp4, .webm, .gif or a "
-            "folder (a path ending in '/') for PNG frames"
+            "folder for PNG frames (a path ending in '/', or with no extension)"
         )
     return fmt
 
