@@ -482,13 +482,18 @@ def test_page_timer_starts_at_the_first_drawn_frame(server, page):
     assert not page.errors, page.errors
 
 
-def test_mp4_download_follows_the_view(server, page):
-    # the MP4 link was the face alone whatever the page showed (QA)
+def _speak_silently(server, page, text: str) -> None:
+    """Open the page, wait for its face, and speak ``text`` with the silent engine."""
     page.goto(server + "/")
     page.wait_for_function("window.ttvs && window.ttvs.ready && window.ttvs.face", timeout=30000)
     page.select_option("#engine", "silent")
-    page.fill("#text", "你好")
+    page.fill("#text", text)
     page.click("#speak")
+
+
+def test_mp4_download_follows_the_view(server, page):
+    # the MP4 link was the face alone whatever the page showed (QA)
+    _speak_silently(server, page, "你好")
     page.wait_for_function("window.ttvs.chunks.length === 1", timeout=60000)
     assert "view=" not in page.get_attribute("#dl-mp4", "href")
     page.select_option("#view", "both")
@@ -503,11 +508,7 @@ def test_mp4_download_follows_the_view(server, page):
 
 def test_paper_mode_from_the_page(server, page):
     # the page had no way to ask for --paper, which the API and every command have (QA)
-    page.goto(server + "/")
-    page.wait_for_function("window.ttvs && window.ttvs.ready && window.ttvs.face", timeout=30000)
-    page.select_option("#engine", "silent")
-    page.fill("#text", "不怕")
-    page.click("#speak")
+    _speak_silently(server, page, "不怕")
     page.wait_for_function("window.ttvs.result && !window.ttvs.playing", timeout=60000)
     assert page.evaluate("window.ttvs.result.params.paper") is False
     improved = page.evaluate("window.ttvs.result.params.lead_ms")
