@@ -167,13 +167,20 @@ def _phrases() -> Mapping[str, list[list[str]]]:
     return phrases_dict
 
 
-@lru_cache(maxsize=65536)
-def _phrase_reading(word: str) -> tuple[str | None, ...] | None:
-    """pypinyin's reading of a multi-character word, tone-3 style, or None if it has none."""
-    entry = _phrases().get(word)
+def _table_reading(
+    table: Mapping[str, list[list[str]]], word: str
+) -> tuple[str | None, ...] | None:
+    """A phrase table's first reading of ``word``, tone-3 style, or None if it has none."""
+    entry = table.get(word)
     if entry is None or len(entry) != len(word):
         return None
     return tuple(tone3(alts[0]) for alts in entry)
+
+
+@lru_cache(maxsize=65536)
+def _phrase_reading(word: str) -> tuple[str | None, ...] | None:
+    """pypinyin's reading of a multi-character word, tone-3 style, or None if it has none."""
+    return _table_reading(_phrases(), word)
 
 
 @cache
@@ -194,10 +201,7 @@ def _cedict_phrases() -> Mapping[str, list[list[str]]]:
 @lru_cache(maxsize=65536)
 def _cedict_reading(word: str) -> tuple[str | None, ...] | None:
     """CC-CEDICT's reading of a multi-character word, tone-3 style, or None if it has none."""
-    entry = _cedict_phrases().get(word)
-    if entry is None or len(entry) != len(word):
-        return None
-    return tuple(tone3(alts[0]) for alts in entry)
+    return _table_reading(_cedict_phrases(), word)
 
 
 @cache
